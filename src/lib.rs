@@ -7,6 +7,12 @@
 //! - [`colour`]: primaries, transfer functions, gamut mapping;
 //! - [`units`]: small types for physical quantities.
 
+// `!(x > 0.0)` is this crate's idiom for "not positive, or NaN": the
+// negated comparison is the point, so the lint against it is off.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod colour;
+pub mod io;
+pub mod kernel;
 pub mod model;
 pub mod units;

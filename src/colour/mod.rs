@@ -8,6 +8,7 @@
 pub mod gamut;
 pub mod matrix;
 pub mod transfer;
+pub mod ycbcr;
 
 pub use matrix::{Mat3, mat3_inverse, mat3_mul, mat3_vec};
 

@@ -111,25 +111,54 @@ impl FrameStatistic {
     }
 }
 
-/// The statistic of an XYZ image (row-major, `width` pixels per row), f32
-/// input, in the fixed reduction order. `stride` ≥ 1 samples every
-/// `stride`-th pixel of every `stride`-th row (1 in tests).
+/// The statistic of an image (row-major, `width` pixels per row) whose
+/// pixels become XYZ through `to_xyz` (`None`: they are XYZ), in the fixed
+/// reduction order. `stride` ≥ 1 samples every `stride`-th pixel of every
+/// `stride`-th row (1 in tests).
+pub fn frame_statistic(
+    pixels: &[[f32; 3]],
+    width: usize,
+    to_xyz: Option<&crate::colour::Mat3>,
+    stride: usize,
+    p: &ModelParams,
+) -> FrameStatistic {
+    let stride = stride.max(1);
+    let width = width.max(1);
+    let rows = pixels
+        .chunks(width)
+        .step_by(stride)
+        .map(|row| row_sums(row, to_xyz, stride, p));
+    FrameStatistic::from_rows(rows, p)
+}
+
+/// The sums of one row (every `stride`-th pixel).
+#[inline]
+pub fn row_sums(
+    row: &[[f32; 3]],
+    to_xyz: Option<&crate::colour::Mat3>,
+    stride: usize,
+    p: &ModelParams,
+) -> RowSums {
+    let mut s = RowSums::default();
+    for px in row.iter().step_by(stride.max(1)) {
+        let v = px.map(f64::from);
+        let xyz = match to_xyz {
+            Some(m) => crate::colour::mat3_vec(m, v),
+            None => v,
+        };
+        s.add_xyz(xyz, p);
+    }
+    s
+}
+
+/// [`frame_statistic`] for XYZ pixels.
 pub fn frame_statistic_xyz(
     xyz: &[[f32; 3]],
     width: usize,
     stride: usize,
     p: &ModelParams,
 ) -> FrameStatistic {
-    let stride = stride.max(1);
-    let width = width.max(1);
-    let rows = xyz.chunks(width).step_by(stride).map(|row| {
-        let mut s = RowSums::default();
-        for px in row.iter().step_by(stride) {
-            s.add_xyz(px.map(f64::from), p);
-        }
-        s
-    });
-    FrameStatistic::from_rows(rows, p)
+    frame_statistic(xyz, width, None, stride, p)
 }
 
 #[cfg(test)]

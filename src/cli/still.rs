@@ -1,0 +1,120 @@
+//! `adaptone still INPUT OUTPUT.png`
+
+use super::{CliResult, Failure};
+use adaptone::colour::D65;
+use adaptone::io::{self, PixelSpace};
+use adaptone::kernel::{Kernel, OutputBuffer, reference::Reference};
+use adaptone::model::statistic::frame_statistic;
+use adaptone::model::{
+    Adaptation, Display, DisplayParams, Encoding, FrameParams, Init, ModelParams,
+};
+use adaptone::units::Seconds;
+use anyhow::Context;
+use std::path::PathBuf;
+
+/// cd/m² per unit assumed for relative OpenEXR data (1.0 = 100 cd/m², the
+/// SDR reference white), when neither the file nor the user says.
+pub const DEFAULT_EXR_SCALE: f64 = 100.0;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// HDR input: OpenEXR (.exr) or Radiance (.hdr).
+    pub input: PathBuf,
+    /// Output PNG (8-bit sRGB).
+    pub output: PathBuf,
+    /// cd/m² per unit of the input (for relative data). Overrides the EXR
+    /// whiteLuminance attribute. Default: whiteLuminance if present, else 100
+    /// for EXR and 179 (Radiance's efficacy) for .hdr.
+    #[arg(long, value_name = "F")]
+    pub luminance_scale: Option<f64>,
+    /// Display peak luminance, cd/m².
+    #[arg(long, default_value_t = Display::default().peak)]
+    pub peak: f64,
+    /// Display viewing flare, fraction of the peak.
+    #[arg(long, default_value_t = Display::default().flare)]
+    pub flare: f64,
+    /// Display adaptation (work) luminance, fraction of the peak.
+    #[arg(long, default_value_t = Display::default().adaptation)]
+    pub adaptation: f64,
+}
+
+pub fn run(args: Args) -> CliResult {
+    if let Some(s) = args.luminance_scale
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(Failure::usage(anyhow::anyhow!(
+            "--luminance-scale must be a number > 0 (cd/m² per unit), got {s}"
+        )));
+    }
+    let display = Display {
+        peak: args.peak,
+        flare: args.flare,
+        adaptation: args.adaptation,
+        ..Display::default()
+    };
+    display.validate().map_err(|e| Failure::usage(anyhow::anyhow!(e)))?;
+    if args.output.extension().map(|e| e.to_ascii_lowercase()) != Some("png".into()) {
+        return Err(Failure::usage(anyhow::anyhow!(
+            "{}: the output must be a .png file",
+            args.output.display()
+        )));
+    }
+
+    let img = io::read_still(&args.input).map_err(|e| match e {
+        io::IoError::Unsupported { .. } => Failure::usage(e),
+        e => Failure::processing(e),
+    })?;
+    let is_hdr = matches!(
+        args.input.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref(),
+        Some("hdr" | "pic" | "rgbe")
+    );
+    let (scale, why) = match (args.luminance_scale, img.white_luminance) {
+        (Some(s), Some(w)) => {
+            tracing::info!("--luminance-scale {s} overrides the file's whiteLuminance {w}");
+            (s, "--luminance-scale")
+        }
+        (Some(s), None) => (s, "--luminance-scale"),
+        (None, Some(w)) => (w, "whiteLuminance attribute"),
+        (None, None) if is_hdr => (io::hdr::RADIANCE_EFFICACY, "Radiance efficacy (default)"),
+        (None, None) => (DEFAULT_EXR_SCALE, "relative data, default"),
+    };
+    let (w, h) = (img.width, img.height);
+    let white = img.white.unwrap_or(D65);
+    let space = img.space;
+    let img = img.scaled(scale);
+
+    let p = ModelParams::default();
+    let dp = DisplayParams::new(&display, &p);
+    let to_xyz = space.to_xyz();
+    let to_xyz = matches!(space, PixelSpace::LinearRgb(_)).then_some(&to_xyz);
+    let stat = frame_statistic(&img.pixels, w, to_xyz, 1, &p);
+    let mut adaptation = Adaptation::new(p, Init::Steady);
+    let frame = adaptation
+        .advance(&stat, Seconds::ZERO)
+        .context("adapting to the image")?;
+    let fp = FrameParams::new(&frame, &dp, white, &p);
+
+    let kernel = Reference;
+    let prepared = kernel.prepare(&fp, &space);
+    let mut out = vec![[0u8; 3]; w * h];
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let chunk = (w * h).div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        for (src, dst) in img.pixels.chunks(chunk).zip(out.chunks_mut(chunk)) {
+            let prepared = &prepared;
+            s.spawn(move || prepared.map(src, OutputBuffer::Encoded8(dst, Encoding::Srgb)));
+        }
+    });
+    io::png::write_png8(&args.output, w, h, &out)?;
+    tracing::info!(
+        "{} ({w}×{h}, {scale} cd/m² per unit: {why}): G_cone {:.4} cd/m², G_rod {:.4} cd/m², \
+         mapping case {}, {} non-finite pixels → {}",
+        args.input.display(),
+        stat.g_cone,
+        stat.g_rod,
+        fp.case.number(),
+        stat.nonfinite,
+        args.output.display()
+    );
+    Ok(())
+}

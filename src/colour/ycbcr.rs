@@ -1,0 +1,237 @@
+//! Y'CbCr ↔ R'G'B' (BT.601, BT.709, BT.2020 non-constant luminance) and
+//! integer code ranges, and the description of a video signal (matrix,
+//! range, transfer, primaries) with its exact decode to linear light.
+//!
+//! Swscale's default matrix is BT.601 whatever the input; this module never
+//! guesses: every conversion is given its matrix and range.
+
+use super::Primaries;
+use super::transfer;
+
+/// The Y'CbCr matrix (luma coefficients K_R, K_B).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum YuvMatrix {
+    /// BT.601 (SMPTE 170M / BT.470BG): K_R 0.299, K_B 0.114.
+    Bt601,
+    /// BT.709: K_R 0.2126, K_B 0.0722.
+    Bt709,
+    /// BT.2020 non-constant luminance: K_R 0.2627, K_B 0.0593.
+    Bt2020Ncl,
+}
+
+impl YuvMatrix {
+    /// (K_R, K_B).
+    pub fn coefficients(self) -> (f64, f64) {
+        match self {
+            YuvMatrix::Bt601 => (0.299, 0.114),
+            YuvMatrix::Bt709 => (0.2126, 0.0722),
+            YuvMatrix::Bt2020Ncl => (0.2627, 0.0593),
+        }
+    }
+
+    /// R'G'B' → (Y', Cb, Cr) with Y' ∈ [0, 1], Cb, Cr ∈ [−0.5, 0.5].
+    #[inline]
+    pub fn from_rgb(self, rgb: [f64; 3]) -> [f64; 3] {
+        let (kr, kb) = self.coefficients();
+        let kg = 1.0 - kr - kb;
+        let y = kr * rgb[0] + kg * rgb[1] + kb * rgb[2];
+        [y, (rgb[2] - y) / (2.0 * (1.0 - kb)), (rgb[0] - y) / (2.0 * (1.0 - kr))]
+    }
+
+    /// (Y', Cb, Cr) → R'G'B'.
+    #[inline]
+    pub fn to_rgb(self, ycc: [f64; 3]) -> [f64; 3] {
+        let (kr, kb) = self.coefficients();
+        let kg = 1.0 - kr - kb;
+        let r = ycc[0] + 2.0 * (1.0 - kr) * ycc[2];
+        let b = ycc[0] + 2.0 * (1.0 - kb) * ycc[1];
+        let g = (ycc[0] - kr * r - kb * b) / kg;
+        [r, g, b]
+    }
+}
+
+/// Integer code range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum YuvRange {
+    /// "TV"/"MPEG" range: Y' 16–235, C 16–240 (scaled by 2^(bits−8)).
+    Limited,
+    /// "PC"/"JPEG" range: 0 … 2^bits − 1.
+    Full,
+}
+
+impl YuvRange {
+    /// Code values → normalised (Y' ∈ [0, 1], C ∈ [−0.5, 0.5]); not clipped.
+    #[inline]
+    pub fn normalise(self, code: [f64; 3], bits: u32) -> [f64; 3] {
+        let s = (1u32 << (bits - 8)) as f64;
+        match self {
+            YuvRange::Limited => [
+                (code[0] - 16.0 * s) / (219.0 * s),
+                (code[1] - 128.0 * s) / (224.0 * s),
+                (code[2] - 128.0 * s) / (224.0 * s),
+            ],
+            YuvRange::Full => {
+                let max = ((1u32 << bits) - 1) as f64;
+                let mid = (1u32 << (bits - 1)) as f64;
+                [code[0] / max, (code[1] - mid) / max, (code[2] - mid) / max]
+            }
+        }
+    }
+
+    /// Normalised → code values (rounded, clipped to the code range).
+    #[inline]
+    pub fn quantise(self, ycc: [f64; 3], bits: u32) -> [u16; 3] {
+        let s = (1u32 << (bits - 8)) as f64;
+        let max = ((1u32 << bits) - 1) as f64;
+        let q = |v: f64| {
+            let v = if v.is_finite() { v } else { 0.0 };
+            (v + 0.5).floor().clamp(0.0, max) as u16
+        };
+        match self {
+            YuvRange::Limited => [
+                q(16.0 * s + 219.0 * s * ycc[0]),
+                q(128.0 * s + 224.0 * s * ycc[1]),
+                q(128.0 * s + 224.0 * s * ycc[2]),
+            ],
+            YuvRange::Full => {
+                let mid = (1u32 << (bits - 1)) as f64;
+                [q(max * ycc[0]), q(mid + max * ycc[1]), q(mid + max * ycc[2])]
+            }
+        }
+    }
+}
+
+/// The transfer function of a signal, with what it needs to give absolute light.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind", deny_unknown_fields)]
+pub enum Transfer {
+    /// SMPTE ST 2084: absolute, 10 000 cd/m² full scale.
+    Pq,
+    /// ARIB STD-B67 / BT.2100 HLG, displayed on a display of nominal peak
+    /// `peak` cd/m² through the BT.2100 OOTF.
+    Hlg { peak: f64 },
+    /// SDR (BT.709/BT.1886 γ 2.4 display), `white` cd/m² for code white.
+    Bt1886 { white: f64 },
+    /// sRGB EOTF, `white` cd/m² for code white.
+    Srgb { white: f64 },
+    /// Linear light, `white` cd/m² per unit.
+    Linear { white: f64 },
+}
+
+impl Transfer {
+    /// Default nominal peak of an HLG display, cd/m² (BT.2100 reference).
+    pub const HLG_DEFAULT_PEAK: f64 = 1000.0;
+    /// Default white of SDR video, cd/m² (BT.2408 reference for SDR in HDR is 203;
+    /// a BT.709 reference display is 100).
+    pub const SDR_DEFAULT_WHITE: f64 = 100.0;
+
+    /// Non-linear R'G'B' → linear light in cd/m² (per channel except HLG,
+    /// whose OOTF depends on the pixel's luminance in BT.2020).
+    #[inline]
+    pub fn decode(self, rgb: [f64; 3]) -> [f64; 3] {
+        match self {
+            Transfer::Pq => rgb.map(transfer::pq_decode),
+            Transfer::Hlg { peak } => {
+                transfer::hlg_ootf(rgb.map(|v| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0))), peak)
+            }
+            Transfer::Bt1886 { white } => rgb.map(|v| white * transfer::bt1886_decode(v.clamp(0.0, 1.0))),
+            Transfer::Srgb { white } => rgb.map(|v| white * transfer::srgb_decode(v.clamp(0.0, 1.0))),
+            Transfer::Linear { white } => rgb.map(|v| white * v.max(0.0)),
+        }
+    }
+
+    /// Linear light in cd/m² → non-linear R'G'B' (the inverse of [`decode`](Self::decode)).
+    #[inline]
+    pub fn encode(self, lin: [f64; 3]) -> [f64; 3] {
+        match self {
+            Transfer::Pq => lin.map(transfer::pq_encode),
+            Transfer::Hlg { peak } => {
+                transfer::hlg_inverse_ootf(lin.map(|v| v.max(0.0)), peak).map(transfer::hlg_oetf)
+            }
+            Transfer::Bt1886 { white } => lin.map(|v| transfer::bt1886_encode((v / white).clamp(0.0, 1.0))),
+            Transfer::Srgb { white } => lin.map(|v| transfer::srgb_encode((v / white).clamp(0.0, 1.0))),
+            Transfer::Linear { white } => lin.map(|v| v / white),
+        }
+    }
+}
+
+/// Everything needed to turn integer Y'CbCr into absolute linear RGB.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Signal {
+    pub matrix: YuvMatrix,
+    pub range: YuvRange,
+    pub transfer: Transfer,
+    pub primaries: Primaries,
+    /// Bits per sample (8–16).
+    pub bits: u32,
+}
+
+impl Signal {
+    /// Integer Y'CbCr → linear RGB in `primaries`, absolute cd/m² (the reference decode).
+    #[inline]
+    pub fn decode(&self, code: [u16; 3]) -> [f64; 3] {
+        let ycc = self.range.normalise(code.map(f64::from), self.bits);
+        self.transfer.decode(self.matrix.to_rgb(ycc))
+    }
+
+    /// Linear RGB (cd/m²) → integer Y'CbCr (the reference encode).
+    #[inline]
+    pub fn encode(&self, lin: [f64; 3]) -> [u16; 3] {
+        let rgb = self.transfer.encode(lin).map(|v| v.clamp(0.0, 1.0));
+        self.range.quantise(self.matrix.from_rgb(rgb), self.bits)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrices_round_trip_and_white_is_achromatic() {
+        for m in [YuvMatrix::Bt601, YuvMatrix::Bt709, YuvMatrix::Bt2020Ncl] {
+            let w = m.from_rgb([1.0, 1.0, 1.0]);
+            assert!((w[0] - 1.0).abs() < 1e-15 && w[1].abs() < 1e-15 && w[2].abs() < 1e-15);
+            for rgb in [[0.2, 0.5, 0.9], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]] {
+                let back = m.to_rgb(m.from_rgb(rgb));
+                for k in 0..3 {
+                    assert!((back[k] - rgb[k]).abs() < 1e-14);
+                }
+            }
+            // Primaries reach the chroma extremes ±0.5.
+            assert!((m.from_rgb([0.0, 0.0, 1.0])[1] - 0.5).abs() < 1e-15);
+            assert!((m.from_rgb([1.0, 0.0, 0.0])[2] - 0.5).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn ranges() {
+        // 10-bit limited: black 64, white 940, chroma mid 512, extremes 64/960.
+        let q = YuvRange::Limited.quantise([1.0, 0.5, -0.5], 10);
+        assert_eq!(q, [940, 960, 64]);
+        assert_eq!(YuvRange::Limited.quantise([0.0, 0.0, 0.0], 10), [64, 512, 512]);
+        assert_eq!(YuvRange::Full.quantise([1.0, 0.0, 0.0], 8), [255, 128, 128]);
+        let n = YuvRange::Limited.normalise([940.0, 512.0, 512.0], 10);
+        assert_eq!(n, [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn signal_round_trip_pq() {
+        let s = Signal {
+            matrix: YuvMatrix::Bt2020Ncl,
+            range: YuvRange::Limited,
+            transfer: Transfer::Pq,
+            primaries: Primaries::BT2020,
+            bits: 10,
+        };
+        for lin in [[100.0, 100.0, 100.0], [1000.0, 200.0, 50.0], [0.5, 0.4, 0.3]] {
+            let back = s.decode(s.encode(lin));
+            for k in 0..3 {
+                // One 10-bit PQ step is ≈ 1% of luminance near 100 cd/m²; chroma
+                // quantisation spreads it across channels.
+                assert!((back[k] - lin[k]).abs() / lin[k] < 0.03, "{lin:?} → {back:?}");
+            }
+        }
+    }
+}

@@ -1,0 +1,39 @@
+//! Radiance RGBE (`.hdr`) input via the `image` crate.
+
+use super::IoError;
+use super::exr::HdrImage;
+use super::frame::PixelSpace;
+use crate::colour::Primaries;
+use std::path::Path;
+
+/// Radiance's luminous efficacy of its RGB radiance unit (WHTEFFICACY, lm/W):
+/// cd/m² = 179 × radiance. The default scale for `.hdr` files.
+pub const RADIANCE_EFFICACY: f64 = 179.0;
+
+/// Reads a Radiance `.hdr` file. Values are in the file's radiance units;
+/// primaries are taken as BT.709 (the `image` crate does not read the
+/// PRIMARIES header line).
+pub fn read_hdr(path: &Path) -> Result<HdrImage, IoError> {
+    let file = std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
+    let decode = |reason: String| IoError::Decode {
+        path: path.to_path_buf(),
+        format: "Radiance HDR",
+        reason,
+    };
+    let reader = image::ImageReader::with_format(
+        std::io::BufReader::new(file),
+        image::ImageFormat::Hdr,
+    );
+    let img = reader.decode().map_err(|e| decode(e.to_string()))?.into_rgb32f();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let pixels = img.pixels().map(|p| p.0).collect();
+    Ok(HdrImage {
+        width: w,
+        height: h,
+        space: PixelSpace::LinearRgb(Primaries::BT709),
+        pixels,
+        white_luminance: None,
+        white: None,
+        frames_per_second: None,
+    })
+}

@@ -1,0 +1,109 @@
+//! Frame I/O, one module per format: decoded frames carry linear pixels in
+//! absolute cd/m² and an exact presentation time.
+
+pub mod atomic;
+pub mod error;
+pub mod exr;
+pub mod frame;
+pub mod hdr;
+pub mod png;
+
+pub use error::IoError;
+pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
+
+use crate::model::Encoding;
+
+/// Facts about a source, known before the first frame.
+#[derive(Clone, Debug, Default)]
+pub struct SourceInfo {
+    /// What it is, for messages ("in.mkv: hevc 1920×1080 yuv420p10le PQ BT.2020").
+    pub description: String,
+    pub width: usize,
+    pub height: usize,
+    /// Number of frames, when known in advance.
+    pub frame_count: Option<u64>,
+    /// Extra facts to report (HDR10 mastering display, MaxCLL/MaxFALL, …).
+    pub notes: Vec<String>,
+}
+
+/// A source of frames in presentation order.
+pub trait FrameSource: Send {
+    fn info(&self) -> &SourceInfo;
+    /// The next frame, `Ok(None)` at the end. An error names the file and the
+    /// frame index where reading failed; every frame before it was delivered.
+    fn next_frame(&mut self) -> Result<Option<Frame>, IoError>;
+}
+
+/// What a sink wants the tone-mapping stage to produce.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OutputFormat {
+    /// Encoded RGB, 8 bits per channel.
+    Rgb8(Encoding),
+    /// Encoded RGB, 16 bits per channel.
+    Rgb16(Encoding),
+    /// Linear BT.709 RGB relative to the display peak (after gamut mapping).
+    DisplayLinear,
+    /// Encoded Y'CbCr planes (BT.709 matrix, limited range) of `bits` bits,
+    /// with the given chroma subsampling.
+    Yuv { bits: u32, chroma: Chroma, encoding: Encoding },
+}
+
+/// The pixels of a tone-mapped frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OutputPixels {
+    Rgb8(Vec<[u8; 3]>),
+    Rgb16(Vec<[u16; 3]>),
+    Linear(Vec<[f32; 3]>),
+    Yuv(YuvPlanes),
+}
+
+/// A tone-mapped frame on its way to the sink.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputFrame {
+    pub index: u64,
+    /// The input frame's timestamp, unchanged.
+    pub pts: Timestamp,
+    pub width: usize,
+    pub height: usize,
+    pub pixels: OutputPixels,
+}
+
+/// What a sink wrote.
+#[derive(Clone, Debug, Default)]
+pub struct SinkSummary {
+    /// Where the output is: the final path, or the partial one after `abort`.
+    pub path: std::path::PathBuf,
+    pub frames: u64,
+}
+
+/// A destination for tone-mapped frames, in presentation order.
+pub trait FrameSink: Send {
+    /// The pixel form this sink takes.
+    fn format(&self) -> OutputFormat;
+    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError>;
+    /// Completes the output and moves it to its final path.
+    fn finish(self: Box<Self>) -> Result<SinkSummary, IoError>;
+    /// Completes what was written (playable, trailer written) and keeps it
+    /// under a name that says it is partial; never at the final path.
+    fn abort(self: Box<Self>) -> Result<SinkSummary, IoError>;
+}
+
+use std::path::Path;
+
+/// Reads an HDR still by extension: `.exr` (OpenEXR) or `.hdr`/`.pic` (Radiance).
+pub fn read_still(path: &Path) -> Result<exr::HdrImage, IoError> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "exr" => exr::read_exr(path),
+        "hdr" | "pic" | "rgbe" => hdr::read_hdr(path),
+        _ => Err(IoError::Unsupported {
+            path: path.to_path_buf(),
+            what: "file type",
+            found: if ext.is_empty() { "(no extension)".into() } else { format!(".{ext}") },
+            supported: ".exr (OpenEXR), .hdr (Radiance RGBE)",
+        }),
+    }
+}
