@@ -1,5 +1,6 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
+mod run;
 mod still;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,10 @@ pub enum Command {
     /// Tone-map one HDR still (OpenEXR or Radiance .hdr) to an 8-bit sRGB PNG,
     /// with the eye adapted to the image itself (steady state).
     Still(still::Args),
+    /// Run a pipeline file: input → adapting eye → output video or frames.
+    Run(run::RunArgs),
+    /// Validate a pipeline file without running it.
+    Check(run::CheckArgs),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -33,11 +38,17 @@ pub struct Failure {
 impl Failure {
     /// Bad arguments or configuration (exit 2).
     pub fn usage(error: impl Into<anyhow::Error>) -> Self {
-        Failure { code: 2, error: error.into() }
+        Failure {
+            code: 2,
+            error: error.into(),
+        }
     }
     /// A processing error (exit 1).
     pub fn processing(error: impl Into<anyhow::Error>) -> Self {
-        Failure { code: 1, error: error.into() }
+        Failure {
+            code: 1,
+            error: error.into(),
+        }
     }
 }
 
@@ -75,6 +86,8 @@ pub fn main() -> ExitCode {
     init_logging(cli.quiet);
     let result = match cli.command {
         Command::Still(args) => still::run(args),
+        Command::Run(args) => run::run(args, cli.quiet),
+        Command::Check(args) => run::check(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -36,7 +36,11 @@ impl YuvMatrix {
         let (kr, kb) = self.coefficients();
         let kg = 1.0 - kr - kb;
         let y = kr * rgb[0] + kg * rgb[1] + kb * rgb[2];
-        [y, (rgb[2] - y) / (2.0 * (1.0 - kb)), (rgb[0] - y) / (2.0 * (1.0 - kr))]
+        [
+            y,
+            (rgb[2] - y) / (2.0 * (1.0 - kb)),
+            (rgb[0] - y) / (2.0 * (1.0 - kr)),
+        ]
     }
 
     /// (Y', Cb, Cr) → R'G'B'.
@@ -97,7 +101,11 @@ impl YuvRange {
             ],
             YuvRange::Full => {
                 let mid = (1u32 << (bits - 1)) as f64;
-                [q(max * ycc[0]), q(mid + max * ycc[1]), q(mid + max * ycc[2])]
+                [
+                    q(max * ycc[0]),
+                    q(mid + max * ycc[1]),
+                    q(mid + max * ycc[2]),
+                ]
             }
         }
     }
@@ -133,11 +141,16 @@ impl Transfer {
     pub fn decode(self, rgb: [f64; 3]) -> [f64; 3] {
         match self {
             Transfer::Pq => rgb.map(transfer::pq_decode),
-            Transfer::Hlg { peak } => {
-                transfer::hlg_ootf(rgb.map(|v| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0))), peak)
+            Transfer::Hlg { peak } => transfer::hlg_ootf(
+                rgb.map(|v| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0))),
+                peak,
+            ),
+            Transfer::Bt1886 { white } => {
+                rgb.map(|v| white * transfer::bt1886_decode(v.clamp(0.0, 1.0)))
             }
-            Transfer::Bt1886 { white } => rgb.map(|v| white * transfer::bt1886_decode(v.clamp(0.0, 1.0))),
-            Transfer::Srgb { white } => rgb.map(|v| white * transfer::srgb_decode(v.clamp(0.0, 1.0))),
+            Transfer::Srgb { white } => {
+                rgb.map(|v| white * transfer::srgb_decode(v.clamp(0.0, 1.0)))
+            }
             Transfer::Linear { white } => rgb.map(|v| white * v.max(0.0)),
         }
     }
@@ -150,8 +163,12 @@ impl Transfer {
             Transfer::Hlg { peak } => {
                 transfer::hlg_inverse_ootf(lin.map(|v| v.max(0.0)), peak).map(transfer::hlg_oetf)
             }
-            Transfer::Bt1886 { white } => lin.map(|v| transfer::bt1886_encode((v / white).clamp(0.0, 1.0))),
-            Transfer::Srgb { white } => lin.map(|v| transfer::srgb_encode((v / white).clamp(0.0, 1.0))),
+            Transfer::Bt1886 { white } => {
+                lin.map(|v| transfer::bt1886_encode((v / white).clamp(0.0, 1.0)))
+            }
+            Transfer::Srgb { white } => {
+                lin.map(|v| transfer::srgb_encode((v / white).clamp(0.0, 1.0)))
+            }
             Transfer::Linear { white } => lin.map(|v| v / white),
         }
     }
@@ -184,6 +201,54 @@ impl Signal {
     }
 }
 
+/// Encoded R'G'B' (full-range 16-bit codes, already through the transfer
+/// function) → planar Y'CbCr of `bits` bits with `matrix`, `range` and
+/// chroma subsampling `(sx, sy)` shifts.
+///
+/// Luma comes from each pixel's own R'G'B'. Chroma comes from the mean
+/// R'G'B' of the pixels of its subsampling block (equivalently the mean of
+/// their Cb, Cr, which are linear in R'G'B'), so the result never depends on
+/// how a frame is split. Returns the (Y, Cb, Cr) planes, tightly packed.
+pub fn rgb16_to_planes(
+    rgb: &[[u16; 3]],
+    width: usize,
+    height: usize,
+    matrix: YuvMatrix,
+    range: YuvRange,
+    bits: u32,
+    (sx, sy): (u32, u32),
+) -> (Vec<u16>, Vec<u16>, Vec<u16>) {
+    let norm = |c: [u16; 3]| c.map(|v| v as f64 / 65535.0);
+    let mut y = Vec::with_capacity(width * height);
+    for px in rgb {
+        y.push(range.quantise(matrix.from_rgb(norm(*px)), bits)[0]);
+    }
+    let (bw, bh) = (1usize << sx, 1usize << sy);
+    let (cw, ch) = (width.div_ceil(bw), height.div_ceil(bh));
+    let mut u = Vec::with_capacity(cw * ch);
+    let mut v = Vec::with_capacity(cw * ch);
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let mut sum = [0.0f64; 3];
+            let mut n = 0.0;
+            for yy in cy * bh..((cy + 1) * bh).min(height) {
+                for xx in cx * bw..((cx + 1) * bw).min(width) {
+                    let p = norm(rgb[yy * width + xx]);
+                    for k in 0..3 {
+                        sum[k] += p[k];
+                    }
+                    n += 1.0;
+                }
+            }
+            let mean = sum.map(|s| s / n);
+            let q = range.quantise(matrix.from_rgb(mean), bits);
+            u.push(q[1]);
+            v.push(q[2]);
+        }
+    }
+    (y, u, v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,7 +275,10 @@ mod tests {
         // 10-bit limited: black 64, white 940, chroma mid 512, extremes 64/960.
         let q = YuvRange::Limited.quantise([1.0, 0.5, -0.5], 10);
         assert_eq!(q, [940, 960, 64]);
-        assert_eq!(YuvRange::Limited.quantise([0.0, 0.0, 0.0], 10), [64, 512, 512]);
+        assert_eq!(
+            YuvRange::Limited.quantise([0.0, 0.0, 0.0], 10),
+            [64, 512, 512]
+        );
         assert_eq!(YuvRange::Full.quantise([1.0, 0.0, 0.0], 8), [255, 128, 128]);
         let n = YuvRange::Limited.normalise([940.0, 512.0, 512.0], 10);
         assert_eq!(n, [1.0, 0.0, 0.0]);
@@ -225,12 +293,19 @@ mod tests {
             primaries: Primaries::BT2020,
             bits: 10,
         };
-        for lin in [[100.0, 100.0, 100.0], [1000.0, 200.0, 50.0], [0.5, 0.4, 0.3]] {
+        for lin in [
+            [100.0, 100.0, 100.0],
+            [1000.0, 200.0, 50.0],
+            [0.5, 0.4, 0.3],
+        ] {
             let back = s.decode(s.encode(lin));
             for k in 0..3 {
                 // One 10-bit PQ step is ≈ 1% of luminance near 100 cd/m²; chroma
                 // quantisation spreads it across channels.
-                assert!((back[k] - lin[k]).abs() / lin[k] < 0.03, "{lin:?} → {back:?}");
+                assert!(
+                    (back[k] - lin[k]).abs() / lin[k] < 0.03,
+                    "{lin:?} → {back:?}"
+                );
             }
         }
     }

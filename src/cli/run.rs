@@ -1,0 +1,125 @@
+//! `adaptone run FILE` and `adaptone check FILE`.
+
+use super::{CliResult, Failure};
+use adaptone::pipeline::config::{self, PipelineSpec};
+use adaptone::pipeline::{self as pl, Control, Progress, RunError, RunSettings, build};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// The pipeline file (YAML).
+    pub file: PathBuf,
+    /// Override a key of the file, e.g. `--set display.peak=200` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// The pipeline file (YAML).
+    pub file: PathBuf,
+    /// Override a key of the file, e.g. `--set display.peak=200` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+fn load(file: &std::path::Path, sets: &[String]) -> Result<PipelineSpec, Failure> {
+    config::load(file, sets).map_err(Failure::usage)
+}
+
+pub fn check(args: CheckArgs) -> CliResult {
+    let spec = load(&args.file, &args.sets)?;
+    println!("{}: ok", args.file.display());
+    println!("  input:   {:?}", spec.input);
+    println!("  model:   {:?}", spec.model.init);
+    println!(
+        "  display: peak {} cd/m², flare {}, adaptation {}",
+        spec.display.peak, spec.display.flare, spec.display.adaptation
+    );
+    println!("  output:  {:?}", spec.output);
+    if let Some(t) = &spec.trace {
+        println!("  trace:   {}", t.display());
+    }
+    println!("  workers: {}, queue: {}", spec.workers, spec.queue);
+    Ok(())
+}
+
+pub fn run(args: RunArgs, quiet: bool) -> CliResult {
+    let spec = load(&args.file, &args.sets)?;
+    let source = build::open_source(&spec).map_err(Failure::processing)?;
+    let info = source.info().clone();
+    if !quiet {
+        tracing::info!(
+            "input: {}",
+            if info.description.is_empty() {
+                "(source)"
+            } else {
+                &info.description
+            }
+        );
+        for n in &info.notes {
+            tracing::info!("  {n}");
+        }
+    }
+    let sink = build::create_sink(&spec, &info).map_err(Failure::processing)?;
+    let kernel = build::kernel(&spec);
+    let progress = if quiet {
+        Progress::Quiet
+    } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        Progress::Bar
+    } else {
+        Progress::Log
+    };
+    let settings = RunSettings {
+        model: spec.model.clone(),
+        display: spec.display,
+        trace: spec.trace.clone(),
+        workers: spec.workers,
+        queue: spec.queue,
+        progress,
+        handle_signals: true,
+    };
+    let result = pl::run(source, sink, kernel, settings, Arc::new(Control::default()));
+    match result {
+        Ok(r) => {
+            if !quiet {
+                summary(&r, "done");
+            }
+            Ok(())
+        }
+        Err(RunError::Interrupted { report }) => {
+            summary(&report, "interrupted");
+            Err(Failure {
+                code: 130,
+                error: anyhow::anyhow!("interrupted; partial output kept"),
+            })
+        }
+        Err(RunError::Failed { error, report }) => {
+            summary(&report, "failed");
+            Err(Failure::processing(anyhow::Error::new(error)))
+        }
+    }
+}
+
+fn summary(r: &pl::RunReport, what: &str) {
+    let secs = r.elapsed.as_secs_f64();
+    let fps = r.frames_written as f64 / secs.max(1e-9);
+    let out = r
+        .output
+        .as_ref()
+        .map(|o| o.path.display().to_string())
+        .unwrap_or_else(|| "(none)".into());
+    let rss = r
+        .peak_rss_kib
+        .map(|k| format!("{:.1} MiB", k as f64 / 1024.0))
+        .unwrap_or_else(|| "?".into());
+    tracing::info!(
+        "{what}: {} frames in {secs:.2} s ({fps:.1} fps) → {out}; peak RSS {rss}; {} non-finite input pixels",
+        r.frames_written,
+        r.nonfinite
+    );
+    if let Some(t) = &r.trace {
+        tracing::info!("trace: {}", t.display());
+    }
+}

@@ -1,0 +1,575 @@
+//! The stages and their wiring.
+//!
+//! ```text
+//!  source thread ──frames──▶ statistics pool ──stats──▶ adaptation actor ──params──▶ tone-map pool ──▶ sink thread
+//!  (blocking)     crossbeam   (N threads)     tokio mpsc  (tokio task, in    crossbeam   (N threads)  crossbeam (reorders,
+//!                 bounded                     bounded      frame order)      bounded                  bounded    writes)
+//! ```
+//!
+//! Every channel holds at most `queue` frames, so the frames alive at any
+//! time are bounded by the queue sizes and worker counts, never by the
+//! length of the input (see [`frames_in_flight_bound`]).
+
+use super::actor::{self, ActorSettings, Stated};
+use super::control::{Control, Stage, StageError};
+use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
+use crate::colour::{Primaries, Xy};
+use crate::io::{
+    Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
+    SinkSummary, YuvPlanes,
+};
+use crate::kernel::{Kernel, OutputBuffer};
+use crate::model::statistic::frame_statistic;
+use crate::model::{Display, DisplayParams, FrameParams};
+use crate::pipeline::config::ModelSpec;
+use anyhow::anyhow;
+use crossbeam_channel as cb;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How progress is shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// An indicatif bar (frames, fps, ETA) on a terminal.
+    Bar,
+    /// A log line every few seconds (not a terminal).
+    Log,
+    /// Nothing.
+    Quiet,
+}
+
+/// Everything a run needs besides its source, sink and kernel.
+#[derive(Clone, Debug)]
+pub struct RunSettings {
+    pub model: ModelSpec,
+    pub display: Display,
+    pub trace: Option<PathBuf>,
+    /// Threads of each worker pool (statistics, tone mapping).
+    pub workers: usize,
+    /// Capacity of every channel, in frames.
+    pub queue: usize,
+    pub progress: Progress,
+    /// Install Ctrl-C / SIGTERM handlers for the run.
+    pub handle_signals: bool,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    pub frames_read: u64,
+    pub frames_written: u64,
+    pub output: Option<SinkSummary>,
+    /// Where the trace is (the final path, or the partial one).
+    pub trace: Option<PathBuf>,
+    pub interrupted: bool,
+    pub elapsed: Duration,
+    /// Peak resident memory of the process (Linux VmHWM), KiB.
+    pub peak_rss_kib: Option<u64>,
+    /// Non-finite input pixels seen (sanitised by the model).
+    pub nonfinite: u64,
+}
+
+/// A run that did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A stage failed; what was written up to then is kept as partial output.
+    #[error("{error}")]
+    Failed {
+        error: StageError,
+        report: Box<RunReport>,
+    },
+    /// Ctrl-C or SIGTERM: frames in flight were finished and kept as partial output.
+    #[error("interrupted after {} frames", report.frames_written)]
+    Interrupted { report: Box<RunReport> },
+}
+
+/// The most frames that can be alive at once in a run with these settings:
+/// each of the four channels (`queue` each), each worker of the two pools
+/// (one frame each), the two reorder buffers (at most `workers + queue`
+/// each), the source's and the sink's frame in hand.
+pub fn frames_in_flight_bound(workers: usize, queue: usize) -> usize {
+    4 * queue + 2 * workers + 2 * (workers + queue) + 2
+}
+
+struct StatMsg {
+    frame: Frame,
+}
+
+/// Runs source → sink through the model. Blocks until done.
+pub fn run(
+    source: Box<dyn FrameSource>,
+    sink: Box<dyn FrameSink>,
+    kernel: Arc<dyn Kernel>,
+    settings: RunSettings,
+    control: Arc<Control>,
+) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let workers = settings.workers.max(1);
+    let queue = settings.queue.max(1);
+    let frame_count = source.info().frame_count;
+    let format = sink.format();
+    let p = settings.model.params;
+    let dp = DisplayParams::new(&settings.display, &p);
+
+    let (frame_tx, frame_rx) = cb::bounded::<StatMsg>(queue);
+    let (stat_tx, stat_rx) = tokio::sync::mpsc::channel::<Stated<Frame>>(queue);
+    let (job_tx, job_rx) = cb::bounded::<actor::Adapted<Frame>>(queue);
+    let (out_tx, out_rx) = cb::bounded::<OutputFrame>(queue);
+
+    let progress = ProgressSink::new(settings.progress, frame_count);
+
+    std::thread::scope(|scope| {
+        // 1. Source (FFmpeg and file reads block: a plain thread).
+        let c = control.clone();
+        let source_handle = std::thread::Builder::new()
+            .name("source".into())
+            .spawn_scoped(scope, move || source_stage(source, frame_tx, &c))
+            .expect("spawning the source thread");
+
+        // 2. Statistics pool.
+        let stride = settings.model.stat_stride;
+        for i in 0..workers {
+            let (rx, tx, c) = (frame_rx.clone(), stat_tx.clone(), control.clone());
+            std::thread::Builder::new()
+                .name(format!("stats-{i}"))
+                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride))
+                .expect("spawning a statistics thread");
+        }
+        drop(frame_rx);
+        drop(stat_tx);
+
+        // 4. Tone-mapping pool.
+        for i in 0..workers {
+            let (rx, tx, c, k) = (
+                job_rx.clone(),
+                out_tx.clone(),
+                control.clone(),
+                kernel.clone(),
+            );
+            let peak = settings.display.peak;
+            std::thread::Builder::new()
+                .name(format!("tonemap-{i}"))
+                .spawn_scoped(scope, move || {
+                    tonemap_stage(rx, tx, &c, k.as_ref(), format, peak)
+                })
+                .expect("spawning a tone-mapping thread");
+        }
+        drop(job_rx);
+        drop(out_tx);
+
+        // 5. Sink.
+        let c = control.clone();
+        let prog = &progress;
+        let sink_handle = std::thread::Builder::new()
+            .name("sink".into())
+            .spawn_scoped(scope, move || sink_stage(sink, out_rx, &c, prog))
+            .expect("spawning the sink thread");
+
+        // 3. The adaptation actor, on a small tokio runtime, with the signal handlers.
+        let actor_settings = ActorSettings {
+            model: settings.model.clone(),
+            display: dp,
+            trace: settings.trace.clone(),
+            kernel_name: kernel.name().to_string(),
+        };
+        let trace_result = tokio_runtime().and_then(|rt| {
+            rt.block_on(async {
+                let signals = settings
+                    .handle_signals
+                    .then(|| tokio::spawn(watch_signals(control.clone())));
+                let r = actor::run(stat_rx, job_tx, actor_settings, control.clone()).await;
+                if let Some(s) = signals {
+                    s.abort();
+                }
+                Ok(r)
+            })
+        });
+
+        let frames_read = source_handle.join().unwrap_or(0);
+        let (summary, frames_written) = sink_handle.join().unwrap_or((None, 0));
+        progress.finish();
+        let (trace, nonfinite) = match trace_result {
+            Ok(t) => (t.trace_path, t.nonfinite),
+            Err(e) => {
+                control.fail(StageError {
+                    stage: Stage::Adaptation,
+                    frame: None,
+                    pts_s: None,
+                    error: e,
+                });
+                (None, 0)
+            }
+        };
+        let report = RunReport {
+            frames_read,
+            frames_written,
+            output: summary,
+            trace,
+            interrupted: control.stopping() && !control.failed(),
+            elapsed: started.elapsed(),
+            peak_rss_kib: peak_rss_kib(),
+            nonfinite,
+        };
+        if let Some(error) = control.take_error() {
+            Err(RunError::Failed {
+                error,
+                report: Box::new(report),
+            })
+        } else if control.stopping() {
+            Err(RunError::Interrupted {
+                report: Box::new(report),
+            })
+        } else {
+            Ok(report)
+        }
+    })
+}
+
+fn tokio_runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .thread_name("actor")
+        .enable_all()
+        .build()
+        .map_err(|e| anyhow!("cannot start the async runtime: {e}"))
+}
+
+/// Ctrl-C or SIGTERM: stop reading, finish what is in flight. A second one aborts.
+async fn watch_signals(control: Arc<Control>) {
+    #[cfg(unix)]
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+    for n in 0.. {
+        #[cfg(unix)]
+        let got = match term.as_mut() {
+            Some(t) => {
+                tokio::select! { r = tokio::signal::ctrl_c() => r.is_ok(), r = t.recv() => r.is_some() }
+            }
+            None => tokio::signal::ctrl_c().await.is_ok(),
+        };
+        #[cfg(not(unix))]
+        let got = tokio::signal::ctrl_c().await.is_ok();
+        if !got {
+            return;
+        }
+        if n == 0 {
+            tracing::warn!("interrupted: finishing the frames in flight (again to abort)");
+            control.stop();
+        } else {
+            control.fail(StageError {
+                stage: Stage::Source,
+                frame: None,
+                pts_s: None,
+                error: anyhow!("aborted by a second interrupt"),
+            });
+            return;
+        }
+    }
+}
+
+fn source_stage(mut source: Box<dyn FrameSource>, tx: cb::Sender<StatMsg>, c: &Control) -> u64 {
+    let mut n = 0u64;
+    loop {
+        if c.stopping() || c.aborted() {
+            break;
+        }
+        match source.next_frame() {
+            Ok(Some(frame)) => {
+                n += 1;
+                if tx.send(StatMsg { frame }).is_err() {
+                    break;
+                }
+            }
+            Ok(None) => break,
+            Err(e) => {
+                c.fail_after_drain(StageError {
+                    stage: Stage::Source,
+                    frame: Some(n),
+                    pts_s: None,
+                    error: e.into(),
+                });
+                break;
+            }
+        }
+    }
+    n
+}
+
+fn stats_stage(
+    rx: cb::Receiver<StatMsg>,
+    tx: tokio::sync::mpsc::Sender<Stated<Frame>>,
+    c: &Control,
+    p: &crate::model::ModelParams,
+    stride: usize,
+) {
+    for StatMsg { mut frame } in rx {
+        if c.aborted() {
+            break;
+        }
+        // Until a kernel reads Y'CbCr directly, decode once here and hand the
+        // linear frame on (the tone-mapping stage would decode it again).
+        if let FramePixels::Yuv(_) = &frame.pixels {
+            let (space, data) = frame.linear();
+            let data = data.into_owned();
+            frame.pixels = FramePixels::Linear { space, data };
+        }
+        let FramePixels::Linear { space, data } = &frame.pixels else {
+            unreachable!("decoded above")
+        };
+        let m = space.to_xyz();
+        let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
+        let stat = frame_statistic(data, frame.width, to_xyz, stride, p);
+        let msg = Stated {
+            index: frame.index,
+            pts: frame.pts,
+            stat,
+            white: frame.white,
+            payload: frame,
+        };
+        if tx.blocking_send(msg).is_err() {
+            break;
+        }
+    }
+}
+
+fn tonemap_stage(
+    rx: cb::Receiver<actor::Adapted<Frame>>,
+    tx: cb::Sender<OutputFrame>,
+    c: &Control,
+    kernel: &dyn Kernel,
+    format: OutputFormat,
+    peak: f64,
+) {
+    for job in rx {
+        if c.aborted() {
+            break;
+        }
+        let frame = job.payload;
+        let (index, pts) = (frame.index, frame.pts);
+        let out = match tonemap_frame(kernel, &job.params, &frame, format, peak) {
+            Ok(pixels) => OutputFrame {
+                index,
+                pts,
+                width: frame.width,
+                height: frame.height,
+                pixels,
+            },
+            Err(e) => {
+                c.fail(StageError {
+                    stage: Stage::ToneMap,
+                    frame: Some(index),
+                    pts_s: Some(pts.seconds()),
+                    error: e,
+                });
+                break;
+            }
+        };
+        drop(frame);
+        if tx.send(out).is_err() {
+            break;
+        }
+    }
+}
+
+/// Tone-maps one frame into the sink's format.
+pub fn tonemap_frame(
+    kernel: &dyn Kernel,
+    params: &FrameParams,
+    frame: &Frame,
+    format: OutputFormat,
+    peak: f64,
+) -> anyhow::Result<OutputPixels> {
+    let (space, input) = frame.linear();
+    let n = frame.width * frame.height;
+    if input.len() != n {
+        return Err(anyhow!(
+            "frame has {} pixels, expected {}×{}",
+            input.len(),
+            frame.width,
+            frame.height
+        ));
+    }
+    let prepared = kernel.prepare(params, &space);
+    Ok(match format {
+        OutputFormat::Rgb8(enc) => {
+            let mut out = vec![[0u8; 3]; n];
+            prepared.map(&input, OutputBuffer::Encoded8(&mut out, enc));
+            OutputPixels::Rgb8(out)
+        }
+        OutputFormat::Rgb16(enc) => {
+            let mut out = vec![[0u16; 3]; n];
+            prepared.map(&input, OutputBuffer::Encoded16(&mut out, enc));
+            OutputPixels::Rgb16(out)
+        }
+        OutputFormat::DisplayLinear => {
+            let mut out = vec![[0f32; 3]; n];
+            prepared.map(&input, OutputBuffer::DisplayLinear(&mut out));
+            OutputPixels::Linear(out)
+        }
+        OutputFormat::Yuv {
+            bits,
+            chroma,
+            encoding,
+        } => {
+            let mut rgb = vec![[0u16; 3]; n];
+            prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
+            let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
+            let (y, u, v) = rgb16_to_planes(
+                &rgb,
+                frame.width,
+                frame.height,
+                matrix,
+                range,
+                bits,
+                chroma.shifts(),
+            );
+            let transfer = match encoding {
+                crate::model::Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
+                crate::model::Encoding::Srgb => Transfer::Srgb { white: peak },
+            };
+            OutputPixels::Yuv(YuvPlanes {
+                signal: Signal {
+                    matrix,
+                    range,
+                    transfer,
+                    primaries: Primaries::BT709,
+                    bits,
+                },
+                chroma,
+                width: frame.width,
+                height: frame.height,
+                y,
+                u,
+                v,
+            })
+        }
+    })
+}
+
+fn sink_stage(
+    mut sink: Box<dyn FrameSink>,
+    rx: cb::Receiver<OutputFrame>,
+    c: &Control,
+    progress: &ProgressSink,
+) -> (Option<SinkSummary>, u64) {
+    let mut pending: BTreeMap<u64, OutputFrame> = BTreeMap::new();
+    let mut next = 0u64;
+    let mut written = 0u64;
+    let mut failed = false;
+    'recv: for f in rx {
+        if c.aborted() {
+            break;
+        }
+        pending.insert(f.index, f);
+        while let Some(f) = pending.remove(&next) {
+            let (index, pts) = (f.index, f.pts);
+            if let Err(e) = sink.write(f) {
+                c.fail(StageError {
+                    stage: Stage::Sink,
+                    frame: Some(index),
+                    pts_s: Some(pts.seconds()),
+                    error: e.into(),
+                });
+                failed = true;
+                break 'recv;
+            }
+            next += 1;
+            written += 1;
+            progress.tick(written);
+        }
+    }
+    let complete = !failed && !c.aborted() && !c.stopping() && pending.is_empty();
+    let result = if complete {
+        sink.finish()
+    } else {
+        sink.abort()
+    };
+    match result {
+        Ok(s) => (Some(s), written),
+        Err(e) => {
+            c.fail(StageError {
+                stage: Stage::Sink,
+                frame: None,
+                pts_s: None,
+                error: e.into(),
+            });
+            (None, written)
+        }
+    }
+}
+
+/// Peak resident set size of this process in KiB (Linux), if known.
+pub fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Progress display, updated by the sink.
+struct ProgressSink {
+    mode: Progress,
+    bar: Option<indicatif::ProgressBar>,
+    started: Instant,
+    last_log: std::sync::Mutex<Instant>,
+    total: Option<u64>,
+}
+
+impl ProgressSink {
+    fn new(mode: Progress, total: Option<u64>) -> Self {
+        let bar = (mode == Progress::Bar).then(|| {
+            let b = match total {
+                Some(t) => indicatif::ProgressBar::new(t),
+                None => indicatif::ProgressBar::new_spinner(),
+            };
+            let style = indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} frames, {per_sec}, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            b.set_style(style);
+            b
+        });
+        ProgressSink {
+            mode,
+            bar,
+            started: Instant::now(),
+            last_log: std::sync::Mutex::new(Instant::now()),
+            total,
+        }
+    }
+
+    fn tick(&self, written: u64) {
+        match self.mode {
+            Progress::Bar => {
+                if let Some(b) = &self.bar {
+                    b.set_position(written);
+                }
+            }
+            Progress::Log => {
+                let Ok(mut last) = self.last_log.lock() else {
+                    return;
+                };
+                if last.elapsed() >= Duration::from_secs(2) {
+                    *last = Instant::now();
+                    let fps = written as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+                    match self.total {
+                        Some(t) => tracing::info!("frame {written}/{t}, {fps:.1} fps"),
+                        None => tracing::info!("frame {written}, {fps:.1} fps"),
+                    }
+                }
+            }
+            Progress::Quiet => {}
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// The scene white of a frame: the configured one, else the source's, else D65.
+pub fn scene_white(configured: Option<Xy>, frame: Option<Xy>) -> Xy {
+    configured.or(frame).unwrap_or(crate::colour::D65)
+}

@@ -1,0 +1,287 @@
+//! The pipeline's stages end to end with in-memory sources and sinks.
+
+use adaptone::colour::Primaries;
+use adaptone::io::{
+    Frame, FramePixels, FrameSink, FrameSource, IoError, OutputFormat, OutputFrame, OutputPixels,
+    PixelSpace, SinkSummary, SourceInfo, TimeBase, Timestamp,
+};
+use adaptone::kernel::reference::Reference;
+use adaptone::model::{Display, Encoding, Init, ModelParams};
+use adaptone::pipeline::config::ModelSpec;
+use adaptone::pipeline::{Control, Progress, RunError, RunSettings, Stage, run};
+use adaptone::units::Seconds;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+/// Frames of uniform grey at the given luminances and times (ms).
+struct VecSource {
+    info: SourceInfo,
+    frames: Vec<(f32, i64)>,
+    next: usize,
+    fail_at: Option<usize>,
+}
+
+impl VecSource {
+    fn new(frames: Vec<(f32, i64)>) -> Self {
+        VecSource {
+            info: SourceInfo {
+                width: 8,
+                height: 6,
+                frame_count: Some(frames.len() as u64),
+                ..Default::default()
+            },
+            frames,
+            next: 0,
+            fail_at: None,
+        }
+    }
+}
+
+impl FrameSource for VecSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
+        if Some(self.next) == self.fail_at {
+            return Err(IoError::Decode {
+                path: "mem".into(),
+                format: "test",
+                reason: "broken frame".into(),
+            });
+        }
+        let Some(&(y, ms)) = self.frames.get(self.next) else {
+            return Ok(None);
+        };
+        let i = self.next;
+        self.next += 1;
+        // A gradient around y so that pixels differ.
+        let data = (0..48).map(|k| {
+            let v = y * (0.5 + k as f32 / 48.0);
+            [v, v, v * (1.0 + (i % 3) as f32 * 0.1)]
+        });
+        Ok(Some(Frame {
+            index: i as u64,
+            pts: Timestamp::new(ms, TimeBase::new(1, 1000).unwrap()),
+            width: 8,
+            height: 6,
+            pixels: FramePixels::Linear {
+                space: PixelSpace::LinearRgb(Primaries::BT709),
+                data: data.collect(),
+            },
+            white: None,
+        }))
+    }
+}
+
+#[derive(Clone, Default)]
+struct MemSink {
+    frames: Arc<Mutex<Vec<OutputFrame>>>,
+    finished: Arc<Mutex<Option<bool>>>,
+}
+
+impl FrameSink for MemSink {
+    fn format(&self) -> OutputFormat {
+        OutputFormat::Rgb8(Encoding::Srgb)
+    }
+    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
+        self.frames.lock().unwrap().push(frame);
+        Ok(())
+    }
+    fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        *self.finished.lock().unwrap() = Some(true);
+        Ok(SinkSummary {
+            path: PathBuf::from("mem"),
+            frames: self.frames.lock().unwrap().len() as u64,
+        })
+    }
+    fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        *self.finished.lock().unwrap() = Some(false);
+        Ok(SinkSummary {
+            path: PathBuf::from("mem.partial"),
+            frames: self.frames.lock().unwrap().len() as u64,
+        })
+    }
+}
+
+fn settings(workers: usize, trace: Option<PathBuf>, init: Init) -> RunSettings {
+    RunSettings {
+        model: ModelSpec {
+            params: ModelParams::default(),
+            init,
+            onset: Seconds(0.0),
+            scene_white: None,
+            stat_stride: 1,
+        },
+        display: Display::default(),
+        trace,
+        workers,
+        queue: 2,
+        progress: Progress::Quiet,
+        handle_signals: false,
+    }
+}
+
+fn step_input() -> Vec<(f32, i64)> {
+    // 0.5 s dim, then bright with irregular frame times (VFR), one duplicate.
+    let mut v = vec![(1.0, 0), (1.0, 250), (1.0, 500)];
+    let mut t = 500;
+    for (k, dt) in [17, 33, 42, 17, 500, 0, 41, 17, 33].iter().enumerate() {
+        t += dt;
+        v.push((if k < 9 { 1000.0 } else { 1.0 }, t));
+    }
+    v
+}
+
+#[test]
+fn frames_and_timestamps_pass_through_in_order() {
+    let input = step_input();
+    let sink = MemSink::default();
+    let report = run(
+        Box::new(VecSource::new(input.clone())),
+        Box::new(sink.clone()),
+        Arc::new(Reference),
+        settings(3, None, Init::Steady),
+        Arc::new(Control::default()),
+    )
+    .unwrap();
+    assert_eq!(report.frames_written, input.len() as u64);
+    let frames = sink.frames.lock().unwrap();
+    let pts: Vec<i64> = frames.iter().map(|f| f.pts.ticks).collect();
+    assert_eq!(pts, input.iter().map(|f| f.1).collect::<Vec<_>>());
+    assert!(frames.iter().enumerate().all(|(i, f)| f.index == i as u64));
+    assert_eq!(*sink.finished.lock().unwrap(), Some(true));
+}
+
+#[test]
+fn trace_matches_the_model_library_and_worker_count_does_not_matter() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for workers in [1usize, 4] {
+        let trace = dir.path().join(format!("t{workers}.csv"));
+        let sink = MemSink::default();
+        run(
+            Box::new(VecSource::new(step_input())),
+            Box::new(sink.clone()),
+            Arc::new(Reference),
+            settings(workers, Some(trace.clone()), Init::Dark),
+            Arc::new(Control::default()),
+        )
+        .unwrap();
+        let bytes: Vec<Vec<[u8; 3]>> = sink
+            .frames
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|f| match &f.pixels {
+                OutputPixels::Rgb8(v) => v.clone(),
+                _ => panic!("format"),
+            })
+            .collect();
+        outputs.push((std::fs::read(&trace).unwrap(), bytes));
+    }
+    assert_eq!(
+        outputs[0].0, outputs[1].0,
+        "trace differs between 1 and 4 workers"
+    );
+    assert_eq!(
+        outputs[0].1, outputs[1].1,
+        "pixels differ between 1 and 4 workers"
+    );
+
+    // The trace's states equal the library's own updates with the same goals and dt.
+    let text = String::from_utf8(outputs[0].0.clone()).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..13],
+        adaptone::pipeline::trace::COLUMNS[..13].to_vec().as_slice()
+    );
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let mut a = adaptone::model::Adaptation::new(ModelParams::default(), Init::Dark);
+    let input = step_input();
+    let mut prev: Option<i64> = None;
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |name: &str| f[col(name)].parse::<f64>().unwrap();
+        let dt = prev
+            .map(|p| (input[k].1 - p) as f64 / 1000.0)
+            .unwrap_or(0.0);
+        assert_eq!(num("dt_s"), dt, "frame {k}");
+        let stat = adaptone::model::FrameStatistic::from_goals(num("g_cone"), num("g_rod"));
+        let s = a.advance(&stat, Seconds(dt)).unwrap();
+        assert_eq!(num("a_cone"), s.state.a_cone, "frame {k}");
+        assert_eq!(num("b_rod"), s.state.b_rod, "frame {k}");
+        assert_eq!(f[col("black")], if k == 0 { "1" } else { "0" });
+        prev = Some(input[k].1);
+    }
+    // Frame 0 of a dark start is black.
+    assert!(outputs[0].1[0].iter().all(|p| *p == [0, 0, 0]));
+}
+
+#[test]
+fn a_source_error_is_reported_once_with_its_frame_and_output_kept_as_partial() {
+    let mut src = VecSource::new(step_input());
+    src.fail_at = Some(5);
+    let sink = MemSink::default();
+    let err = run(
+        Box::new(src),
+        Box::new(sink.clone()),
+        Arc::new(Reference),
+        settings(2, None, Init::Steady),
+        Arc::new(Control::default()),
+    )
+    .unwrap_err();
+    match err {
+        RunError::Failed { error, report } => {
+            assert_eq!(error.stage, Stage::Source);
+            assert_eq!(error.frame, Some(5));
+            assert_eq!(
+                report.frames_written, 5,
+                "every frame before the failure is written"
+            );
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(*sink.finished.lock().unwrap(), Some(false));
+}
+
+#[test]
+fn timestamps_going_backwards_stop_the_run_naming_both_frames() {
+    let mut input = step_input();
+    input[6].1 = input[5].1 - 10;
+    let err = run(
+        Box::new(VecSource::new(input)),
+        Box::new(MemSink::default()),
+        Arc::new(Reference),
+        settings(2, None, Init::Steady),
+        Arc::new(Control::default()),
+    )
+    .unwrap_err();
+    let RunError::Failed { error, .. } = err else {
+        panic!()
+    };
+    assert_eq!(error.stage, Stage::Adaptation);
+    assert_eq!(error.frame, Some(6));
+    let msg = error.to_string();
+    assert!(
+        msg.contains("backwards") && msg.contains("frame 5"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn stop_drains_and_marks_interrupted() {
+    let control = Arc::new(Control::default());
+    control.stop();
+    let sink = MemSink::default();
+    let err = run(
+        Box::new(VecSource::new(step_input())),
+        Box::new(sink.clone()),
+        Arc::new(Reference),
+        settings(2, None, Init::Steady),
+        control,
+    )
+    .unwrap_err();
+    assert!(matches!(err, RunError::Interrupted { .. }), "{err:?}");
+    assert_eq!(*sink.finished.lock().unwrap(), Some(false));
+}
