@@ -29,7 +29,11 @@ fn any_display() -> impl Strategy<Value = Display> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    // 2000 cases by default; `PROPTEST_CASES=N` for a deeper run.
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000),
+        ..ProptestConfig::default()
+    })]
 
     /// Any 32-bit pattern as X, Y, Z (NaN, ±Inf, subnormals, negatives,
     /// 65504, 1e30) gives finite output in range.

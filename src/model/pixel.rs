@@ -85,13 +85,30 @@ pub fn trace(fp: &FrameParams, xyz_in: [f64; 3]) -> PixelTrace {
     let s_disp = n * d.b_cd * rd * unit_response_complement(ln_ld, d.ln_sigma_cd, n);
     t.e = (s_scene / s_disp.max(1e-30)).min(fp.e_max);
 
-    // S18 (eq. 34, D11): the excess rod share is shown achromatic.
-    let f_s = if r_lum > 0.0 { t.r_rod / r_lum } else { 0.0 };
+    // S18 (eq. 34, D11): the excess rod share is shown achromatic,
+    // f = (f_s − f_d)/(1 − f_d) with f_s = R_rod/R_lum and f_d the display
+    // observer's rod share at (L_d, L_d/ρ_L). Written as
+    // f = 1 − (1 − f_s)/(1 − f_d) = 1 − (R_cone/R_lum)·(1 + r_rd/r_cd), which
+    // is the same number without the 0/0 of f_d → 1 (pixels whose rod signal
+    // dwarfs their cone signal; MODEL_NOTES' "f_d ≪ 1" holds only near
+    // neutral ratios).
     let l_rod_d = if y_rod > 0.0 { t.l_d * y_rod / y } else { 0.0 };
     let r_cd = d.b_cd * rd;
     let r_rd = d.b_rd * unit_response(ln_lum(l_rod_d), d.ln_sigma_rd, n);
-    let f_d = r_rd / (r_cd + r_rd);
-    t.f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
+    let cone_share = if r_lum > 0.0 { t.r_cone / r_lum } else { 1.0 };
+    t.f = if cone_share <= 0.0 {
+        1.0
+    } else if r_cd > 0.0 {
+        let excess = 1.0 - cone_share * (1.0 + r_rd / r_cd);
+        if excess.is_nan() {
+            0.0
+        } else {
+            excess.clamp(0.0, 1.0)
+        }
+    } else {
+        // No cone response on the display at all: everything left is rod.
+        1.0 - cone_share
+    };
 
     // White-relative chroma ratios c = (X/(Y·w_x), 1, Z/(Y·w_z)) raised to e.
     let w = fp.scene_white;
