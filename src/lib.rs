@@ -16,4 +16,5 @@ pub mod io;
 pub mod kernel;
 pub mod model;
 pub mod pipeline;
+pub mod trace;
 pub mod units;

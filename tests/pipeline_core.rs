@@ -194,7 +194,7 @@ fn trace_matches_the_model_library_and_worker_count_does_not_matter() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(
         &header[..13],
-        adaptone::pipeline::trace::COLUMNS[..13].to_vec().as_slice()
+        adaptone::trace::COLUMNS[..13].to_vec().as_slice()
     );
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let mut a = adaptone::model::Adaptation::new(ModelParams::default(), Init::Dark);

@@ -2,6 +2,7 @@
 
 mod run;
 mod still;
+mod trace;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +27,9 @@ pub enum Command {
     Run(run::RunArgs),
     /// Validate a pipeline file without running it.
     Check(run::CheckArgs),
+    /// Work with traces (per-frame adaptation state).
+    #[command(subcommand)]
+    Trace(trace::TraceCommand),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -88,6 +92,7 @@ pub fn main() -> ExitCode {
         Command::Still(args) => still::run(args),
         Command::Run(args) => run::run(args, cli.quiet),
         Command::Check(args) => run::check(args),
+        Command::Trace(cmd) => trace::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

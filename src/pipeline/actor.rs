@@ -10,11 +10,11 @@
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
 use super::run::scene_white;
-use super::trace::{TraceRow, TraceWriter};
 use crate::colour::Xy;
 use crate::io::Timestamp;
 use crate::io::atomic::{partial_path, temp_path};
 use crate::model::{Adaptation, DisplayParams, FrameParams, FrameStatistic, TimeError};
+use crate::trace::{TraceRow, TraceWriter};
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::path::PathBuf;

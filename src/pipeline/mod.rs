@@ -6,7 +6,6 @@ pub mod build;
 pub mod config;
 pub mod control;
 pub mod run;
-pub mod trace;
 
 pub use control::{Control, Stage, StageError};
 pub use run::{Progress, RunError, RunReport, RunSettings, frames_in_flight_bound, run};
