@@ -289,20 +289,18 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
     let mut missing = Vec::new();
     for (gr, &t) in gt.iter().enumerate() {
         // NEW's values at t, by column name.
-        let values: Option<(bool, Box<dyn Fn(&str) -> Option<f64>>)> = match exact[gr] {
-            Some(nr) => Some((true, Box::new(move |c: &str| new.get(nr, c)))),
-            None if cadence == Cadence::Same => None,
-            None => interpolate(new, &order, &nt, t, &p).map(|m| {
-                (
-                    false,
-                    Box::new(move |c: &str| m.get(c).copied()) as Box<dyn Fn(&str) -> Option<f64>>,
-                )
-            }),
+        let value = match exact[gr] {
+            Some(nr) => NewAt::Row(nr),
+            None if cadence == Cadence::Same => NewAt::Missing,
+            None => {
+                interpolate(new, &order, &nt, t, &p).map_or(NewAt::Missing, NewAt::Interpolated)
+            }
         };
-        let Some((is_exact, value)) = values else {
+        if let NewAt::Missing = value {
             missing.push((frame_of(gr), t));
             continue;
-        };
+        }
+        let is_exact = matches!(value, NewAt::Row(_));
         if is_exact {
             matched += 1;
         } else {
@@ -359,6 +357,23 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
         columns: cols,
         only_in_golden: only(golden, new),
         only_in_new: only(new, golden),
+    }
+}
+
+/// NEW's values at one golden time.
+enum NewAt {
+    Row(usize),
+    Interpolated(BTreeMap<&'static str, f64>),
+    Missing,
+}
+
+impl NewAt {
+    fn get(&self, new: &Trace, column: &str) -> Option<f64> {
+        match self {
+            NewAt::Row(r) => new.get(*r, column),
+            NewAt::Interpolated(m) => m.get(column).copied(),
+            NewAt::Missing => None,
+        }
     }
 }
 
