@@ -314,7 +314,7 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
             if cadence == Cadence::Resampled && c.name == "dt_s" {
                 continue;
             }
-            let (Some(g), Some(v)) = (golden.get(gr, &c.name), value(&c.name)) else {
+            let (Some(g), Some(v)) = (golden.get(gr, &c.name), value.get(new, &c.name)) else {
                 continue;
             };
             c.compared += 1;
