@@ -30,6 +30,8 @@ pub enum Command {
     /// Work with traces (per-frame adaptation state).
     #[command(subcommand)]
     Trace(trace::TraceCommand),
+    /// Plot adaptation over time from one or two traces.
+    Plot(trace::PlotArgs),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -93,6 +95,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args, cli.quiet),
         Command::Check(args) => run::check(args),
         Command::Trace(cmd) => trace::run(cmd),
+        Command::Plot(args) => trace::plot(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

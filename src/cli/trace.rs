@@ -80,3 +80,65 @@ fn run_diff(a: DiffArgs) -> CliResult {
         })
     }
 }
+
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// One trace, or two to overlay (the second dashed).
+    #[arg(required = true, num_args = 1..=2)]
+    pub traces: Vec<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// With two traces: shade where they differ beyond these tolerances
+    /// (same syntax as `trace diff --tol`).
+    #[arg(long = "tol", value_name = "COL=SPEC")]
+    pub tol: Vec<String>,
+    #[arg(long)]
+    pub title: Option<String>,
+    #[arg(long, default_value_t = 1200)]
+    pub width: u32,
+    #[arg(long, default_value_t = 900)]
+    pub height: u32,
+}
+
+/// `adaptone plot TRACE.csv [TRACE2.csv] -o adapt.png`
+pub fn plot(a: PlotArgs) -> CliResult {
+    use adaptone::trace::plot::{PlotSpec, shaded_from, write_png};
+    if !(200..=8000).contains(&a.width) || !(200..=8000).contains(&a.height) {
+        return Err(Failure::usage(anyhow::anyhow!(
+            "--width/--height: expected 200–8000 pixels"
+        )));
+    }
+    let traces: Vec<Trace> = a
+        .traces
+        .iter()
+        .map(|p| Trace::read(p).map_err(Failure::usage))
+        .collect::<Result<_, _>>()?;
+    let shaded = if traces.len() == 2 {
+        let opts = DiffOptions {
+            tolerances: tolerances(None, &a.tol)?,
+            params: None,
+        };
+        let r = diff(&traces[0], &traces[1], &opts);
+        shaded_from(&traces[0], &r.exceeded_times)
+    } else {
+        Vec::new()
+    };
+    let title = a.title.unwrap_or_else(|| {
+        a.traces
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" vs ")
+    });
+    let spec = PlotSpec {
+        traces: traces.iter().collect(),
+        shaded,
+        title,
+        width: a.width,
+        height: a.height,
+    };
+    write_png(&spec, &a.output)?;
+    tracing::info!("wrote {}", a.output.display());
+    Ok(())
+}

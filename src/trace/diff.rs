@@ -160,6 +160,8 @@ pub struct DiffReport {
     /// cadence these are dropped frames; otherwise times outside NEW's span.
     pub missing: Vec<(u64, f64)>,
     pub columns: Vec<ColumnDiff>,
+    /// Golden times where some column was beyond tolerance.
+    pub exceeded_times: Vec<f64>,
     /// Columns present in only one trace.
     pub only_in_golden: Vec<String>,
     pub only_in_new: Vec<String>,
@@ -287,6 +289,7 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
     let mut matched = 0;
     let mut interpolated = 0;
     let mut missing = Vec::new();
+    let mut exceeded_times = Vec::new();
     for (gr, &t) in gt.iter().enumerate() {
         // NEW's values at t, by column name.
         let value = match exact[gr] {
@@ -301,6 +304,7 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
             continue;
         }
         let is_exact = matches!(value, NewAt::Row(_));
+        let mut exceeded_here = false;
         if is_exact {
             matched += 1;
         } else {
@@ -335,9 +339,15 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
                 c.worst = Some(at.clone());
             }
             c.max_rel = c.max_rel.max(rel);
-            if c.first_exceeded.is_none() && !c.tolerance.passes(g, v) {
-                c.first_exceeded = Some(at);
+            if !c.tolerance.passes(g, v) {
+                exceeded_here = true;
+                if c.first_exceeded.is_none() {
+                    c.first_exceeded = Some(at);
+                }
             }
+        }
+        if exceeded_here {
+            exceeded_times.push(t);
         }
     }
     let only = |a: &Trace, b: &Trace| -> Vec<String> {
@@ -355,6 +365,7 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
         interpolated,
         missing,
         columns: cols,
+        exceeded_times,
         only_in_golden: only(golden, new),
         only_in_new: only(new, golden),
     }

@@ -2,6 +2,7 @@
 //! frame), read back for regression runs (`diff`) and plots.
 
 pub mod diff;
+pub mod plot;
 mod write;
 
 pub use write::{COLUMNS, TraceRow, TraceWriter};
