@@ -1,6 +1,7 @@
 //! Errors of frame I/O. Every message names the file, and the frame and
 //! field where that is known.
 
+use super::frame::Timestamp;
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +33,53 @@ pub enum IoError {
     },
     #[error("{}: cannot write: {reason}", path.display())]
     Write { path: PathBuf, reason: String },
+    // --- video (src/io/video) ---
+    /// A video frame could not be decoded (corrupt or truncated data), or the
+    /// stream ended before what its container promised. `frame` is the
+    /// index (presentation order, from 0) of the first frame not delivered;
+    /// every frame before it was delivered.
+    #[error("{}: frame {frame}: {reason}", path.display())]
+    VideoFrame {
+        path: PathBuf,
+        frame: u64,
+        reason: String,
+    },
+    /// Presentation timestamps that do not increase (a broken container).
+    #[error(
+        "{}: frame {frame}: timestamp {} is {} the previous frame's {}",
+        path.display(),
+        describe_ts(found),
+        if found.cmp_exact(previous).is_eq() { "the same as" } else { "earlier than" },
+        describe_ts(previous)
+    )]
+    Timestamp {
+        path: PathBuf,
+        frame: u64,
+        previous: Timestamp,
+        found: Timestamp,
+    },
+    /// The encoder or muxer failed.
+    #[error(
+        "{}: encoding{}: {reason}",
+        path.display(),
+        frame.map(|f| format!(" frame {f}")).unwrap_or_default()
+    )]
+    Encode {
+        path: PathBuf,
+        frame: Option<u64>,
+        reason: String,
+    },
+}
+
+/// "0.5 s (12 × 1/24 s)".
+fn describe_ts(t: &Timestamp) -> String {
+    format!(
+        "{} s ({} × {}/{} s)",
+        t.seconds(),
+        t.ticks,
+        t.base.num,
+        t.base.den
+    )
 }
 
 impl IoError {

@@ -7,6 +7,7 @@ pub mod exr;
 pub mod frame;
 pub mod hdr;
 pub mod png;
+pub mod video;
 
 pub use error::IoError;
 pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
@@ -45,7 +46,11 @@ pub enum OutputFormat {
     DisplayLinear,
     /// Encoded Y'CbCr planes (BT.709 matrix, limited range) of `bits` bits,
     /// with the given chroma subsampling.
-    Yuv { bits: u32, chroma: Chroma, encoding: Encoding },
+    Yuv {
+        bits: u32,
+        chroma: Chroma,
+        encoding: Encoding,
+    },
 }
 
 /// The pixels of a tone-mapped frame.
@@ -102,7 +107,11 @@ pub fn read_still(path: &Path) -> Result<exr::HdrImage, IoError> {
         _ => Err(IoError::Unsupported {
             path: path.to_path_buf(),
             what: "file type",
-            found: if ext.is_empty() { "(no extension)".into() } else { format!(".{ext}") },
+            found: if ext.is_empty() {
+                "(no extension)".into()
+            } else {
+                format!(".{ext}")
+            },
             supported: ".exr (OpenEXR), .hdr (Radiance RGBE)",
         }),
     }

@@ -1,0 +1,1063 @@
+//! The video sink: libx264 / libx265 into MP4, Matroska or QuickTime, with
+//! the input's timestamps kept exactly.
+
+use super::pixels::{self, planar_format};
+use super::tags::{self, PrimariesName, TransferName};
+use super::{ffmpeg_path, init, rational_of, time_base_of};
+use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
+use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes};
+use crate::io::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, atomic};
+use crate::model::Encoding;
+use ffmpeg_next as ffmpeg;
+use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
+use std::collections::{HashMap, VecDeque};
+use std::path::{Path, PathBuf};
+
+/// The encoder.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VideoCodec {
+    /// H.264 through libx264 (8-bit; 10-bit where the library has it).
+    #[default]
+    #[serde(alias = "h264", alias = "x264")]
+    Libx264,
+    /// H.265/HEVC through libx265 (8 or 10 bit).
+    #[serde(alias = "hevc", alias = "h265", alias = "x265")]
+    Libx265,
+}
+
+impl VideoCodec {
+    fn encoder_name(self) -> &'static str {
+        match self {
+            VideoCodec::Libx264 => "libx264",
+            VideoCodec::Libx265 => "libx265",
+        }
+    }
+}
+
+/// The container, chosen from the output file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Container {
+    /// `.mp4`, `.m4v`: keeps the input time base (exact timestamps).
+    Mp4,
+    /// `.mkv`: Matroska stores milliseconds; timestamps that are not whole
+    /// milliseconds are rounded (counted, see [`VideoSink::rounded_timestamps`]).
+    Matroska,
+    /// `.mov`: keeps the input time base.
+    Mov,
+}
+
+/// What the sink writes, for error messages.
+const SUPPORTED_CONTAINERS: &str = ".mp4 / .m4v (MP4), .mkv (Matroska), .mov (QuickTime)";
+
+impl Container {
+    /// The container for a file name's extension.
+    pub fn from_path(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
+        match ext.as_str() {
+            "mp4" | "m4v" => Some(Container::Mp4),
+            "mkv" => Some(Container::Matroska),
+            "mov" => Some(Container::Mov),
+            _ => None,
+        }
+    }
+
+    fn muxer(self) -> &'static str {
+        match self {
+            Container::Mp4 => "mp4",
+            Container::Matroska => "matroska",
+            Container::Mov => "mov",
+        }
+    }
+}
+
+/// The signal written into the stream and its tags.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSignal {
+    /// Transfer tag: `bt1886` (SDR BT.709, default), `srgb`, `pq`, `hlg` or `linear`.
+    pub transfer: TransferName,
+    /// Primaries tag: `bt709` (default), `bt2020`, `p3-d65`, `bt601-625`, `bt601-525`.
+    pub primaries: PrimariesName,
+    /// Y'CbCr matrix: `bt709` (default), `bt601` or `bt2020-ncl`.
+    pub matrix: YuvMatrix,
+    /// Code range: `limited` (default) or `full`.
+    pub range: YuvRange,
+    /// Nominal peak (cd/m²) for HLG, used by [`VideoSink::signal`]. Default 1000.
+    pub hlg_peak: f64,
+    /// Code white (cd/m²) for SDR, used by [`VideoSink::signal`]. Default 100.
+    pub sdr_white: f64,
+}
+
+impl Default for OutputSignal {
+    fn default() -> Self {
+        OutputSignal {
+            transfer: TransferName::Bt1886,
+            primaries: PrimariesName::Bt709,
+            matrix: YuvMatrix::Bt709,
+            range: YuvRange::Limited,
+            hlg_peak: crate::colour::ycbcr::Transfer::HLG_DEFAULT_PEAK,
+            sdr_white: crate::colour::ycbcr::Transfer::SDR_DEFAULT_WHITE,
+        }
+    }
+}
+
+impl OutputSignal {
+    /// HDR10: PQ, BT.2020 primaries and matrix, limited range.
+    pub fn pq_bt2020() -> Self {
+        OutputSignal {
+            transfer: TransferName::Pq,
+            primaries: PrimariesName::Bt2020,
+            matrix: YuvMatrix::Bt2020Ncl,
+            ..Default::default()
+        }
+    }
+
+    /// HLG, BT.2020 primaries and matrix, limited range.
+    pub fn hlg_bt2020() -> Self {
+        OutputSignal {
+            transfer: TransferName::Hlg,
+            ..Self::pq_bt2020()
+        }
+    }
+}
+
+/// SMPTE ST 2086 mastering display metadata to write (libx265 only).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MasteringDisplayOptions {
+    /// The mastering display's primaries (its white is D65).
+    pub primaries: PrimariesName,
+    /// Minimum luminance, cd/m².
+    pub min_luminance: f64,
+    /// Maximum luminance, cd/m².
+    pub max_luminance: f64,
+}
+
+/// Options of [`VideoSink`], as the pipeline's YAML gives them.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VideoSinkOptions {
+    /// `libx264` (default; alias `h264`) or `libx265` (alias `hevc`).
+    pub codec: VideoCodec,
+    /// Constant rate factor (lower is better; x264/x265 scale). Default 18.
+    pub crf: f32,
+    /// Encoder preset: `ultrafast` … `medium` (default) … `veryslow`.
+    pub preset: String,
+    /// Bits per sample: 8 (yuv420p, default) or 10 (yuv420p10le; libx265,
+    /// and libx264 builds that have it).
+    pub bits: u32,
+    /// Mathematically lossless coding (x264 `qp 0`, x265 `lossless=1`);
+    /// `crf` is then ignored. Default false.
+    pub lossless: bool,
+    /// Output signal and colour tags. Default BT.709 SDR, limited range.
+    pub signal: OutputSignal,
+    /// HDR10 mastering display metadata (SEI, libx265 only). Default none.
+    pub mastering_display: Option<MasteringDisplayOptions>,
+    /// HDR10 MaxCLL in cd/m² (SEI, libx265 only; needs `max_fall`). Default none.
+    pub max_cll: Option<u32>,
+    /// HDR10 MaxFALL in cd/m² (SEI, libx265 only; needs `max_cll`). Default none.
+    pub max_fall: Option<u32>,
+    /// MP4/MOV: move the index to the front when finishing (web playback;
+    /// a second pass over the file). Default false.
+    pub faststart: bool,
+    /// Encoder threads; 0 lets the encoder choose. Default 0.
+    pub threads: u32,
+}
+
+impl Default for VideoSinkOptions {
+    fn default() -> Self {
+        VideoSinkOptions {
+            codec: VideoCodec::Libx264,
+            crf: 18.0,
+            preset: "medium".into(),
+            bits: 8,
+            lossless: false,
+            signal: OutputSignal::default(),
+            mastering_display: None,
+            max_cll: None,
+            max_fall: None,
+            faststart: false,
+            threads: 0,
+        }
+    }
+}
+
+/// The encoder and muxer, once the first frames have fixed the time base.
+struct EncState {
+    encoder: encoder::video::Encoder,
+    /// Encoder time base = the input frames' time base.
+    time_base: TimeBase,
+    enc_rational: Rational,
+    stream_rational: Rational,
+    stream_base: TimeBase,
+}
+
+/// A frame held back until the next one fixes the time base and frame rate.
+struct Held {
+    picture: frame::Video,
+    index: u64,
+}
+
+/// An open output file (temporary name until finished).
+struct Open {
+    octx: format::context::Output,
+    enc: Option<EncState>,
+    held: Option<Held>,
+    /// pts → duration of frames sent, for the packets still to come.
+    durations: HashMap<i64, i64>,
+    /// Packets waiting for their frame's duration (known once the next
+    /// frame arrives), in the encoder's output order.
+    queue: VecDeque<ffmpeg::Packet>,
+    last_ticks: Option<i64>,
+    last_interval: Option<i64>,
+    time_base: Option<TimeBase>,
+}
+
+/// Writes frames into a video file (see the [module docs](super)).
+pub struct VideoSink {
+    path: PathBuf,
+    temp: PathBuf,
+    container: Container,
+    opts: VideoSinkOptions,
+    signal: Signal,
+    width: usize,
+    height: usize,
+    frame_rate_hint: Option<(i64, i64)>,
+    open: Option<Open>,
+    frames: u64,
+    rounded: u64,
+    max_rounding: f64,
+}
+
+impl VideoSink {
+    /// Creates the sink for `width × height` frames, writing to a temporary
+    /// file next to `path` (renamed to `path` by `finish`). The container
+    /// comes from the extension.
+    pub fn create(
+        path: &Path,
+        width: usize,
+        height: usize,
+        opts: &VideoSinkOptions,
+    ) -> Result<Self, IoError> {
+        init();
+        let bad = |field: &'static str, reason: String| IoError::Attribute {
+            path: path.to_path_buf(),
+            field,
+            reason,
+        };
+        let container = Container::from_path(path).ok_or_else(|| IoError::Unsupported {
+            path: path.to_path_buf(),
+            what: "video container",
+            found: path
+                .extension()
+                .map(|e| format!(".{}", e.to_string_lossy()))
+                .unwrap_or_else(|| "(no extension)".into()),
+            supported: SUPPORTED_CONTAINERS,
+        })?;
+        if width == 0
+            || height == 0
+            || !width.is_multiple_of(2)
+            || !height.is_multiple_of(2)
+            || width > 16384
+            || height > 16384
+        {
+            return Err(bad(
+                "size",
+                format!("{width}×{height}: 4:2:0 video needs even sizes from 2 to 16384"),
+            ));
+        }
+        if opts.bits != 8 && opts.bits != 10 {
+            return Err(bad("bits", format!("{} (supported: 8, 10)", opts.bits)));
+        }
+        if !(opts.crf >= 0.0 && opts.crf <= 51.0) {
+            return Err(bad("crf", format!("{} (supported: 0 to 51)", opts.crf)));
+        }
+        if opts.preset.is_empty() || !opts.preset.chars().all(|c| c.is_ascii_alphanumeric()) {
+            return Err(bad(
+                "preset",
+                format!("'{}' (ultrafast … veryslow, placebo)", opts.preset),
+            ));
+        }
+        let s = &opts.signal;
+        if !(s.hlg_peak > 0.0
+            && s.hlg_peak.is_finite()
+            && s.sdr_white > 0.0
+            && s.sdr_white.is_finite())
+        {
+            return Err(bad(
+                "signal",
+                "hlg_peak and sdr_white must be positive cd/m²".into(),
+            ));
+        }
+        let hdr10 =
+            opts.mastering_display.is_some() || opts.max_cll.is_some() || opts.max_fall.is_some();
+        if hdr10 && opts.codec != VideoCodec::Libx265 {
+            return Err(bad(
+                "mastering_display",
+                "HDR10 metadata is written by libx265 only".into(),
+            ));
+        }
+        if opts.max_cll.is_some() != opts.max_fall.is_some() {
+            return Err(bad("max_cll", "max_cll and max_fall go together".into()));
+        }
+        if let Some(m) = &opts.mastering_display
+            && !(m.min_luminance >= 0.0
+                && m.max_luminance > m.min_luminance
+                && m.max_luminance <= 10_000.0)
+        {
+            return Err(bad(
+                "mastering_display",
+                "need 0 ≤ min_luminance < max_luminance ≤ 10000 cd/m²".into(),
+            ));
+        }
+        // The encoder must exist and take the pixel format before any file is made.
+        let codec =
+            encoder::find_by_name(opts.codec.encoder_name()).ok_or_else(|| IoError::Encode {
+                path: path.to_path_buf(),
+                frame: None,
+                reason: format!(
+                    "this FFmpeg build has no {} encoder",
+                    opts.codec.encoder_name()
+                ),
+            })?;
+        let pix = planar_format(Chroma::Cs420, opts.bits);
+        if let Ok(v) = codec.video()
+            && let Some(mut fmts) = v.formats()
+            && !fmts.any(|f| f == pix)
+        {
+            return Err(bad(
+                "bits",
+                format!(
+                    "{} cannot encode {}-bit 4:2:0 in this build",
+                    opts.codec.encoder_name(),
+                    opts.bits
+                ),
+            ));
+        }
+        let temp = atomic::temp_path(path);
+        let octx = format::output_as(ffmpeg_path(&temp)?, container.muxer())
+            .map_err(|e| IoError::write(path, format!("cannot create {}: {e}", temp.display())))?;
+        let signal = Signal {
+            matrix: s.matrix,
+            range: s.range,
+            transfer: s.transfer.with_scale(s.hlg_peak, s.sdr_white),
+            primaries: s.primaries.primaries(),
+            bits: opts.bits,
+        };
+        Ok(VideoSink {
+            path: path.to_path_buf(),
+            temp,
+            container,
+            opts: opts.clone(),
+            signal,
+            width,
+            height,
+            frame_rate_hint: None,
+            open: Some(Open {
+                octx,
+                enc: None,
+                held: None,
+                durations: HashMap::new(),
+                queue: VecDeque::new(),
+                last_ticks: None,
+                last_interval: None,
+                time_base: None,
+            }),
+            frames: 0,
+            rounded: 0,
+            max_rounding: 0.0,
+        })
+    }
+
+    /// The nominal frame rate (frames per second, `num/den`) to write as
+    /// the stream's average rate and give the encoder's rate control. Without
+    /// it, the first two frames' interval is used. Timestamps are not
+    /// affected. Takes effect if called before the second frame.
+    pub fn set_frame_rate_hint(&mut self, num: i64, den: i64) {
+        if num > 0 && den > 0 {
+            self.frame_rate_hint = Some((num, den));
+        }
+    }
+
+    /// The signal of the Y'CbCr planes this sink takes (and tags).
+    pub fn signal(&self) -> Signal {
+        self.signal
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The container.
+    pub fn container(&self) -> Container {
+        self.container
+    }
+
+    /// How many timestamps the container could not store exactly (Matroska
+    /// keeps milliseconds), and the largest rounding in seconds.
+    pub fn rounded_timestamps(&self) -> (u64, f64) {
+        (self.rounded, self.max_rounding)
+    }
+
+    fn encode_err(&self, frame: Option<u64>, reason: impl ToString) -> IoError {
+        IoError::Encode {
+            path: self.path.clone(),
+            frame,
+            reason: reason.to_string(),
+        }
+    }
+
+    /// The frame's pixels as an `AVFrame` of the encoder's format.
+    fn picture(&self, f: &OutputFrame) -> Result<frame::Video, IoError> {
+        let (w, h) = (self.width, self.height);
+        let err = |reason: String| self.encode_err(Some(f.index), reason);
+        if f.width != w || f.height != h {
+            return Err(err(format!(
+                "frame is {}×{}, the video {w}×{h}",
+                f.width, f.height
+            )));
+        }
+        let planes = match &f.pixels {
+            OutputPixels::Yuv(p) => {
+                self.check_planes(p).map_err(&err)?;
+                std::borrow::Cow::Borrowed(p)
+            }
+            OutputPixels::Rgb8(rgb) => {
+                if rgb.len() != w * h {
+                    return Err(err(format!("{} pixels, {} expected", rgb.len(), w * h)));
+                }
+                std::borrow::Cow::Owned(rgb_to_planes(self.signal, w, h, |i| {
+                    rgb[i].map(|v| v as f64 / 255.0)
+                }))
+            }
+            OutputPixels::Rgb16(rgb) => {
+                if rgb.len() != w * h {
+                    return Err(err(format!("{} pixels, {} expected", rgb.len(), w * h)));
+                }
+                std::borrow::Cow::Owned(rgb_to_planes(self.signal, w, h, |i| {
+                    rgb[i].map(|v| v as f64 / 65535.0)
+                }))
+            }
+            OutputPixels::Linear(_) => {
+                return Err(err("the video sink takes Y'CbCr planes or encoded RGB (Rgb8/Rgb16), not linear light".into()));
+            }
+        };
+        let fmt = planar_format(Chroma::Cs420, self.opts.bits);
+        let mut pic = frame::Video::new(fmt, w as u32, h as u32);
+        if pic.planes() < 3 {
+            return Err(err("cannot allocate the picture".into()));
+        }
+        let two = self.opts.bits > 8;
+        let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        let max = ((1u32 << self.opts.bits) - 1) as u16;
+        pixels::write_plane(&mut pic, 0, &planes.y, w, h, two, max).map_err(&err)?;
+        pixels::write_plane(&mut pic, 1, &planes.u, cw, ch, two, max).map_err(&err)?;
+        pixels::write_plane(&mut pic, 2, &planes.v, cw, ch, two, max).map_err(&err)?;
+        pic.set_color_primaries(self.opts.signal.primaries.to_ffmpeg());
+        pic.set_color_transfer_characteristic(self.opts.signal.transfer.to_ffmpeg());
+        pic.set_color_space(tags::matrix_to_ffmpeg(self.signal.matrix));
+        pic.set_color_range(tags::range_to_ffmpeg(self.signal.range));
+        Ok(pic)
+    }
+
+    fn check_planes(&self, p: &YuvPlanes) -> Result<(), String> {
+        let s = &p.signal;
+        let want = &self.signal;
+        if p.chroma != Chroma::Cs420 {
+            return Err(format!("planes are {:?}; the sink writes 4:2:0", p.chroma));
+        }
+        if p.width != self.width || p.height != self.height {
+            return Err(format!(
+                "planes are {}×{}, the video {}×{}",
+                p.width, p.height, self.width, self.height
+            ));
+        }
+        if s.bits != want.bits
+            || s.matrix != want.matrix
+            || s.range != want.range
+            || TransferName::of(s.transfer) != TransferName::of(want.transfer)
+            || !s.primaries.approx_eq(&want.primaries)
+        {
+            return Err(format!(
+                "planes are {}-bit {} {:?} {} {}, the sink writes {}-bit {} {:?} {} {} (its tags would be wrong)",
+                s.bits,
+                tags::matrix_label(s.matrix),
+                s.range,
+                tags::transfer_label(s.transfer),
+                PrimariesName::of(&s.primaries)
+                    .map(|n| n.label())
+                    .unwrap_or("custom primaries"),
+                want.bits,
+                tags::matrix_label(want.matrix),
+                want.range,
+                tags::transfer_label(want.transfer),
+                self.opts.signal.primaries.label(),
+            ));
+        }
+        let (cw, ch) = Chroma::Cs420.plane_size(p.width, p.height);
+        if p.y.len() != p.width * p.height || p.u.len() != cw * ch || p.v.len() != cw * ch {
+            return Err("plane sizes do not match the picture size".into());
+        }
+        Ok(())
+    }
+
+    /// Opens the encoder and writes the header, with the input time base.
+    fn start(&mut self, time_base: TimeBase, first_interval: Option<i64>) -> Result<(), IoError> {
+        let rate = self
+            .frame_rate_hint
+            .or_else(|| first_interval.map(|d| reduce(time_base.den, time_base.num * d)))
+            .and_then(|(n, d)| {
+                Some(Rational::new(
+                    i32::try_from(n).ok()?,
+                    i32::try_from(d).ok()?,
+                ))
+            });
+        let enc_rational = rational_of(time_base).ok_or_else(|| {
+            self.encode_err(
+                None,
+                format!(
+                    "time base {}/{} does not fit FFmpeg",
+                    time_base.num, time_base.den
+                ),
+            )
+        })?;
+        let opts = self.opts.clone();
+        let codec = encoder::find_by_name(opts.codec.encoder_name()).ok_or_else(|| {
+            self.encode_err(None, format!("no {} encoder", opts.codec.encoder_name()))
+        })?;
+        let path = self.path.clone();
+        let ferr = |what: &str, e: ffmpeg::Error| IoError::Encode {
+            path: path.clone(),
+            frame: None,
+            reason: format!("{what}: {e}"),
+        };
+        let open = self
+            .open
+            .as_mut()
+            .ok_or_else(|| ferr("sink", ffmpeg::Error::InvalidData))?;
+
+        let mut enc = codec::context::Context::new_with_codec(codec)
+            .encoder()
+            .video()
+            .map_err(|e| ferr("cannot set up the encoder", e))?;
+        enc.set_width(self.width as u32);
+        enc.set_height(self.height as u32);
+        enc.set_format(planar_format(Chroma::Cs420, opts.bits));
+        enc.set_time_base(enc_rational);
+        enc.set_frame_rate(rate);
+        enc.set_color_primaries(opts.signal.primaries.to_ffmpeg());
+        enc.set_color_transfer_characteristic(opts.signal.transfer.to_ffmpeg());
+        enc.set_colorspace(tags::matrix_to_ffmpeg(opts.signal.matrix));
+        enc.set_color_range(tags::range_to_ffmpeg(opts.signal.range));
+        if open
+            .octx
+            .format()
+            .flags()
+            .contains(format::Flags::GLOBAL_HEADER)
+        {
+            enc.set_flags(codec::Flags::GLOBAL_HEADER);
+        }
+        let mut dict = Dictionary::new();
+        dict.set("preset", &opts.preset);
+        dict.set(
+            "threads",
+            &if opts.threads == 0 {
+                "auto".to_string()
+            } else {
+                opts.threads.to_string()
+            },
+        );
+        match opts.codec {
+            VideoCodec::Libx264 => {
+                if opts.lossless {
+                    dict.set("qp", "0");
+                } else {
+                    dict.set("crf", &opts.crf.to_string());
+                }
+            }
+            VideoCodec::Libx265 => {
+                let mut params = vec!["log-level=error".to_string()];
+                if opts.lossless {
+                    params.push("lossless=1".into());
+                } else {
+                    dict.set("crf", &opts.crf.to_string());
+                }
+                if let Some(m) = &opts.mastering_display {
+                    let p = m.primaries.primaries();
+                    let c = |v: f64| (v * 50_000.0).round() as i64;
+                    let l = |v: f64| (v * 10_000.0).round() as i64;
+                    params.push(format!(
+                        "master-display=G({},{})B({},{})R({},{})WP({},{})L({},{})",
+                        c(p.green.x),
+                        c(p.green.y),
+                        c(p.blue.x),
+                        c(p.blue.y),
+                        c(p.red.x),
+                        c(p.red.y),
+                        c(p.white.x),
+                        c(p.white.y),
+                        l(m.max_luminance),
+                        l(m.min_luminance)
+                    ));
+                }
+                if let (Some(cll), Some(fall)) = (opts.max_cll, opts.max_fall) {
+                    params.push(format!("max-cll={cll},{fall}"));
+                }
+                if opts.signal.transfer.is_hdr() {
+                    // HDR10 / HLG stream conventions (AUD and HRD as in UHD-BD).
+                    params.push("hdr10-opt=1".into());
+                }
+                dict.set("x265-params", &params.join(":"));
+            }
+        }
+        let encoder = enc
+            .open_with(dict)
+            .map_err(|e| ferr("cannot open the encoder", e))?;
+        let mut stream = open
+            .octx
+            .add_stream_with(&encoder)
+            .map_err(|e| ferr("cannot add the stream", e))?;
+        stream.set_time_base(enc_rational);
+        if let Some(r) = rate {
+            stream.set_avg_frame_rate(r);
+        }
+        if opts.codec == VideoCodec::Libx265 && self.container != Container::Matroska {
+            // SAFETY: the stream was just created by avformat_new_stream and its
+            // codecpar is allocated; the header is not written yet, so setting
+            // the tag is what `-tag:v hvc1` does. hvc1 (parameter sets in the
+            // sample description only) is what Apple players require.
+            unsafe {
+                let par = (*stream.as_mut_ptr()).codecpar;
+                if !par.is_null() {
+                    (*par).codec_tag = u32::from_le_bytes(*b"hvc1");
+                }
+            }
+        }
+        let mut hopts = Dictionary::new();
+        if opts.faststart && self.container != Container::Matroska {
+            hopts.set("movflags", "+faststart");
+        }
+        open.octx
+            .write_header_with(hopts)
+            .map_err(|e| ferr("cannot write the header", e))?;
+        let stream_rational = open
+            .octx
+            .stream(0)
+            .map(|s| s.time_base())
+            .unwrap_or(enc_rational);
+        let stream_base = time_base_of(stream_rational).unwrap_or(time_base);
+        open.enc = Some(EncState {
+            encoder,
+            time_base,
+            enc_rational,
+            stream_rational,
+            stream_base,
+        });
+        Ok(())
+    }
+
+    /// Sends a picture with pts `ticks` and writes what the encoder returns.
+    fn send(&mut self, mut picture: frame::Video, ticks: i64, index: u64) -> Result<(), IoError> {
+        let path = self.path.clone();
+        let ferr = |e: ffmpeg::Error| IoError::Encode {
+            path: path.clone(),
+            frame: Some(index),
+            reason: e.to_string(),
+        };
+        let open = self
+            .open
+            .as_mut()
+            .ok_or_else(|| ferr(ffmpeg::Error::InvalidData))?;
+        let Some(enc) = open.enc.as_mut() else {
+            return Err(ferr(ffmpeg::Error::InvalidData));
+        };
+        let ts = Timestamp::new(ticks, enc.time_base);
+        if ts.rescale_exact(enc.stream_base).is_none() {
+            self.rounded += 1;
+            let exact = ts.seconds();
+            let stored = Timestamp::new(
+                ticks.rescale_with(
+                    enc.enc_rational,
+                    enc.stream_rational,
+                    ffmpeg::Rounding::NearInfinity,
+                ),
+                enc.stream_base,
+            )
+            .seconds();
+            self.max_rounding = self.max_rounding.max((stored - exact).abs());
+            if self.rounded == 1 {
+                tracing::warn!(
+                    "{}: the container stores time in units of {}/{} s; frame {index} at {exact} s is rounded (and others may be)",
+                    self.path.display(),
+                    enc.stream_base.num,
+                    enc.stream_base.den
+                );
+            }
+        }
+        picture.set_pts(Some(ticks));
+        enc.encoder.send_frame(&picture).map_err(ferr)?;
+        Self::drain(open, false).map_err(ferr)
+    }
+
+    /// Moves finished packets from the encoder to the queue, and from the
+    /// queue to the muxer once their durations are known. With `flush`,
+    /// everything goes out (the last frame's duration = the previous one's).
+    fn drain(open: &mut Open, flush: bool) -> Result<(), ffmpeg::Error> {
+        let Some(enc) = open.enc.as_mut() else {
+            return Ok(());
+        };
+        loop {
+            let mut packet = ffmpeg::Packet::empty();
+            match enc.encoder.receive_packet(&mut packet) {
+                Ok(()) => open.queue.push_back(packet),
+                Err(ffmpeg::Error::Other { errno }) if errno == ffmpeg::error::EAGAIN => break,
+                Err(ffmpeg::Error::Eof) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        let fallback = open.last_interval.unwrap_or(1).max(1);
+        while let Some(front) = open.queue.front() {
+            let pts = front.pts().unwrap_or(i64::MIN);
+            let duration = match open.durations.remove(&pts) {
+                Some(d) => d,
+                None if flush => fallback,
+                None => break,
+            };
+            let Some(mut packet) = open.queue.pop_front() else {
+                break;
+            };
+            packet.set_duration(duration);
+            packet.set_stream(0);
+            packet.rescale_ts(enc.enc_rational, enc.stream_rational);
+            packet.write_interleaved(&mut open.octx)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes the encoder, writes the trailer, closes the file and moves it
+    /// to `target`.
+    fn close(&mut self, target: &Path) -> Result<SinkSummary, IoError> {
+        let Some(mut open) = self.open.take() else {
+            return Err(self.encode_err(None, "the sink was already closed"));
+        };
+        let mut result = Ok(());
+        if let Some(held) = open.held.take() {
+            // One frame only: its duration from the hint, else 1/25 s.
+            let tb = open.time_base.unwrap_or(TimeBase { num: 1, den: 25 });
+            let (n, d) = self.frame_rate_hint.unwrap_or((25, 1));
+            let dur =
+                ((tb.den as i128 * d as i128) / (tb.num as i128 * n as i128).max(1)).max(1) as i64;
+            open.last_interval = Some(dur);
+            let ticks = open.last_ticks.unwrap_or(0);
+            self.open = Some(open);
+            result = self
+                .start(tb, Some(dur))
+                .and_then(|()| self.send(held.picture, ticks, held.index));
+            open = match self.open.take() {
+                Some(o) => o,
+                None => return Err(self.encode_err(None, "the sink was lost while closing")),
+            };
+        }
+        if open.enc.is_some() {
+            if let Some(last) = open.last_ticks {
+                open.durations.insert(last, open.last_interval.unwrap_or(1));
+            }
+            let flushed = open
+                .enc
+                .as_mut()
+                .map(|e| e.encoder.send_eof())
+                .unwrap_or(Ok(()))
+                .and_then(|()| Self::drain(&mut open, true))
+                .and_then(|()| open.octx.write_trailer());
+            if let Err(e) = flushed {
+                result = result.and(Err(
+                    self.encode_err(None, format!("finishing the file: {e}"))
+                ));
+            }
+        }
+        drop(open); // closes the file
+        let moved = std::fs::rename(&self.temp, target).map_err(|e| {
+            IoError::write(
+                target,
+                format!("cannot move {} into place: {e}", self.temp.display()),
+            )
+        });
+        result?;
+        moved?;
+        Ok(SinkSummary {
+            path: target.to_path_buf(),
+            frames: self.frames,
+        })
+    }
+
+    fn discard(&mut self) {
+        self.open = None;
+        let _ = std::fs::remove_file(&self.temp);
+    }
+}
+
+impl FrameSink for VideoSink {
+    fn format(&self) -> OutputFormat {
+        let encoding = match self.opts.signal.transfer {
+            TransferName::Srgb => Encoding::Srgb,
+            _ => Encoding::Bt1886,
+        };
+        OutputFormat::Yuv {
+            bits: self.opts.bits,
+            chroma: Chroma::Cs420,
+            encoding,
+        }
+    }
+
+    /// Encodes one frame. Its timestamp is kept exactly: the first frame's
+    /// time base becomes the encoder's, and every later timestamp must be
+    /// exactly representable in it and later than the previous one.
+    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
+        let picture = self.picture(&frame)?;
+        let index = frame.index;
+        let Some(open) = self.open.as_mut() else {
+            return Err(self.encode_err(Some(index), "the sink is closed"));
+        };
+        let tb = *open.time_base.get_or_insert(frame.pts.base);
+        let ticks = match frame.pts.rescale_exact(tb) {
+            Some(t) => t.ticks,
+            None => {
+                return Err(self.encode_err(
+                    Some(index),
+                    format!(
+                        "timestamp {} s ({}/{}) is not exact in the stream's time base {}/{}",
+                        frame.pts.seconds(),
+                        frame.pts.base.num,
+                        frame.pts.base.den,
+                        tb.num,
+                        tb.den
+                    ),
+                ));
+            }
+        };
+        if let Some(prev) = open.last_ticks {
+            if ticks <= prev {
+                return Err(IoError::Timestamp {
+                    path: self.path.clone(),
+                    frame: index,
+                    previous: Timestamp::new(prev, tb),
+                    found: Timestamp::new(ticks, tb),
+                });
+            }
+            open.durations.insert(prev, ticks - prev);
+            open.last_interval = Some(ticks - prev);
+        }
+        let prev = open.last_ticks.replace(ticks);
+        if open.enc.is_none() {
+            match (open.held.take(), prev) {
+                (None, _) => {
+                    open.held = Some(Held { picture, index });
+                    self.frames += 1;
+                    return Ok(());
+                }
+                (Some(held), Some(p)) => {
+                    self.start(tb, Some(ticks - p))?;
+                    self.send(held.picture, p, held.index)?;
+                }
+                (Some(_), None) => {
+                    return Err(self.encode_err(Some(index), "internal: held frame without time"));
+                }
+            }
+        }
+        self.send(picture, ticks, index)?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Completes the file and renames it to the final path. With no frame
+    /// written there is nothing to complete: an error, and no file.
+    fn finish(mut self: Box<Self>) -> Result<SinkSummary, IoError> {
+        if self.frames == 0 {
+            self.discard();
+            return Err(self.encode_err(None, "no frame was written"));
+        }
+        let path = self.path.clone();
+        match self.close(&path) {
+            Ok(s) => Ok(s),
+            Err(e) => {
+                // Never leave a broken file at the final path.
+                let partial = atomic::partial_path(&path);
+                if path.exists() {
+                    let _ = std::fs::rename(&path, &partial);
+                } else if self.temp.exists() {
+                    let _ = std::fs::rename(&self.temp, &partial);
+                }
+                Err(e)
+            }
+        }
+    }
+
+    /// Completes what was written (encoder flushed, trailer written) and keeps
+    /// it as `NAME.partial.EXT`. With no frame written, no file is kept.
+    fn abort(mut self: Box<Self>) -> Result<SinkSummary, IoError> {
+        let partial = atomic::partial_path(&self.path);
+        if self.frames == 0 {
+            self.discard();
+            return Ok(SinkSummary {
+                path: partial,
+                frames: 0,
+            });
+        }
+        self.close(&partial)
+    }
+}
+
+impl Drop for VideoSink {
+    /// Dropped without `finish` or `abort` (an error path, a panic): what
+    /// was written is kept as a partial file, never at the final path.
+    fn drop(&mut self) {
+        if self.open.is_none() {
+            return;
+        }
+        if self.frames == 0 {
+            self.discard();
+            return;
+        }
+        let partial = atomic::partial_path(&self.path);
+        tracing::warn!(
+            "{}: sink dropped unfinished; keeping {}",
+            self.path.display(),
+            partial.display()
+        );
+        if let Err(e) = self.close(&partial) {
+            tracing::warn!("{e}");
+        }
+    }
+}
+
+/// `a/b` in lowest terms.
+fn reduce(a: i64, b: i64) -> (i64, i64) {
+    let (mut x, mut y) = (a.unsigned_abs(), b.unsigned_abs());
+    while y != 0 {
+        (x, y) = (y, x % y);
+    }
+    let g = x.max(1) as i64;
+    (a / g, b / g)
+}
+
+/// Encoded R'G'B' in [0, 1] → 4:2:0 planes: the exact reference matrix per
+/// pixel, chroma averaged over each 2×2 block, then quantised.
+fn rgb_to_planes(signal: Signal, w: usize, h: usize, rgb: impl Fn(usize) -> [f64; 3]) -> YuvPlanes {
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let mut y = vec![0u16; w * h];
+    let mut u = vec![0u16; cw * ch];
+    let mut v = vec![0u16; cw * ch];
+    for by in 0..ch {
+        for bx in 0..cw {
+            let (mut cb, mut cr, mut n) = (0.0, 0.0, 0.0);
+            for yy in 2 * by..(2 * by + 2).min(h) {
+                for xx in 2 * bx..(2 * bx + 2).min(w) {
+                    let i = yy * w + xx;
+                    let ycc = signal.matrix.from_rgb(rgb(i).map(|c| {
+                        if c.is_finite() {
+                            c.clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        }
+                    }));
+                    y[i] = signal.range.quantise(ycc, signal.bits)[0];
+                    cb += ycc[1];
+                    cr += ycc[2];
+                    n += 1.0;
+                }
+            }
+            let q = signal.range.quantise([0.0, cb / n, cr / n], signal.bits);
+            u[by * cw + bx] = q[1];
+            v[by * cw + bx] = q[2];
+        }
+    }
+    YuvPlanes {
+        signal,
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y,
+        u,
+        v,
+    }
+}
+
+use ffmpeg::Rescale;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rgb_conversion_uses_the_reference_matrix() {
+        let signal = Signal {
+            matrix: YuvMatrix::Bt709,
+            range: YuvRange::Limited,
+            transfer: crate::colour::ycbcr::Transfer::Bt1886 { white: 100.0 },
+            primaries: crate::colour::Primaries::BT709,
+            bits: 8,
+        };
+        // Left half white, right half pure red, 4×2.
+        let px = |i: usize| {
+            if i % 4 < 2 {
+                [1.0, 1.0, 1.0]
+            } else {
+                [1.0, 0.0, 0.0]
+            }
+        };
+        let p = rgb_to_planes(signal, 4, 2, px);
+        assert_eq!(&p.y[..2], &[235, 235]);
+        assert_eq!(p.u[0], 128);
+        assert_eq!(p.v[0], 128);
+        // BT.709 red: Y' 0.2126 → 16 + 219·0.2126 = 62.56 → 63; Cr +0.5 → 240.
+        assert_eq!(p.y[2], 63);
+        assert_eq!(p.v[1], 240);
+        // Averaging a white and a red column gives the mean chroma.
+        let mixed = rgb_to_planes(signal, 2, 2, |i| {
+            if i % 2 == 0 {
+                [1.0, 1.0, 1.0]
+            } else {
+                [1.0, 0.0, 0.0]
+            }
+        });
+        assert_eq!(mixed.v[0], 184); // 128 + 224·0.25
+    }
+
+    #[test]
+    fn options_from_yaml() {
+        let o: VideoSinkOptions = serde_saphyr::from_str(
+            "codec: hevc\ncrf: 20\npreset: slow\nbits: 10\nsignal:\n  transfer: pq\n  primaries: bt2020\n  matrix: bt2020-ncl\nmax_cll: 1000\nmax_fall: 400\n",
+        )
+        .unwrap();
+        assert_eq!(o.codec, VideoCodec::Libx265);
+        assert_eq!(o.bits, 10);
+        assert_eq!(o.signal.transfer, TransferName::Pq);
+        assert_eq!(o.signal.range, YuvRange::Limited);
+        assert_eq!(o.max_cll, Some(1000));
+        assert!(serde_saphyr::from_str::<VideoSinkOptions>("crf: 18\nprest: fast\n").is_err());
+        assert_eq!(
+            serde_saphyr::from_str::<VideoSinkOptions>("{}").unwrap(),
+            VideoSinkOptions::default()
+        );
+    }
+
+    #[test]
+    fn containers() {
+        assert_eq!(
+            Container::from_path(Path::new("a/b.MP4")),
+            Some(Container::Mp4)
+        );
+        assert_eq!(
+            Container::from_path(Path::new("b.mkv")),
+            Some(Container::Matroska)
+        );
+        assert_eq!(
+            Container::from_path(Path::new("b.mov")),
+            Some(Container::Mov)
+        );
+        assert_eq!(Container::from_path(Path::new("b.avi")), None);
+        assert_eq!(reduce(15360, 640), (24, 1));
+    }
+}

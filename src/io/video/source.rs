@@ -1,0 +1,1179 @@
+//! The video source: decodes one frame at a time, in presentation order.
+
+use super::pixels::{self, Layout, Scaler};
+use super::tags::{self, Hdr10Metadata, PrimariesName, Tag, TransferName};
+use super::{ffmpeg_path, init, time_base_of};
+use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
+use crate::io::frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
+use crate::io::{FrameSource, IoError, SourceInfo};
+use ffmpeg_next as ffmpeg;
+use ffmpeg_next::{codec, color, decoder, format, frame, media};
+use std::path::{Path, PathBuf};
+
+/// What the source does with a frame or packet the decoder cannot decode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ErrorPolicy {
+    /// Stop: deliver every good frame before the damage, then return an
+    /// error naming the frame index (the default).
+    #[default]
+    Fail,
+    /// Drop the damaged frames or packets with a warning, count them in
+    /// [`VideoStats`], and go on.
+    Skip,
+}
+
+/// Options of [`VideoSource`], as the pipeline's YAML gives them.
+///
+/// Every colour field overrides the stream's own tag; left out, the tag is
+/// used, and a tag the stream does not set gets the documented default
+/// (with a warning).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VideoSourceOptions {
+    /// Y'CbCr matrix: `bt709`, `bt601` or `bt2020-ncl`. Default: the stream's
+    /// tag; if unspecified, BT.2020nc for PQ/HLG or BT.2020 primaries,
+    /// BT.709 for HD (width ≥ 1280 or height ≥ 720), BT.601 for SD.
+    pub matrix: Option<YuvMatrix>,
+    /// Code range: `limited` or `full`. Default: the stream's tag; if
+    /// unspecified, full for the JPEG (`yuvj*`) and RGB pixel formats,
+    /// limited otherwise.
+    pub range: Option<YuvRange>,
+    /// Transfer function: `pq`, `hlg`, `bt1886` (SDR BT.709/BT.601/BT.2020),
+    /// `srgb` or `linear`. Default: the stream's tag; if unspecified, SDR
+    /// BT.1886.
+    pub transfer: Option<TransferName>,
+    /// Primaries: `bt709`, `bt2020`, `p3-d65`, `bt601-625` or `bt601-525`.
+    /// Default: the stream's tag; if unspecified, BT.2020 for PQ/HLG and
+    /// BT.709 otherwise.
+    pub primaries: Option<PrimariesName>,
+    /// Nominal peak luminance (cd/m²) of the HLG display, which sets the
+    /// BT.2100 OOTF. Default 1000.
+    pub hlg_peak: f64,
+    /// Luminance (cd/m²) of code white for SDR, sRGB and linear video.
+    /// Default 100.
+    pub sdr_white: f64,
+    /// `fail` (default): a corrupt or truncated stream is an error after
+    /// every good frame before it; `skip`: drop damaged frames and go on.
+    pub on_error: ErrorPolicy,
+    /// Accept a frame whose timestamp equals the previous frame's (it is
+    /// delivered with that timestamp). Default false: an error.
+    pub allow_duplicate_pts: bool,
+    /// Decoder threads; 0 lets FFmpeg choose (one per core). Default 0.
+    pub threads: u32,
+}
+
+impl Default for VideoSourceOptions {
+    fn default() -> Self {
+        VideoSourceOptions {
+            matrix: None,
+            range: None,
+            transfer: None,
+            primaries: None,
+            hlg_peak: crate::colour::ycbcr::Transfer::HLG_DEFAULT_PEAK,
+            sdr_white: crate::colour::ycbcr::Transfer::SDR_DEFAULT_WHITE,
+            on_error: ErrorPolicy::Fail,
+            allow_duplicate_pts: false,
+            threads: 0,
+        }
+    }
+}
+
+/// What a source has read so far, and what its container promised.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VideoStats {
+    /// Frames delivered by `next_frame`.
+    pub delivered: u64,
+    /// Frames dropped as damaged (policy `skip`).
+    pub skipped_frames: u64,
+    /// Packets the decoder rejected (policy `skip`), or the demuxer could
+    /// not read.
+    pub skipped_packets: u64,
+    /// Frame count from the container header, when it has one (MP4, MOV).
+    pub expected_frames: Option<u64>,
+    /// End of the stream (seconds) as the container states it, when known.
+    pub expected_end: Option<f64>,
+    /// True when the stream ended before what the container promised, or
+    /// the decoder lost frames (policy `skip` only; under `fail` this is an
+    /// error).
+    pub incomplete: bool,
+    /// True once `next_frame` has returned `Ok(None)` or an error.
+    pub finished: bool,
+}
+
+impl VideoStats {
+    /// True when every frame the file holds was delivered: the stream was
+    /// read to its end, nothing was skipped, and nothing was missing.
+    pub fn complete(&self) -> bool {
+        self.finished && !self.incomplete && self.skipped_frames == 0 && self.skipped_packets == 0
+    }
+}
+
+/// Where the decoder loop stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Packets are being fed.
+    Reading,
+    /// End of input (or a fatal error) sent to the decoder; draining.
+    Draining,
+    /// Nothing more will be delivered.
+    Done,
+}
+
+/// How pictures become pixels, with what that needs.
+enum Converter {
+    Direct(Layout),
+    Scaled {
+        layout: Layout,
+        scaler: Scaler,
+        out: frame::Video,
+    },
+}
+
+/// A video file decoded frame by frame (see the [module docs](super)).
+pub struct VideoSource {
+    path: PathBuf,
+    info: SourceInfo,
+    input: format::context::Input,
+    stream_index: usize,
+    decoder: decoder::Video,
+    time_base: TimeBase,
+    signal: Signal,
+    hdr10: Hdr10Metadata,
+    frame_rate: Option<(i64, i64)>,
+    codec_id: codec::Id,
+    width: u32,
+    height: u32,
+    pix_fmt: format::Pixel,
+    converter: Converter,
+    opts: VideoSourceOptions,
+    phase: Phase,
+    /// Why the stream stops early (policy `fail`), reported once the
+    /// frames still inside the decoder have been delivered.
+    deferred: Option<String>,
+    decoded: frame::Video,
+    /// The first frame, decoded while opening.
+    peeked: Option<Frame>,
+    last_pts: Option<Timestamp>,
+    last_interval: Option<i64>,
+    last_duration: i64,
+    packets_sent: u64,
+    consecutive_errors: u32,
+    stats: VideoStats,
+}
+
+/// Consecutive decoder errors after which even `skip` gives up.
+const MAX_CONSECUTIVE_ERRORS: u32 = 64;
+
+impl VideoSource {
+    /// Opens `path` and decodes its first frame (so that the colour tags,
+    /// pixel format and HDR10 side data are known and checked before the
+    /// pipeline starts).
+    pub fn open(path: &Path, opts: &VideoSourceOptions) -> Result<Self, IoError> {
+        init();
+        let p = path.to_path_buf();
+        let attr = |field: &'static str, reason: String| IoError::Attribute {
+            path: p.clone(),
+            field,
+            reason,
+        };
+        if !(opts.hlg_peak > 0.0 && opts.hlg_peak.is_finite()) {
+            return Err(attr(
+                "hlg_peak",
+                format!("must be a positive number of cd/m², got {}", opts.hlg_peak),
+            ));
+        }
+        if !(opts.sdr_white > 0.0 && opts.sdr_white.is_finite()) {
+            return Err(attr(
+                "sdr_white",
+                format!("must be a positive number of cd/m², got {}", opts.sdr_white),
+            ));
+        }
+        // A missing or unreadable file reports the OS error.
+        std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
+        let name = ffmpeg_path(path)?;
+        let decode_err = |reason: String| IoError::Decode {
+            path: p.clone(),
+            format: "video",
+            reason,
+        };
+        let input = format::input(name)
+            .map_err(|e| decode_err(format!("FFmpeg cannot read it as a media file: {e}")))?;
+
+        let stream = input.streams().best(media::Type::Video).ok_or_else(|| {
+            let kinds: Vec<String> = input
+                .streams()
+                .map(|s| format!("{:?}", s.parameters().medium()).to_lowercase())
+                .collect();
+            decode_err(format!(
+                "no video stream (container {}, streams: {})",
+                input.format().name(),
+                if kinds.is_empty() {
+                    "none".into()
+                } else {
+                    kinds.join(", ")
+                }
+            ))
+        })?;
+        let stream_index = stream.index();
+        let time_base = time_base_of(stream.time_base()).ok_or_else(|| {
+            decode_err(format!(
+                "the video stream has an invalid time base {}",
+                stream.time_base()
+            ))
+        })?;
+        let frame_rate = [stream.avg_frame_rate(), stream.rate()]
+            .into_iter()
+            .find(|r| r.numerator() > 0 && r.denominator() > 0)
+            .map(|r| (r.numerator() as i64, r.denominator() as i64));
+        let expected_frames = u64::try_from(stream.frames()).ok().filter(|&n| n > 0);
+        let expected_end = expected_end(&input, &stream, time_base);
+        let mut hdr10 = Hdr10Metadata::default();
+        for sd in stream.side_data() {
+            use ffmpeg::codec::packet::side_data::Type as T;
+            match sd.kind() {
+                T::MasteringDisplayMetadata => {
+                    hdr10.mastering = tags::parse_mastering_display(sd.data())
+                }
+                T::ContentLightLevel => {
+                    if let Some((cll, fall)) = tags::parse_content_light(sd.data()) {
+                        hdr10.max_cll = Some(cll);
+                        hdr10.max_fall = Some(fall);
+                    }
+                }
+                _ => {}
+            }
+        }
+
+        let mut ctx = codec::context::Context::from_parameters(stream.parameters())
+            .map_err(|e| decode_err(format!("cannot set up a decoder: {e}")))?;
+        ctx.set_threading(codec::threading::Config {
+            kind: codec::threading::Type::Frame,
+            count: opts.threads as usize,
+            ..Default::default()
+        });
+        let codec_id = ctx.id();
+        let decoder = ctx.decoder().video().map_err(|e| {
+            decode_err(format!(
+                "no decoder for codec {} in this FFmpeg build: {e}",
+                codec_name(codec_id)
+            ))
+        })?;
+        // The container's tags, before the bitstream can override them.
+        let container_tags = (
+            decoder.color_space(),
+            decoder.color_range(),
+            decoder.color_transfer_characteristic(),
+            decoder.color_primaries(),
+        );
+
+        let mut src = VideoSource {
+            path: p.clone(),
+            info: SourceInfo::default(),
+            input,
+            stream_index,
+            decoder,
+            time_base,
+            signal: Signal {
+                matrix: YuvMatrix::Bt709,
+                range: YuvRange::Limited,
+                transfer: crate::colour::ycbcr::Transfer::Bt1886 {
+                    white: opts.sdr_white,
+                },
+                primaries: crate::colour::Primaries::BT709,
+                bits: 8,
+            },
+            hdr10,
+            frame_rate,
+            codec_id,
+            width: 0,
+            height: 0,
+            pix_fmt: format::Pixel::None,
+            converter: Converter::Direct(Layout::Gray { bits: 8 }),
+            opts: opts.clone(),
+            phase: Phase::Reading,
+            deferred: None,
+            decoded: frame::Video::empty(),
+            peeked: None,
+            last_pts: None,
+            last_interval: None,
+            last_duration: 0,
+            packets_sent: 0,
+            consecutive_errors: 0,
+            stats: VideoStats {
+                expected_frames,
+                expected_end,
+                ..Default::default()
+            },
+        };
+
+        // Decode up to the first picture; set up conversion from it.
+        if !src.receive_picture()? {
+            let why = src
+                .deferred
+                .take()
+                .unwrap_or_else(|| "the stream holds no decodable frame".into());
+            return Err(IoError::VideoFrame {
+                path: p,
+                frame: 0,
+                reason: why,
+            });
+        }
+        src.setup(container_tags)?;
+        let first = src.accept_picture()?;
+        src.peeked = first;
+        if src.peeked.is_none() {
+            // The first picture was damaged and skipped: find the next one.
+            src.peeked = src.decode_next()?;
+            if src.peeked.is_none() {
+                return Err(IoError::VideoFrame {
+                    path: p,
+                    frame: 0,
+                    reason: "the stream holds no decodable frame".into(),
+                });
+            }
+        }
+        Ok(src)
+    }
+
+    /// The signal every delivered Y'CbCr frame carries.
+    pub fn signal(&self) -> Signal {
+        self.signal
+    }
+
+    /// HDR10 static metadata from the stream and its first frame.
+    pub fn hdr10(&self) -> &Hdr10Metadata {
+        &self.hdr10
+    }
+
+    /// The stream's time base: every frame's `pts.base`.
+    pub fn time_base(&self) -> TimeBase {
+        self.time_base
+    }
+
+    /// The stream's nominal frame rate (average, else the container's base
+    /// rate), frames per second as `(num, den)`. Only a hint: timestamps come
+    /// from the frames.
+    pub fn frame_rate(&self) -> Option<(i64, i64)> {
+        self.frame_rate
+    }
+
+    /// What has been read so far.
+    pub fn stats(&self) -> &VideoStats {
+        &self.stats
+    }
+
+    /// The file being read.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Fixes the signal and the pixel conversion from the first picture.
+    fn setup(
+        &mut self,
+        container: (
+            color::Space,
+            color::Range,
+            color::TransferCharacteristic,
+            color::Primaries,
+        ),
+    ) -> Result<(), IoError> {
+        let f = &self.decoded;
+        self.width = f.width();
+        self.height = f.height();
+        self.pix_fmt = f.format();
+        let path = self.path.clone();
+        if self.width == 0 || self.height == 0 {
+            return Err(IoError::Decode {
+                path,
+                format: "video",
+                reason: format!("the decoder gives {}×{} pictures", self.width, self.height),
+            });
+        }
+        let layout = pixels::classify(self.pix_fmt).map_err(|found| IoError::Unsupported {
+            path: path.clone(),
+            what: "pixel format",
+            found,
+            supported: pixels::SUPPORTED_PIXELS,
+        })?;
+        // The picture's tags where it sets them, else the container's.
+        let space = pick(f.color_space(), container.0, color::Space::Unspecified);
+        let range = pick(f.color_range(), container.1, color::Range::Unspecified);
+        let trc = pick(
+            f.color_transfer_characteristic(),
+            container.2,
+            color::TransferCharacteristic::Unspecified,
+        );
+        let prim = pick(
+            f.color_primaries(),
+            container.3,
+            color::Primaries::Unspecified,
+        );
+        let mut notes = Vec::new();
+        let signal = resolve_signal(
+            &path,
+            &self.opts,
+            (space, range, trc, prim),
+            layout,
+            self.width,
+            self.height,
+            &mut notes,
+        )?;
+        self.signal = signal;
+
+        // HDR10 in the first frame's side data (HEVC/AV1 SEI / OBUs).
+        let mut from_frame = Hdr10Metadata::default();
+        if let Some(sd) = f.side_data(frame::side_data::Type::MasteringDisplayMetadata) {
+            from_frame.mastering = tags::parse_mastering_display(sd.data());
+        }
+        if let Some(sd) = f.side_data(frame::side_data::Type::ContentLightLevel)
+            && let Some((cll, fall)) = tags::parse_content_light(sd.data())
+        {
+            from_frame.max_cll = Some(cll);
+            from_frame.max_fall = Some(fall);
+        }
+        self.hdr10.merge(from_frame);
+
+        let target = match layout {
+            Layout::Planar { .. } | Layout::Gray { .. } => None,
+            Layout::Repack { target, .. } => Some(target),
+            Layout::Rgb { float: false } => Some(format::Pixel::RGB48LE),
+            Layout::Rgb { float: true } => Some(format::Pixel::GBRPF32LE),
+        };
+        self.converter =
+            match target {
+                None => Converter::Direct(layout),
+                Some(target) => {
+                    let scaler = Scaler::new(self.pix_fmt, target, self.width, self.height)
+                        .map_err(|e| IoError::Unsupported {
+                            path: path.clone(),
+                            what: "pixel format conversion",
+                            found: format!(
+                                "{} → {} ({e})",
+                                pix_name(self.pix_fmt),
+                                pix_name(target)
+                            ),
+                            supported: pixels::SUPPORTED_PIXELS,
+                        })?;
+                    notes.push(format!(
+                        "pixels converted from {} to {} by swscale (samples kept)",
+                        pix_name(self.pix_fmt),
+                        pix_name(target)
+                    ));
+                    Converter::Scaled {
+                        layout,
+                        scaler,
+                        out: frame::Video::empty(),
+                    }
+                }
+            };
+        if f.is_interlaced() {
+            notes.push("interlaced pictures: delivered as decoded (frames, not fields)".into());
+        }
+
+        let codec = codec_name(self.codec_id);
+        let file = self
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut description = format!(
+            "{file}: {codec} {}×{} {} {} {} {} {}-bit {}",
+            self.width,
+            self.height,
+            pix_name(self.pix_fmt),
+            tags::transfer_label(signal.transfer),
+            PrimariesName::of(&signal.primaries)
+                .map(|n| n.label())
+                .unwrap_or("custom primaries"),
+            tags::matrix_label(signal.matrix),
+            signal.bits,
+            match signal.range {
+                YuvRange::Limited => "limited range",
+                YuvRange::Full => "full range",
+            },
+        );
+        if let Some((n, d)) = self.frame_rate {
+            description += &format!(", {} fps", fmt_rate(n, d));
+        }
+        description += &format!(", time base {}/{}", self.time_base.num, self.time_base.den);
+        if let Some(m) = self.hdr10.mastering.and_then(|m| m.luminance) {
+            description += &format!(", mastered {}–{} cd/m²", m.0, m.1);
+        }
+        if let Some(cll) = self.hdr10.max_cll {
+            description += &format!(", MaxCLL {cll}");
+        }
+        notes.extend(self.hdr10.notes());
+        self.info = SourceInfo {
+            description,
+            width: self.width as usize,
+            height: self.height as usize,
+            frame_count: self.stats.expected_frames,
+            notes,
+        };
+        Ok(())
+    }
+
+    /// Feeds the decoder until it returns a picture into `self.decoded`.
+    /// `Ok(false)` at the end of the stream (a deferred error may be waiting).
+    fn receive_picture(&mut self) -> Result<bool, IoError> {
+        loop {
+            if self.phase == Phase::Done {
+                return Ok(false);
+            }
+            match self.decoder.receive_frame(&mut self.decoded) {
+                Ok(()) => {
+                    self.consecutive_errors = 0;
+                    return Ok(true);
+                }
+                Err(ffmpeg::Error::Other { errno }) if errno == ffmpeg::error::EAGAIN => {
+                    if self.phase == Phase::Draining {
+                        // A drained decoder should not ask for more input.
+                        self.phase = Phase::Done;
+                        return Ok(false);
+                    }
+                    self.feed()?;
+                }
+                Err(ffmpeg::Error::Eof) => {
+                    self.phase = Phase::Done;
+                    return Ok(false);
+                }
+                Err(e) => {
+                    // The decoder failed on data sent earlier.
+                    self.damaged(format!("the decoder failed: {e}"))?;
+                }
+            }
+        }
+    }
+
+    /// Records damage: under `fail` the stream stops (after draining), under
+    /// `skip` it is counted and reading goes on.
+    fn damaged(&mut self, reason: String) -> Result<(), IoError> {
+        self.consecutive_errors += 1;
+        match self.opts.on_error {
+            ErrorPolicy::Fail => {
+                if self.deferred.is_none() {
+                    self.deferred = Some(reason);
+                }
+                self.start_draining();
+            }
+            ErrorPolicy::Skip => {
+                self.stats.skipped_packets += 1;
+                tracing::warn!(
+                    "{}: frame {}: {reason}; skipped",
+                    self.path.display(),
+                    self.stats.delivered
+                );
+                if self.consecutive_errors >= MAX_CONSECUTIVE_ERRORS {
+                    self.deferred = Some(format!(
+                        "{reason} ({MAX_CONSECUTIVE_ERRORS} errors in a row; giving up)"
+                    ));
+                    self.start_draining();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn start_draining(&mut self) {
+        if self.phase == Phase::Reading {
+            self.phase = Phase::Draining;
+            if self.decoder.send_eof().is_err() {
+                self.phase = Phase::Done;
+            }
+        }
+    }
+
+    /// Sends the next packet of the stream, or the end of input.
+    fn feed(&mut self) -> Result<(), IoError> {
+        loop {
+            let mut packet = ffmpeg::Packet::empty();
+            match packet.read(&mut self.input) {
+                Ok(()) => {
+                    if packet.stream() != self.stream_index {
+                        continue;
+                    }
+                    if packet.is_corrupt() {
+                        let reason = format!(
+                            "the container marks the packet at {} as corrupt",
+                            packet
+                                .pts()
+                                .map(|t| t.to_string())
+                                .unwrap_or_else(|| "?".into())
+                        );
+                        self.damaged(reason)?;
+                        if self.phase != Phase::Reading {
+                            return Ok(());
+                        }
+                        continue;
+                    }
+                    match self.decoder.send_packet(&packet) {
+                        Ok(()) => {
+                            self.packets_sent += 1;
+                            return Ok(());
+                        }
+                        Err(ffmpeg::Error::Eof) => {
+                            self.phase = Phase::Draining;
+                            return Ok(());
+                        }
+                        Err(e) => {
+                            self.damaged(format!("the decoder rejected a packet: {e}"))?;
+                            if self.phase != Phase::Reading {
+                                return Ok(());
+                            }
+                        }
+                    }
+                }
+                Err(ffmpeg::Error::Eof) => {
+                    self.start_draining();
+                    return Ok(());
+                }
+                Err(e) => {
+                    // InvalidData is resumable (the demuxer resyncs); other
+                    // errors are sticky in the I/O context, so reading ends.
+                    let resumable = e == ffmpeg::Error::InvalidData;
+                    self.damaged(format!(
+                        "reading the file failed: {e} (truncated or corrupt file?)"
+                    ))?;
+                    if !resumable {
+                        if self.opts.on_error == ErrorPolicy::Skip {
+                            self.stats.incomplete = true;
+                        }
+                        self.start_draining();
+                    }
+                    if self.phase != Phase::Reading {
+                        return Ok(());
+                    }
+                }
+            }
+        }
+    }
+
+    /// Checks and converts the picture in `self.decoded`. `Ok(None)` when it
+    /// was skipped as damaged.
+    fn accept_picture(&mut self) -> Result<Option<Frame>, IoError> {
+        let index = self.stats.delivered;
+        let path = self.path.clone();
+        let frame_err = |reason: String| IoError::VideoFrame {
+            path: path.clone(),
+            frame: index,
+            reason,
+        };
+        let f = &self.decoded;
+        if f.width() != self.width || f.height() != self.height || f.format() != self.pix_fmt {
+            self.phase = Phase::Done;
+            self.stats.finished = true;
+            return Err(frame_err(format!(
+                "the picture changed from {}×{} {} to {}×{} {} mid-stream (not supported)",
+                self.width,
+                self.height,
+                pix_name(self.pix_fmt),
+                f.width(),
+                f.height(),
+                pix_name(f.format())
+            )));
+        }
+        if f.is_corrupt() || f.has_decode_errors() {
+            let reason = format!(
+                "the decoder reports damaged data in this frame ({:?})",
+                f.decode_error_flags()
+            );
+            match self.opts.on_error {
+                ErrorPolicy::Fail => {
+                    self.phase = Phase::Done;
+                    self.stats.finished = true;
+                    return Err(frame_err(reason));
+                }
+                ErrorPolicy::Skip => {
+                    tracing::warn!("{}: frame {index}: {reason}; skipped", self.path.display());
+                    self.stats.skipped_frames += 1;
+                    return Ok(None);
+                }
+            }
+        }
+        let Some(ticks) = f.timestamp() else {
+            self.phase = Phase::Done;
+            self.stats.finished = true;
+            return Err(frame_err(
+                "the frame has no timestamp (neither the container nor the stream gives one)"
+                    .into(),
+            ));
+        };
+        let pts = Timestamp::new(ticks, self.time_base);
+        if let Some(prev) = self.last_pts {
+            let dup = ticks == prev.ticks;
+            if ticks < prev.ticks || (dup && !self.opts.allow_duplicate_pts) {
+                self.phase = Phase::Done;
+                self.stats.finished = true;
+                return Err(IoError::Timestamp {
+                    path,
+                    frame: index,
+                    previous: prev,
+                    found: pts,
+                });
+            }
+            self.last_interval = Some(ticks - prev.ticks)
+                .filter(|&d| d > 0)
+                .or(self.last_interval);
+        }
+        self.last_duration = f.packet().duration;
+        let pixels = self.convert().map_err(&frame_err)?;
+        self.last_pts = Some(pts);
+        self.stats.delivered += 1;
+        Ok(Some(Frame {
+            index,
+            pts,
+            width: self.width as usize,
+            height: self.height as usize,
+            pixels,
+            white: Some(self.signal.primaries.white),
+        }))
+    }
+
+    fn convert(&mut self) -> Result<FramePixels, String> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let signal = self.signal;
+        let planes = |f: &frame::Video, chroma: Chroma, bits: u32| -> Result<FramePixels, String> {
+            let two = bits > 8;
+            let (cw, ch) = chroma.plane_size(w, h);
+            Ok(FramePixels::Yuv(YuvPlanes {
+                signal,
+                chroma,
+                width: w,
+                height: h,
+                y: pixels::read_plane(f, 0, w, h, two)?,
+                u: pixels::read_plane(f, 1, cw, ch, two)?,
+                v: pixels::read_plane(f, 2, cw, ch, two)?,
+            }))
+        };
+        match &mut self.converter {
+            Converter::Direct(Layout::Planar { chroma, bits, .. }) => {
+                planes(&self.decoded, *chroma, *bits)
+            }
+            Converter::Direct(Layout::Gray { bits }) => {
+                let chroma = Chroma::Cs420;
+                let (cw, ch) = chroma.plane_size(w, h);
+                let mid = 1u16 << (*bits - 1);
+                Ok(FramePixels::Yuv(YuvPlanes {
+                    signal,
+                    chroma,
+                    width: w,
+                    height: h,
+                    y: pixels::read_plane(&self.decoded, 0, w, h, *bits > 8)?,
+                    u: vec![mid; cw * ch],
+                    v: vec![mid; cw * ch],
+                }))
+            }
+            Converter::Direct(_) => Err("internal: no converter for this layout".into()),
+            Converter::Scaled {
+                layout,
+                scaler,
+                out,
+            } => {
+                scaler
+                    .0
+                    .run(&self.decoded, out)
+                    .map_err(|e| format!("swscale failed: {e}"))?;
+                match *layout {
+                    Layout::Repack { chroma, bits, .. } => planes(out, chroma, bits),
+                    Layout::Rgb { float } => {
+                        let rgb = if float {
+                            pixels::read_gbrpf32(out, w, h)?
+                        } else {
+                            pixels::read_rgb48(out, w, h)?
+                        };
+                        let limited = signal.range == YuvRange::Limited && !float;
+                        let data = rgb
+                            .into_iter()
+                            .map(|mut c| {
+                                if limited {
+                                    c = c.map(|v| (v * 255.0 - 16.0) / 219.0);
+                                }
+                                signal.transfer.decode(c).map(|v| v as f32)
+                            })
+                            .collect();
+                        Ok(FramePixels::Linear {
+                            space: PixelSpace::LinearRgb(signal.primaries),
+                            data,
+                        })
+                    }
+                    _ => Err("internal: no converter for this layout".into()),
+                }
+            }
+        }
+    }
+
+    /// The next good frame, skipping damaged ones under `skip`.
+    fn decode_next(&mut self) -> Result<Option<Frame>, IoError> {
+        loop {
+            if self.receive_picture()? {
+                match self.accept_picture()? {
+                    Some(f) => return Ok(Some(f)),
+                    None => continue,
+                }
+            }
+            return self.end_of_stream().map(|()| None);
+        }
+    }
+
+    /// At the end: a deferred error, or a check that nothing is missing.
+    fn end_of_stream(&mut self) -> Result<(), IoError> {
+        if self.stats.finished {
+            return Ok(());
+        }
+        self.stats.finished = true;
+        self.phase = Phase::Done;
+        let frame = self.stats.delivered;
+        if let Some(reason) = self.deferred.take() {
+            return Err(IoError::VideoFrame {
+                path: self.path.clone(),
+                frame,
+                reason,
+            });
+        }
+        if let Some(reason) = self.missing_frames() {
+            match self.opts.on_error {
+                ErrorPolicy::Fail => {
+                    return Err(IoError::VideoFrame {
+                        path: self.path.clone(),
+                        frame,
+                        reason,
+                    });
+                }
+                ErrorPolicy::Skip => {
+                    tracing::warn!("{}: {reason}", self.path.display());
+                    self.stats.incomplete = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Why the stream looks incomplete, if it does.
+    fn missing_frames(&self) -> Option<String> {
+        let got = self.stats.delivered + self.stats.skipped_frames;
+        if let Some(n) = self.stats.expected_frames
+            && got < n
+        {
+            return Some(format!(
+                "the stream ended after {got} frames, but the container lists {n} (truncated or damaged file?)"
+            ));
+        }
+        // Invisible VP8 alt-ref frames are packets without a picture.
+        if self.codec_id != codec::Id::VP8 && got < self.packets_sent {
+            return Some(format!(
+                "the decoder returned {got} frames for {} packets: {} frames were lost (damaged data?)",
+                self.packets_sent,
+                self.packets_sent - got
+            ));
+        }
+        if let (Some(end), Some(last)) = (self.stats.expected_end, self.last_pts) {
+            let step = self
+                .last_interval
+                .unwrap_or(0)
+                .max(self.last_duration.max(0));
+            let step_s = Timestamp::new(step, self.time_base).seconds();
+            let last_end = last.seconds() + step_s;
+            if last_end < end - (2.0 * step_s + 0.1) {
+                return Some(format!(
+                    "the stream ended at {last_end:.3} s, but the container says it lasts until {end:.3} s (truncated file?)"
+                ));
+            }
+        }
+        None
+    }
+}
+
+impl FrameSource for VideoSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+
+    /// The next frame in presentation order. After an error, or `Ok(None)`,
+    /// every further call returns `Ok(None)`.
+    fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
+        if let Some(f) = self.peeked.take() {
+            return Ok(Some(f));
+        }
+        if self.stats.finished {
+            return Ok(None);
+        }
+        let r = self.decode_next();
+        if r.is_err() {
+            self.stats.finished = true;
+            self.phase = Phase::Done;
+        }
+        r
+    }
+}
+
+/// Works out the signal from the stream's tags, the options and the
+/// documented defaults.
+fn resolve_signal(
+    path: &Path,
+    opts: &VideoSourceOptions,
+    (space, range, trc, prim): (
+        color::Space,
+        color::Range,
+        color::TransferCharacteristic,
+        color::Primaries,
+    ),
+    layout: Layout,
+    width: u32,
+    height: u32,
+    notes: &mut Vec<String>,
+) -> Result<Signal, IoError> {
+    let unsupported =
+        |what: &'static str, found: String, supported: &'static str| IoError::Unsupported {
+            path: path.to_path_buf(),
+            what,
+            found,
+            supported,
+        };
+    let mut assumed = |what: &str, value: String| {
+        tracing::warn!("{}: {what} is not tagged; assuming {value}", path.display());
+        notes.push(format!("{what} not tagged: assumed {value}"));
+    };
+    let is_rgb = matches!(layout, Layout::Rgb { .. });
+
+    let transfer = match opts.transfer {
+        Some(t) => t,
+        None => match tags::transfer_tag(trc) {
+            Tag::Known(t) => t,
+            Tag::Unspecified => {
+                assumed("transfer", "SDR BT.1886".into());
+                TransferName::Bt1886
+            }
+            Tag::Unsupported(n) => {
+                return Err(unsupported(
+                    "transfer characteristic",
+                    n,
+                    tags::SUPPORTED_TRANSFERS,
+                ));
+            }
+        },
+    };
+    let primaries = match opts.primaries {
+        Some(p) => p,
+        None => match tags::primaries_tag(prim) {
+            Tag::Known(p) => p,
+            Tag::Unspecified => {
+                let p = if transfer.is_hdr() {
+                    PrimariesName::Bt2020
+                } else {
+                    PrimariesName::Bt709
+                };
+                assumed("primaries", p.label().into());
+                p
+            }
+            Tag::Unsupported(n) => {
+                return Err(unsupported(
+                    "colour primaries",
+                    n,
+                    tags::SUPPORTED_PRIMARIES,
+                ));
+            }
+        },
+    };
+    let matrix = match opts.matrix {
+        Some(m) => m,
+        None if is_rgb => YuvMatrix::Bt709, // not used: RGB pixels have no matrix
+        None => match tags::matrix_tag(space) {
+            Tag::Known(m) => m,
+            Tag::Unspecified => {
+                let m = if transfer.is_hdr() || primaries == PrimariesName::Bt2020 {
+                    YuvMatrix::Bt2020Ncl
+                } else if width >= 1280 || height >= 720 {
+                    YuvMatrix::Bt709
+                } else {
+                    YuvMatrix::Bt601
+                };
+                assumed("Y'CbCr matrix", tags::matrix_label(m).into());
+                m
+            }
+            Tag::Unsupported(n) => {
+                return Err(unsupported("Y'CbCr matrix", n, tags::SUPPORTED_MATRICES));
+            }
+        },
+    };
+    let implied_full = is_rgb
+        || matches!(
+            layout,
+            Layout::Planar {
+                full_range: true,
+                ..
+            }
+        );
+    let range = match opts.range {
+        Some(r) => r,
+        None => match tags::range_tag(range) {
+            Tag::Known(r) => r,
+            _ if implied_full => YuvRange::Full,
+            _ => {
+                assumed("range", "limited".into());
+                YuvRange::Limited
+            }
+        },
+    };
+    let bits = match layout {
+        Layout::Planar { bits, .. } | Layout::Gray { bits } | Layout::Repack { bits, .. } => bits,
+        Layout::Rgb { .. } => 16,
+    };
+    Ok(Signal {
+        matrix,
+        range,
+        transfer: transfer.with_scale(opts.hlg_peak, opts.sdr_white),
+        primaries: primaries.primaries(),
+        bits,
+    })
+}
+
+/// The end of the video stream in seconds, as the container states it.
+fn expected_end(
+    input: &format::context::Input,
+    stream: &ffmpeg::Stream,
+    tb: TimeBase,
+) -> Option<f64> {
+    let start = if stream.start_time() != ffmpeg::ffi::AV_NOPTS_VALUE {
+        Timestamp::new(stream.start_time(), tb).seconds()
+    } else {
+        0.0
+    };
+    if stream.duration() > 0 {
+        return Some(start + Timestamp::new(stream.duration(), tb).seconds());
+    }
+    // Matroska keeps per-track durations in a tag ("00:00:02.000000000").
+    if let Some(d) = stream.metadata().get("DURATION").and_then(parse_hms) {
+        return Some(start + d);
+    }
+    if input.nb_streams() == 1 && input.duration() > 0 {
+        return Some(start + input.duration() as f64 / ffmpeg::ffi::AV_TIME_BASE as f64);
+    }
+    None
+}
+
+/// `a`, unless it is the unspecified value: then `b`.
+fn pick<T: PartialEq>(a: T, b: T, unspecified: T) -> T {
+    if a == unspecified { b } else { a }
+}
+
+/// "HH:MM:SS.fff…" → seconds.
+fn parse_hms(s: &str) -> Option<f64> {
+    let mut parts = s.trim().split(':');
+    let h: f64 = parts.next()?.parse().ok()?;
+    let m: f64 = parts.next()?.parse().ok()?;
+    let sec: f64 = parts.next()?.parse().ok()?;
+    (parts.next().is_none() && h >= 0.0 && m >= 0.0 && sec >= 0.0)
+        .then_some(h * 3600.0 + m * 60.0 + sec)
+}
+
+fn codec_name(id: codec::Id) -> String {
+    ffmpeg::decoder::find(id)
+        .map(|c| c.name().to_owned())
+        .unwrap_or_else(|| format!("{id:?}").to_lowercase())
+}
+
+fn pix_name(p: format::Pixel) -> &'static str {
+    p.descriptor().map(|d| d.name()).unwrap_or("none")
+}
+
+fn fmt_rate(n: i64, d: i64) -> String {
+    if d == 1 {
+        n.to_string()
+    } else {
+        format!("{n}/{d} (≈{:.3})", n as f64 / d as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_from_yaml() {
+        let o: VideoSourceOptions = serde_saphyr::from_str(
+            "transfer: hlg\nhlg_peak: 1500\nmatrix: bt2020-ncl\nprimaries: p3-d65\non_error: skip\nallow_duplicate_pts: true\n",
+        )
+        .unwrap();
+        assert_eq!(o.transfer, Some(TransferName::Hlg));
+        assert_eq!(o.hlg_peak, 1500.0);
+        assert_eq!(o.sdr_white, 100.0);
+        assert_eq!(o.primaries, Some(PrimariesName::P3D65));
+        assert_eq!(o.matrix, Some(YuvMatrix::Bt2020Ncl));
+        assert_eq!(o.on_error, ErrorPolicy::Skip);
+        assert!(o.allow_duplicate_pts);
+        assert!(serde_saphyr::from_str::<VideoSourceOptions>("transfr: pq\n").is_err());
+        let d: VideoSourceOptions = serde_saphyr::from_str("{}").unwrap();
+        assert_eq!(d, VideoSourceOptions::default());
+    }
+
+    #[test]
+    fn defaults_for_untagged_streams() {
+        let u = (
+            color::Space::Unspecified,
+            color::Range::Unspecified,
+            color::TransferCharacteristic::Unspecified,
+            color::Primaries::Unspecified,
+        );
+        let planar = Layout::Planar {
+            chroma: Chroma::Cs420,
+            bits: 8,
+            full_range: false,
+        };
+        let mut notes = vec![];
+        let o = VideoSourceOptions::default();
+        let p = Path::new("x.mkv");
+        let hd = resolve_signal(p, &o, u, planar, 1920, 1080, &mut notes).unwrap();
+        assert_eq!((hd.matrix, hd.range), (YuvMatrix::Bt709, YuvRange::Limited));
+        assert_eq!(
+            hd.transfer,
+            crate::colour::ycbcr::Transfer::Bt1886 { white: 100.0 }
+        );
+        assert_eq!(notes.len(), 4);
+        let sd = resolve_signal(p, &o, u, planar, 720, 576, &mut notes).unwrap();
+        assert_eq!(sd.matrix, YuvMatrix::Bt601);
+        let pq = (u.0, u.1, color::TransferCharacteristic::SMPTE2084, u.3);
+        let s = resolve_signal(p, &o, pq, planar, 720, 576, &mut notes).unwrap();
+        assert_eq!(
+            (s.matrix, s.primaries),
+            (YuvMatrix::Bt2020Ncl, crate::colour::Primaries::BT2020)
+        );
+        let jpeg = Layout::Planar {
+            chroma: Chroma::Cs420,
+            bits: 8,
+            full_range: true,
+        };
+        assert_eq!(
+            resolve_signal(p, &o, u, jpeg, 64, 48, &mut notes)
+                .unwrap()
+                .range,
+            YuvRange::Full
+        );
+        let bad = (u.0, u.1, color::TransferCharacteristic::GAMMA28, u.3);
+        let e = resolve_signal(p, &o, bad, planar, 64, 48, &mut notes)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.mkv") && e.contains("gamma28") && e.contains("smpte2084"),
+            "{e}"
+        );
+        // Options override tags, and unsupported tags are then irrelevant.
+        let o2 = VideoSourceOptions {
+            transfer: Some(TransferName::Hlg),
+            hlg_peak: 2000.0,
+            ..o
+        };
+        let s = resolve_signal(p, &o2, bad, planar, 64, 48, &mut notes).unwrap();
+        assert_eq!(
+            s.transfer,
+            crate::colour::ycbcr::Transfer::Hlg { peak: 2000.0 }
+        );
+    }
+
+    #[test]
+    fn hms() {
+        assert_eq!(parse_hms("00:00:02.000000000"), Some(2.0));
+        assert_eq!(parse_hms("01:02:03.5"), Some(3723.5));
+        assert_eq!(parse_hms("garbage"), None);
+    }
+}
