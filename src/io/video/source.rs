@@ -1154,7 +1154,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("x.mkv") && e.contains("gamma28") && e.contains("smpte2084"),
+            e.contains("x.mkv") && e.contains("GAMMA28") && e.contains("smpte2084"),
             "{e}"
         );
         // Options override tags, and unsupported tags are then irrelevant.
