@@ -53,6 +53,9 @@ pub struct ProbeReport {
     pub avg_frame_rate: Option<(i64, i64)>,
     /// Frame count from the container header, when it has one.
     pub nb_frames: Option<u64>,
+    /// The stream's duration from the container, in `time_base` ticks, when
+    /// it has one (MP4/MOV: end of the last frame minus the first timestamp).
+    pub duration: Option<i64>,
     /// Tags on the stream (container and codec parameters).
     pub stream_tags: ColourTags,
     /// Tags on the first decoded frame.
@@ -99,6 +102,7 @@ pub fn probe(path: &Path) -> Result<ProbeReport, IoError> {
     let avg_frame_rate = (avg.numerator() > 0 && avg.denominator() > 0)
         .then(|| (avg.numerator() as i64, avg.denominator() as i64));
     let nb_frames = u64::try_from(stream.frames()).ok().filter(|&n| n > 0);
+    let duration = (stream.duration() > 0).then(|| stream.duration());
     let mut hdr10 = Hdr10Metadata::default();
     for sd in stream.side_data() {
         use ffmpeg::codec::packet::side_data::Type as T;
@@ -141,6 +145,7 @@ pub fn probe(path: &Path) -> Result<ProbeReport, IoError> {
         time_base,
         avg_frame_rate,
         nb_frames,
+        duration,
         stream_tags,
         frame_tags: None,
         hdr10,

@@ -605,7 +605,7 @@ impl VideoSink {
                 if let (Some(cll), Some(fall)) = (opts.max_cll, opts.max_fall) {
                     params.push(format!("max-cll={cll},{fall}"));
                 }
-                if opts.signal.transfer.is_hdr() {
+                if opts.signal.transfer == TransferName::Pq && opts.bits == 10 {
                     // HDR10 / HLG stream conventions (AUD and HRD as in UHD-BD).
                     params.push("hdr10-opt=1".into());
                 }

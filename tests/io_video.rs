@@ -1,0 +1,435 @@
+//! Video in and out through ffmpeg-next. Every fixture is made at test time
+//! through ffmpeg-next (the sink, or the raw helper below), small and fast.
+
+use adaptone::colour::Primaries;
+use adaptone::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
+use adaptone::io::video::{
+    self, ErrorPolicy, MasteringDisplayOptions, OutputSignal, PrimariesName, TransferName, VideoCodec,
+    VideoSink, VideoSinkOptions, VideoSource, VideoSourceOptions,
+};
+use adaptone::io::{
+    Chroma, Frame, FramePixels, FrameSink, FrameSource, IoError, OutputFrame, OutputPixels, TimeBase,
+    Timestamp, YuvPlanes,
+};
+use ffmpeg_next as ffmpeg;
+use std::cmp::Ordering;
+use std::path::{Path, PathBuf};
+
+// ---------------------------------------------------------------- helpers
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temp dir")
+}
+
+/// Deterministic pseudo-random numbers (xorshift).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+}
+
+/// A picture of the sink's signal: a gradient that moves with `k`, plus
+/// noise when `noisy` (so that every frame costs many bits).
+fn picture(signal: Signal, w: usize, h: usize, k: u64, noisy: bool) -> YuvPlanes {
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let max = (1u32 << signal.bits) - 1;
+    let lo = 16 << (signal.bits - 8);
+    let span = 219 << (signal.bits - 8);
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ (k + 1));
+    let mut y = Vec::with_capacity(w * h);
+    for yy in 0..h {
+        for xx in 0..w {
+            let base = lo + ((xx + yy + 3 * k as usize) % 64) as u32 * span / 64;
+            let n = if noisy { (rng.next() % (span as u64 / 4)) as u32 } else { 0 };
+            y.push((base + n).min(max) as u16);
+        }
+    }
+    let mid = 1u16 << (signal.bits - 1);
+    let u = (0..cw * ch).map(|i| mid + ((i as u64 + k) % 16) as u16).collect();
+    let v = (0..cw * ch).map(|i| mid - ((i as u64 + 2 * k) % 16) as u16).collect();
+    YuvPlanes { signal, chroma: Chroma::Cs420, width: w, height: h, y, u, v }
+}
+
+fn out_frame(index: u64, pts: Timestamp, planes: YuvPlanes) -> OutputFrame {
+    OutputFrame { index, pts, width: planes.width, height: planes.height, pixels: OutputPixels::Yuv(planes) }
+}
+
+fn tb(num: i64, den: i64) -> TimeBase {
+    TimeBase::new(num, den).unwrap()
+}
+
+/// Writes `ticks.len()` frames at those ticks of `base` and finishes.
+fn write_clip(path: &Path, opts: &VideoSinkOptions, w: usize, h: usize, base: TimeBase, ticks: &[i64], noisy: bool) {
+    let mut sink = VideoSink::create(path, w, h, opts).expect("create sink");
+    let signal = sink.signal();
+    for (i, &t) in ticks.iter().enumerate() {
+        sink.write(out_frame(i as u64, Timestamp::new(t, base), picture(signal, w, h, i as u64, noisy))).expect("write");
+    }
+    let summary = Box::new(sink).finish().expect("finish");
+    assert_eq!(summary.path, path);
+    assert_eq!(summary.frames, ticks.len() as u64);
+}
+
+fn fast_x264() -> VideoSinkOptions {
+    VideoSinkOptions { preset: "veryfast".into(), ..Default::default() }
+}
+
+fn read_all(path: &Path, opts: &VideoSourceOptions) -> (VideoSource, Vec<Frame>, Option<IoError>) {
+    let mut src = VideoSource::open(path, opts).expect("open source");
+    let mut frames = Vec::new();
+    let err = loop {
+        match src.next_frame() {
+            Ok(Some(f)) => frames.push(f),
+            Ok(None) => break None,
+            Err(e) => break Some(e),
+        }
+    };
+    (src, frames, err)
+}
+
+fn same_instants(a: &[Timestamp], b: &[Timestamp]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.cmp_exact(y) == Ordering::Equal)
+}
+
+fn yuv(f: &Frame) -> &YuvPlanes {
+    match &f.pixels {
+        FramePixels::Yuv(p) => p,
+        other => panic!("expected Y'CbCr planes, got {other:?}"),
+    }
+}
+
+fn no_stray_files(dir: &Path, keep: &[&Path]) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        assert!(keep.iter().any(|k| *k == p), "unexpected file {}", p.display());
+    }
+}
+
+// ------------------------------------------------------- VFR timestamps
+
+/// 1/24 s, 1/60 s steps and one 0.5 s gap, in a 1/600 s time base.
+fn vfr_ticks(start: i64) -> Vec<i64> {
+    let steps = [25, 25, 25, 10, 10, 10, 10, 300, 25, 10, 25, 10, 10, 25, 25];
+    let mut t = vec![start];
+    for s in steps {
+        t.push(t.last().unwrap() + s);
+    }
+    t
+}
+
+#[test]
+fn vfr_timestamps_survive_decode_and_encode() {
+    let dir = tmp();
+    let base = tb(1, 600);
+    let ticks = vfr_ticks(0);
+    let input: Vec<Timestamp> = ticks.iter().map(|&t| Timestamp::new(t, base)).collect();
+    let src_path = dir.path().join("vfr_in.mp4");
+    write_clip(&src_path, &fast_x264(), 64, 48, base, &ticks, false);
+
+    // Decode: every frame, exact instants, in order.
+    let (src, frames, err) = read_all(&src_path, &VideoSourceOptions::default());
+    assert!(err.is_none(), "{err:?}");
+    assert!(src.stats().complete(), "{:?}", src.stats());
+    let decoded: Vec<Timestamp> = frames.iter().map(|f| f.pts).collect();
+    assert!(same_instants(&decoded, &input), "decoded {decoded:?}\n expected {input:?}");
+
+    // Re-encode (x264 with B-frames, and x265) into MP4 and MOV: every output
+    // PTS equals its input PTS as an exact rational, and nothing is added.
+    for (name, codec) in [("vfr_out.mp4", VideoCodec::Libx264), ("vfr_out.mov", VideoCodec::Libx264), ("vfr_out_hevc.mp4", VideoCodec::Libx265)] {
+        let out = dir.path().join(name);
+        let opts = VideoSinkOptions { codec, preset: "fast".into(), ..Default::default() };
+        let mut sink = VideoSink::create(&out, 64, 48, &opts).unwrap();
+        for f in &frames {
+            let p = yuv(f).clone();
+            sink.write(out_frame(f.index, f.pts, p)).unwrap();
+        }
+        assert_eq!(sink.rounded_timestamps().0, 0);
+        Box::new(sink).finish().unwrap();
+        let report = video::probe(&out).unwrap();
+        assert!(report.errors.is_empty(), "{:?}", report.errors);
+        assert_eq!(report.frames, ticks.len() as u64, "{name}");
+        assert!(same_instants(&report.pts, &input), "{name}: {:?}\n expected {input:?}", report.seconds());
+        // The packets carry durations: the stream lasts from the first frame to
+        // the end of the last one, whose duration is the previous interval.
+        let last_step = ticks[ticks.len() - 1] - ticks[ticks.len() - 2];
+        let end = Timestamp::new(ticks[ticks.len() - 1] + last_step, base);
+        let duration = Timestamp::new(report.duration.expect("stream duration"), report.time_base);
+        assert_eq!(duration.cmp_exact(&end), Ordering::Equal, "{name}: duration {}", duration.seconds());
+        assert_eq!(report.nb_frames, Some(ticks.len() as u64));
+    }
+}
+
+#[test]
+fn vfr_with_a_late_start_keeps_its_offset() {
+    let dir = tmp();
+    let base = tb(1, 600);
+    let ticks = vfr_ticks(900); // starts at 1.5 s
+    let input: Vec<Timestamp> = ticks.iter().map(|&t| Timestamp::new(t, base)).collect();
+    for name in ["late.mp4", "late.mkv"] {
+        let path = dir.path().join(name);
+        write_clip(&path, &fast_x264(), 64, 48, base, &ticks, false);
+        let report = video::probe(&path).unwrap();
+        let got = report.seconds();
+        let want: Vec<f64> = input.iter().map(|t| t.seconds()).collect();
+        assert_eq!(report.frames, ticks.len() as u64);
+        // MKV stores milliseconds: within 0.5 ms; MP4 exact.
+        let tol = if name.ends_with("mkv") { 0.0005 } else { 0.0 };
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= tol + 1e-12, "{name}: {got:?} vs {want:?}");
+        }
+    }
+}
+
+// ------------------------------------------------------ round trips
+
+/// Luminance of linear RGB in `p` (the Y row of its RGB→XYZ matrix).
+fn luminance(p: &Primaries, rgb: [f64; 3]) -> f64 {
+    let m = p.rgb_to_xyz();
+    m[1][0] * rgb[0] + m[1][1] * rgb[1] + m[1][2] * rgb[2]
+}
+
+/// Unquantised code values of linear RGB under `s`.
+fn exact_codes(s: &Signal, lin: [f64; 3]) -> [f64; 3] {
+    let ycc = s.matrix.from_rgb(s.transfer.encode(lin));
+    let k = (1u32 << (s.bits - 8)) as f64;
+    match s.range {
+        YuvRange::Limited => [16.0 * k + 219.0 * k * ycc[0], 128.0 * k + 224.0 * k * ycc[1], 128.0 * k + 224.0 * k * ycc[2]],
+        YuvRange::Full => {
+            let max = ((1u32 << s.bits) - 1) as f64;
+            let mid = (1u32 << (s.bits - 1)) as f64;
+            [max * ycc[0], mid + max * ycc[1], mid + max * ycc[2]]
+        }
+    }
+}
+
+fn decode_codes(s: &Signal, code: [f64; 3]) -> [f64; 3] {
+    s.transfer.decode(s.matrix.to_rgb(s.range.normalise(code, s.bits)))
+}
+
+/// The quantisation bound of one patch: the largest relative luminance
+/// change from moving Y', Cb and Cr anywhere within ±½ code of their exact
+/// values (a 5×5×5 grid over the box, corners included, plus 2 %).
+fn quantisation_bound(s: &Signal, lin: [f64; 3]) -> f64 {
+    let c = exact_codes(s, lin);
+    let y = luminance(&s.primaries, lin);
+    let steps = [-0.5, -0.25, 0.0, 0.25, 0.5];
+    let mut worst: f64 = 0.0;
+    for a in steps {
+        for b in steps {
+            for d in steps {
+                let l = luminance(&s.primaries, decode_codes(s, [c[0] + a, c[1] + b, c[2] + d]));
+                worst = worst.max((l - y).abs() / y);
+            }
+        }
+    }
+    worst * 1.02
+}
+
+/// Patches of several luminances and colours that the signal can carry
+/// without clipping (at most 8 × 9 of them).
+fn patch_set(s: &Signal, luminances: &[f64]) -> Vec<[f64; 3]> {
+    let colours = [[1.0, 1.0, 1.0], [1.0, 0.5, 0.2], [0.2, 0.5, 1.0], [0.3, 1.0, 0.3], [1.0, 0.1, 0.1], [1.0, 0.2, 1.0]];
+    let mut out = Vec::new();
+    for &l in luminances {
+        for c in colours {
+            let lin = c.map(|v| v * l / luminance(&s.primaries, c));
+            let enc = s.transfer.encode(lin);
+            if enc.iter().all(|&v| (0.0..=1.0).contains(&v)) && s.decode(s.encode(lin)).iter().all(|v| v.is_finite()) {
+                out.push(lin);
+            }
+        }
+    }
+    out.truncate(72);
+    out
+}
+
+/// Planes with each patch as a flat 16×8 block (aligned to the 2×2 chroma
+/// grid, so 4:2:0 loses nothing).
+fn patch_planes(s: &Signal, patches: &[[f64; 3]]) -> YuvPlanes {
+    let (w, h) = (128, 72);
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let filler = s.encode([10.0; 3]);
+    let code = |x: usize, y: usize| {
+        let k = (y / 8) * 8 + x / 16;
+        patches.get(k).map(|&lin| s.encode(lin)).unwrap_or(filler)
+    };
+    let mut p = YuvPlanes { signal: *s, chroma: Chroma::Cs420, width: w, height: h, y: vec![0; w * h], u: vec![0; cw * ch], v: vec![0; cw * ch] };
+    for y in 0..h {
+        for x in 0..w {
+            p.y[y * w + x] = code(x, y)[0];
+        }
+    }
+    for y in 0..ch {
+        for x in 0..cw {
+            let c = code(2 * x, 2 * y);
+            p.u[y * cw + x] = c[1];
+            p.v[y * cw + x] = c[2];
+        }
+    }
+    p
+}
+
+struct RoundTrip {
+    max: f64,
+    mean: f64,
+    max_bound: f64,
+    /// (luminance, error, bound) of the grey patches.
+    greys: Vec<(f64, f64, f64)>,
+}
+
+impl RoundTrip {
+    fn report(&self, what: &str) {
+        eprintln!(
+            "{what}: {} patches, max rel. luminance error {:.3} %, mean {:.3} % (largest per-patch bound {:.3} %)",
+            self.greys.len() * 6,
+            100.0 * self.max,
+            100.0 * self.mean,
+            100.0 * self.max_bound
+        );
+        let g: Vec<String> =
+            self.greys.iter().map(|(l, e, b)| format!("{l:.1}: {:.3}% (≤{:.3}%)", 100.0 * e, 100.0 * b)).collect();
+        eprintln!("  greys (cd/m²: error (bound)): {}", g.join(", "));
+    }
+}
+
+/// Patches → encoder (lossless) → file → VideoSource → reference decode.
+fn round_trip(path: &Path, opts: &VideoSinkOptions, luminances: &[f64], expect: Signal) -> RoundTrip {
+    let mut sink = VideoSink::create(path, 128, 72, opts).unwrap();
+    let s = sink.signal();
+    assert_eq!(s, expect);
+    let patches = patch_set(&s, luminances);
+    assert!(patches.len() >= 3 * luminances.len(), "too few patches in gamut: {}", patches.len());
+    let planes = patch_planes(&s, &patches);
+    for i in 0..3 {
+        sink.write(out_frame(i, Timestamp::new(i as i64, tb(1, 25)), planes.clone())).unwrap();
+    }
+    Box::new(sink).finish().unwrap();
+
+    let (src, frames, err) = read_all(path, &VideoSourceOptions::default());
+    assert!(err.is_none(), "{err:?}");
+    assert_eq!(frames.len(), 3);
+    assert_eq!(src.signal(), expect, "signal from the stream's tags");
+    let got = yuv(&frames[1]);
+    assert_eq!(got.signal, expect);
+    // Lossless coding: the code values come back unchanged.
+    assert_eq!(got.y, planes.y);
+    assert_eq!(got.u, planes.u);
+    assert_eq!(got.v, planes.v);
+    let linear = got.to_linear();
+    let (mut max, mut sum, mut max_bound) = (0.0f64, 0.0, 0.0f64);
+    let mut greys = Vec::new();
+    for (k, &lin) in patches.iter().enumerate() {
+        let (x, y) = ((k % 8) * 16 + 8, (k / 8) * 8 + 4);
+        let px = linear[y * 128 + x].map(f64::from);
+        let want = luminance(&expect.primaries, lin);
+        let err = (luminance(&expect.primaries, px) - want).abs() / want;
+        let bound = quantisation_bound(&expect, lin);
+        assert!(err <= bound + 1e-6, "patch {k} {lin:?}: luminance error {err:.5} > bound {bound:.5}");
+        max = max.max(err);
+        max_bound = max_bound.max(bound);
+        sum += err;
+        if lin[0] == lin[1] && lin[1] == lin[2] {
+            greys.push((want, err, bound));
+        }
+    }
+    RoundTrip { max, mean: sum / patches.len() as f64, max_bound, greys }
+}
+
+#[test]
+fn pq_round_trip_hevc_10bit() {
+    let dir = tmp();
+    let opts = VideoSinkOptions {
+        codec: VideoCodec::Libx265,
+        bits: 10,
+        lossless: true,
+        preset: "ultrafast".into(),
+        signal: OutputSignal::pq_bt2020(),
+        ..Default::default()
+    };
+    let expect = Signal { matrix: YuvMatrix::Bt2020Ncl, range: YuvRange::Limited, transfer: Transfer::Pq, primaries: Primaries::BT2020, bits: 10 };
+    let lums = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 203.0, 500.0, 1000.0, 2000.0, 4000.0];
+    for name in ["pq.mkv", "pq.mp4"] {
+        let r = round_trip(&dir.path().join(name), &opts, &lums, expect);
+        r.report(&format!("PQ 10-bit HEVC ({name})"));
+        // From 1 cd/m² up, a 10-bit PQ grey is within 1.2 % (half a Y' code).
+        assert!(r.greys.iter().filter(|g| g.0 >= 1.0).all(|&(_, e, _)| e < 0.012), "{:?}", r.greys);
+    }
+}
+
+#[test]
+fn hlg_round_trip_hevc_10bit() {
+    let dir = tmp();
+    let opts = VideoSinkOptions {
+        codec: VideoCodec::Libx265,
+        bits: 10,
+        lossless: true,
+        preset: "ultrafast".into(),
+        signal: OutputSignal::hlg_bt2020(),
+        ..Default::default()
+    };
+    let expect = Signal {
+        matrix: YuvMatrix::Bt2020Ncl,
+        range: YuvRange::Limited,
+        transfer: Transfer::Hlg { peak: 1000.0 },
+        primaries: Primaries::BT2020,
+        bits: 10,
+    };
+    let lums = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 203.0, 500.0, 1000.0];
+    let r = round_trip(&dir.path().join("hlg.mkv"), &opts, &lums, expect);
+    r.report("HLG 10-bit HEVC");
+    // The nominal peak is an option of the source.
+    let o = VideoSourceOptions { hlg_peak: 2000.0, ..Default::default() };
+    let src = VideoSource::open(&dir.path().join("hlg.mkv"), &o).unwrap();
+    assert_eq!(src.signal().transfer, Transfer::Hlg { peak: 2000.0 });
+}
+
+#[test]
+fn sdr_round_trip_h264_8bit() {
+    let dir = tmp();
+    let opts = VideoSinkOptions { lossless: true, preset: "ultrafast".into(), ..Default::default() };
+    let expect = Signal {
+        matrix: YuvMatrix::Bt709,
+        range: YuvRange::Limited,
+        transfer: Transfer::Bt1886 { white: 100.0 },
+        primaries: Primaries::BT709,
+        bits: 8,
+    };
+    let lums = [0.1, 0.3, 1.0, 3.0, 10.0, 20.0, 50.0, 100.0];
+    let r = round_trip(&dir.path().join("sdr.mp4"), &opts, &lums, expect);
+    r.report("SDR 8-bit H.264");
+    // The white is an option of the source: twice the white, twice the light.
+    let o = VideoSourceOptions { sdr_white: 200.0, ..Default::default() };
+    let (_, frames, _) = read_all(&dir.path().join("sdr.mp4"), &o);
+    let p = yuv(&frames[0]);
+    assert_eq!(p.signal.transfer, Transfer::Bt1886 { white: 200.0 });
+}
+
+#[test]
+fn rgb_frames_are_converted_with_the_reference_matrix() {
+    let dir = tmp();
+    let path = dir.path().join("rgb.mp4");
+    let opts = VideoSinkOptions { lossless: true, preset: "ultrafast".into(), ..Default::default() };
+    let mut sink = VideoSink::create(&path, 64, 48, &opts).unwrap();
+    // Left half white, right half pure red (8-bit), then the same in 16-bit.
+    let rgb8: Vec<[u8; 3]> = (0..64 * 48).map(|i| if i % 64 < 32 { [255, 255, 255] } else { [255, 0, 0] }).collect();
+    let rgb16: Vec<[u16; 3]> = rgb8.iter().map(|c| c.map(|v| v as u16 * 257)).collect();
+    let t = |k| Timestamp::new(k, tb(1, 30));
+    sink.write(OutputFrame { index: 0, pts: t(0), width: 64, height: 48, pixels: OutputPixels::Rgb8(rgb8) }).unwrap();
+    sink.write(OutputFrame { index: 1, pts: t(1), width: 64, height: 48, pixels: OutputPixels::Rgb16(rgb16) }).unwrap();
+    let e = sink.write(OutputFrame { index: 2, pts: t(2), width: 64, height: 48, pixels: OutputPixels::Linear(vec![[0.5; 3]; 64 * 48]) });
+    assert!(matches!(e, Err(IoError::Encode { frame: Some(2), .. })), "{e:?}");
+    Box::new(sink).finish().unwrap();
+    let (_, frames, err) = read_all(&path, &VideoSourceOptions::default());
+    assert!(err.is_none());
+    assert_eq!(frames.len(), 2);
+    for f in &frames {
+        let p = yuv(f);
+        // White: Y' 235, Cb = Cr = 128. BT.709 red: Y' 16 + 219·0.2126 → 63, Cr 240.
+        assert_eq!((p.y[0], p.u[0], p.v[0]), (235, 128, 128));
+        assert_eq!((p.y[40], p.v[20]), (63, 240));
+    }
+}
