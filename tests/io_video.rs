@@ -4,12 +4,12 @@
 use adaptone::colour::Primaries;
 use adaptone::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use adaptone::io::video::{
-    self, ErrorPolicy, MasteringDisplayOptions, OutputSignal, PrimariesName, TransferName, VideoCodec,
-    VideoSink, VideoSinkOptions, VideoSource, VideoSourceOptions,
+    self, ErrorPolicy, MasteringDisplayOptions, OutputSignal, PrimariesName, TransferName,
+    VideoCodec, VideoSink, VideoSinkOptions, VideoSource, VideoSourceOptions,
 };
 use adaptone::io::{
-    Chroma, Frame, FramePixels, FrameSink, FrameSource, IoError, OutputFrame, OutputPixels, TimeBase,
-    Timestamp, YuvPlanes,
+    Chroma, Frame, FramePixels, FrameSink, FrameSource, IoError, OutputFrame, OutputPixels,
+    TimeBase, Timestamp, YuvPlanes,
 };
 use ffmpeg_next as ffmpeg;
 use std::cmp::Ordering;
@@ -44,18 +44,40 @@ fn picture(signal: Signal, w: usize, h: usize, k: u64, noisy: bool) -> YuvPlanes
     for yy in 0..h {
         for xx in 0..w {
             let base = lo + ((xx + yy + 3 * k as usize) % 64) as u32 * span / 64;
-            let n = if noisy { (rng.next() % (span as u64 / 4)) as u32 } else { 0 };
+            let n = if noisy {
+                (rng.next() % (span as u64 / 4)) as u32
+            } else {
+                0
+            };
             y.push((base + n).min(max) as u16);
         }
     }
     let mid = 1u16 << (signal.bits - 1);
-    let u = (0..cw * ch).map(|i| mid + ((i as u64 + k) % 16) as u16).collect();
-    let v = (0..cw * ch).map(|i| mid - ((i as u64 + 2 * k) % 16) as u16).collect();
-    YuvPlanes { signal, chroma: Chroma::Cs420, width: w, height: h, y, u, v }
+    let u = (0..cw * ch)
+        .map(|i| mid + ((i as u64 + k) % 16) as u16)
+        .collect();
+    let v = (0..cw * ch)
+        .map(|i| mid - ((i as u64 + 2 * k) % 16) as u16)
+        .collect();
+    YuvPlanes {
+        signal,
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y,
+        u,
+        v,
+    }
 }
 
 fn out_frame(index: u64, pts: Timestamp, planes: YuvPlanes) -> OutputFrame {
-    OutputFrame { index, pts, width: planes.width, height: planes.height, pixels: OutputPixels::Yuv(planes) }
+    OutputFrame {
+        index,
+        pts,
+        width: planes.width,
+        height: planes.height,
+        pixels: OutputPixels::Yuv(planes),
+    }
 }
 
 fn tb(num: i64, den: i64) -> TimeBase {
@@ -63,11 +85,24 @@ fn tb(num: i64, den: i64) -> TimeBase {
 }
 
 /// Writes `ticks.len()` frames at those ticks of `base` and finishes.
-fn write_clip(path: &Path, opts: &VideoSinkOptions, w: usize, h: usize, base: TimeBase, ticks: &[i64], noisy: bool) {
+fn write_clip(
+    path: &Path,
+    opts: &VideoSinkOptions,
+    w: usize,
+    h: usize,
+    base: TimeBase,
+    ticks: &[i64],
+    noisy: bool,
+) {
     let mut sink = VideoSink::create(path, w, h, opts).expect("create sink");
     let signal = sink.signal();
     for (i, &t) in ticks.iter().enumerate() {
-        sink.write(out_frame(i as u64, Timestamp::new(t, base), picture(signal, w, h, i as u64, noisy))).expect("write");
+        sink.write(out_frame(
+            i as u64,
+            Timestamp::new(t, base),
+            picture(signal, w, h, i as u64, noisy),
+        ))
+        .expect("write");
     }
     let summary = Box::new(sink).finish().expect("finish");
     assert_eq!(summary.path, path);
@@ -75,7 +110,10 @@ fn write_clip(path: &Path, opts: &VideoSinkOptions, w: usize, h: usize, base: Ti
 }
 
 fn fast_x264() -> VideoSinkOptions {
-    VideoSinkOptions { preset: "veryfast".into(), ..Default::default() }
+    VideoSinkOptions {
+        preset: "veryfast".into(),
+        ..Default::default()
+    }
 }
 
 fn read_all(path: &Path, opts: &VideoSourceOptions) -> (VideoSource, Vec<Frame>, Option<IoError>) {
@@ -92,20 +130,27 @@ fn read_all(path: &Path, opts: &VideoSourceOptions) -> (VideoSource, Vec<Frame>,
 }
 
 fn same_instants(a: &[Timestamp], b: &[Timestamp]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.cmp_exact(y) == Ordering::Equal)
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.cmp_exact(y) == Ordering::Equal)
 }
 
 fn yuv(f: &Frame) -> &YuvPlanes {
     match &f.pixels {
         FramePixels::Yuv(p) => p,
-        other => panic!("expected Y'CbCr planes, got {other:?}"),
+        FramePixels::Linear { .. } => panic!("expected Y'CbCr planes, got linear RGB"),
     }
 }
 
 fn no_stray_files(dir: &Path, keep: &[&Path]) {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
-        assert!(keep.iter().any(|k| *k == p), "unexpected file {}", p.display());
+        assert!(
+            keep.iter().any(|k| *k == p),
+            "unexpected file {}",
+            p.display()
+        );
     }
 }
 
@@ -135,13 +180,24 @@ fn vfr_timestamps_survive_decode_and_encode() {
     assert!(err.is_none(), "{err:?}");
     assert!(src.stats().complete(), "{:?}", src.stats());
     let decoded: Vec<Timestamp> = frames.iter().map(|f| f.pts).collect();
-    assert!(same_instants(&decoded, &input), "decoded {decoded:?}\n expected {input:?}");
+    assert!(
+        same_instants(&decoded, &input),
+        "decoded {decoded:?}\n expected {input:?}"
+    );
 
     // Re-encode (x264 with B-frames, and x265) into MP4 and MOV: every output
     // PTS equals its input PTS as an exact rational, and nothing is added.
-    for (name, codec) in [("vfr_out.mp4", VideoCodec::Libx264), ("vfr_out.mov", VideoCodec::Libx264), ("vfr_out_hevc.mp4", VideoCodec::Libx265)] {
+    for (name, codec) in [
+        ("vfr_out.mp4", VideoCodec::Libx264),
+        ("vfr_out.mov", VideoCodec::Libx264),
+        ("vfr_out_hevc.mp4", VideoCodec::Libx265),
+    ] {
         let out = dir.path().join(name);
-        let opts = VideoSinkOptions { codec, preset: "fast".into(), ..Default::default() };
+        let opts = VideoSinkOptions {
+            codec,
+            preset: "fast".into(),
+            ..Default::default()
+        };
         let mut sink = VideoSink::create(&out, 64, 48, &opts).unwrap();
         for f in &frames {
             let p = yuv(f).clone();
@@ -152,13 +208,22 @@ fn vfr_timestamps_survive_decode_and_encode() {
         let report = video::probe(&out).unwrap();
         assert!(report.errors.is_empty(), "{:?}", report.errors);
         assert_eq!(report.frames, ticks.len() as u64, "{name}");
-        assert!(same_instants(&report.pts, &input), "{name}: {:?}\n expected {input:?}", report.seconds());
+        assert!(
+            same_instants(&report.pts, &input),
+            "{name}: {:?}\n expected {input:?}",
+            report.seconds()
+        );
         // The packets carry durations: the stream lasts from the first frame to
         // the end of the last one, whose duration is the previous interval.
         let last_step = ticks[ticks.len() - 1] - ticks[ticks.len() - 2];
         let end = Timestamp::new(ticks[ticks.len() - 1] + last_step, base);
         let duration = Timestamp::new(report.duration.expect("stream duration"), report.time_base);
-        assert_eq!(duration.cmp_exact(&end), Ordering::Equal, "{name}: duration {}", duration.seconds());
+        assert_eq!(
+            duration.cmp_exact(&end),
+            Ordering::Equal,
+            "{name}: duration {}",
+            duration.seconds()
+        );
         assert_eq!(report.nb_frames, Some(ticks.len() as u64));
     }
 }
@@ -197,7 +262,11 @@ fn exact_codes(s: &Signal, lin: [f64; 3]) -> [f64; 3] {
     let ycc = s.matrix.from_rgb(s.transfer.encode(lin));
     let k = (1u32 << (s.bits - 8)) as f64;
     match s.range {
-        YuvRange::Limited => [16.0 * k + 219.0 * k * ycc[0], 128.0 * k + 224.0 * k * ycc[1], 128.0 * k + 224.0 * k * ycc[2]],
+        YuvRange::Limited => [
+            16.0 * k + 219.0 * k * ycc[0],
+            128.0 * k + 224.0 * k * ycc[1],
+            128.0 * k + 224.0 * k * ycc[2],
+        ],
         YuvRange::Full => {
             let max = ((1u32 << s.bits) - 1) as f64;
             let mid = (1u32 << (s.bits - 1)) as f64;
@@ -207,7 +276,8 @@ fn exact_codes(s: &Signal, lin: [f64; 3]) -> [f64; 3] {
 }
 
 fn decode_codes(s: &Signal, code: [f64; 3]) -> [f64; 3] {
-    s.transfer.decode(s.matrix.to_rgb(s.range.normalise(code, s.bits)))
+    s.transfer
+        .decode(s.matrix.to_rgb(s.range.normalise(code, s.bits)))
 }
 
 /// The quantisation bound of one patch: the largest relative luminance
@@ -221,7 +291,10 @@ fn quantisation_bound(s: &Signal, lin: [f64; 3]) -> f64 {
     for a in steps {
         for b in steps {
             for d in steps {
-                let l = luminance(&s.primaries, decode_codes(s, [c[0] + a, c[1] + b, c[2] + d]));
+                let l = luminance(
+                    &s.primaries,
+                    decode_codes(s, [c[0] + a, c[1] + b, c[2] + d]),
+                );
                 worst = worst.max((l - y).abs() / y);
             }
         }
@@ -232,13 +305,22 @@ fn quantisation_bound(s: &Signal, lin: [f64; 3]) -> f64 {
 /// Patches of several luminances and colours that the signal can carry
 /// without clipping (at most 8 × 9 of them).
 fn patch_set(s: &Signal, luminances: &[f64]) -> Vec<[f64; 3]> {
-    let colours = [[1.0, 1.0, 1.0], [1.0, 0.5, 0.2], [0.2, 0.5, 1.0], [0.3, 1.0, 0.3], [1.0, 0.1, 0.1], [1.0, 0.2, 1.0]];
+    let colours = [
+        [1.0, 1.0, 1.0],
+        [1.0, 0.5, 0.2],
+        [0.2, 0.5, 1.0],
+        [0.3, 1.0, 0.3],
+        [1.0, 0.1, 0.1],
+        [1.0, 0.2, 1.0],
+    ];
     let mut out = Vec::new();
     for &l in luminances {
         for c in colours {
             let lin = c.map(|v| v * l / luminance(&s.primaries, c));
             let enc = s.transfer.encode(lin);
-            if enc.iter().all(|&v| (0.0..=1.0).contains(&v)) && s.decode(s.encode(lin)).iter().all(|v| v.is_finite()) {
+            if enc.iter().all(|&v| (0.0..=1.0).contains(&v))
+                && s.decode(s.encode(lin)).iter().all(|v| v.is_finite())
+            {
                 out.push(lin);
             }
         }
@@ -257,7 +339,15 @@ fn patch_planes(s: &Signal, patches: &[[f64; 3]]) -> YuvPlanes {
         let k = (y / 8) * 8 + x / 16;
         patches.get(k).map(|&lin| s.encode(lin)).unwrap_or(filler)
     };
-    let mut p = YuvPlanes { signal: *s, chroma: Chroma::Cs420, width: w, height: h, y: vec![0; w * h], u: vec![0; cw * ch], v: vec![0; cw * ch] };
+    let mut p = YuvPlanes {
+        signal: *s,
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y: vec![0; w * h],
+        u: vec![0; cw * ch],
+        v: vec![0; cw * ch],
+    };
     for y in 0..h {
         for x in 0..w {
             p.y[y * w + x] = code(x, y)[0];
@@ -290,22 +380,39 @@ impl RoundTrip {
             100.0 * self.mean,
             100.0 * self.max_bound
         );
-        let g: Vec<String> =
-            self.greys.iter().map(|(l, e, b)| format!("{l:.1}: {:.3}% (≤{:.3}%)", 100.0 * e, 100.0 * b)).collect();
+        let g: Vec<String> = self
+            .greys
+            .iter()
+            .map(|(l, e, b)| format!("{l:.1}: {:.3}% (≤{:.3}%)", 100.0 * e, 100.0 * b))
+            .collect();
         eprintln!("  greys (cd/m²: error (bound)): {}", g.join(", "));
     }
 }
 
 /// Patches → encoder (lossless) → file → VideoSource → reference decode.
-fn round_trip(path: &Path, opts: &VideoSinkOptions, luminances: &[f64], expect: Signal) -> RoundTrip {
+fn round_trip(
+    path: &Path,
+    opts: &VideoSinkOptions,
+    luminances: &[f64],
+    expect: Signal,
+) -> RoundTrip {
     let mut sink = VideoSink::create(path, 128, 72, opts).unwrap();
     let s = sink.signal();
     assert_eq!(s, expect);
     let patches = patch_set(&s, luminances);
-    assert!(patches.len() >= 3 * luminances.len(), "too few patches in gamut: {}", patches.len());
+    assert!(
+        patches.len() >= 3 * luminances.len(),
+        "too few patches in gamut: {}",
+        patches.len()
+    );
     let planes = patch_planes(&s, &patches);
     for i in 0..3 {
-        sink.write(out_frame(i, Timestamp::new(i as i64, tb(1, 25)), planes.clone())).unwrap();
+        sink.write(out_frame(
+            i,
+            Timestamp::new(i as i64, tb(1, 25)),
+            planes.clone(),
+        ))
+        .unwrap();
     }
     Box::new(sink).finish().unwrap();
 
@@ -328,7 +435,10 @@ fn round_trip(path: &Path, opts: &VideoSinkOptions, luminances: &[f64], expect: 
         let want = luminance(&expect.primaries, lin);
         let err = (luminance(&expect.primaries, px) - want).abs() / want;
         let bound = quantisation_bound(&expect, lin);
-        assert!(err <= bound + 1e-6, "patch {k} {lin:?}: luminance error {err:.5} > bound {bound:.5}");
+        assert!(
+            err <= bound + 1e-6,
+            "patch {k} {lin:?}: luminance error {err:.5} > bound {bound:.5}"
+        );
         max = max.max(err);
         max_bound = max_bound.max(bound);
         sum += err;
@@ -336,7 +446,12 @@ fn round_trip(path: &Path, opts: &VideoSinkOptions, luminances: &[f64], expect: 
             greys.push((want, err, bound));
         }
     }
-    RoundTrip { max, mean: sum / patches.len() as f64, max_bound, greys }
+    RoundTrip {
+        max,
+        mean: sum / patches.len() as f64,
+        max_bound,
+        greys,
+    }
 }
 
 #[test]
@@ -350,13 +465,28 @@ fn pq_round_trip_hevc_10bit() {
         signal: OutputSignal::pq_bt2020(),
         ..Default::default()
     };
-    let expect = Signal { matrix: YuvMatrix::Bt2020Ncl, range: YuvRange::Limited, transfer: Transfer::Pq, primaries: Primaries::BT2020, bits: 10 };
-    let lums = [0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 203.0, 500.0, 1000.0, 2000.0, 4000.0];
+    let expect = Signal {
+        matrix: YuvMatrix::Bt2020Ncl,
+        range: YuvRange::Limited,
+        transfer: Transfer::Pq,
+        primaries: Primaries::BT2020,
+        bits: 10,
+    };
+    let lums = [
+        0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 203.0, 500.0, 1000.0, 2000.0, 4000.0,
+    ];
     for name in ["pq.mkv", "pq.mp4"] {
         let r = round_trip(&dir.path().join(name), &opts, &lums, expect);
         r.report(&format!("PQ 10-bit HEVC ({name})"));
         // From 1 cd/m² up, a 10-bit PQ grey is within 1.2 % (half a Y' code).
-        assert!(r.greys.iter().filter(|g| g.0 >= 1.0).all(|&(_, e, _)| e < 0.012), "{:?}", r.greys);
+        assert!(
+            r.greys
+                .iter()
+                .filter(|g| g.0 >= 1.0)
+                .all(|&(_, e, _)| e < 0.012),
+            "{:?}",
+            r.greys
+        );
     }
 }
 
@@ -382,7 +512,10 @@ fn hlg_round_trip_hevc_10bit() {
     let r = round_trip(&dir.path().join("hlg.mkv"), &opts, &lums, expect);
     r.report("HLG 10-bit HEVC");
     // The nominal peak is an option of the source.
-    let o = VideoSourceOptions { hlg_peak: 2000.0, ..Default::default() };
+    let o = VideoSourceOptions {
+        hlg_peak: 2000.0,
+        ..Default::default()
+    };
     let src = VideoSource::open(&dir.path().join("hlg.mkv"), &o).unwrap();
     assert_eq!(src.signal().transfer, Transfer::Hlg { peak: 2000.0 });
 }
@@ -390,7 +523,11 @@ fn hlg_round_trip_hevc_10bit() {
 #[test]
 fn sdr_round_trip_h264_8bit() {
     let dir = tmp();
-    let opts = VideoSinkOptions { lossless: true, preset: "ultrafast".into(), ..Default::default() };
+    let opts = VideoSinkOptions {
+        lossless: true,
+        preset: "ultrafast".into(),
+        ..Default::default()
+    };
     let expect = Signal {
         matrix: YuvMatrix::Bt709,
         range: YuvRange::Limited,
@@ -402,7 +539,10 @@ fn sdr_round_trip_h264_8bit() {
     let r = round_trip(&dir.path().join("sdr.mp4"), &opts, &lums, expect);
     r.report("SDR 8-bit H.264");
     // The white is an option of the source: twice the white, twice the light.
-    let o = VideoSourceOptions { sdr_white: 200.0, ..Default::default() };
+    let o = VideoSourceOptions {
+        sdr_white: 200.0,
+        ..Default::default()
+    };
     let (_, frames, _) = read_all(&dir.path().join("sdr.mp4"), &o);
     let p = yuv(&frames[0]);
     assert_eq!(p.signal.transfer, Transfer::Bt1886 { white: 200.0 });
@@ -412,16 +552,51 @@ fn sdr_round_trip_h264_8bit() {
 fn rgb_frames_are_converted_with_the_reference_matrix() {
     let dir = tmp();
     let path = dir.path().join("rgb.mp4");
-    let opts = VideoSinkOptions { lossless: true, preset: "ultrafast".into(), ..Default::default() };
+    let opts = VideoSinkOptions {
+        lossless: true,
+        preset: "ultrafast".into(),
+        ..Default::default()
+    };
     let mut sink = VideoSink::create(&path, 64, 48, &opts).unwrap();
     // Left half white, right half pure red (8-bit), then the same in 16-bit.
-    let rgb8: Vec<[u8; 3]> = (0..64 * 48).map(|i| if i % 64 < 32 { [255, 255, 255] } else { [255, 0, 0] }).collect();
+    let rgb8: Vec<[u8; 3]> = (0..64 * 48)
+        .map(|i| {
+            if i % 64 < 32 {
+                [255, 255, 255]
+            } else {
+                [255, 0, 0]
+            }
+        })
+        .collect();
     let rgb16: Vec<[u16; 3]> = rgb8.iter().map(|c| c.map(|v| v as u16 * 257)).collect();
     let t = |k| Timestamp::new(k, tb(1, 30));
-    sink.write(OutputFrame { index: 0, pts: t(0), width: 64, height: 48, pixels: OutputPixels::Rgb8(rgb8) }).unwrap();
-    sink.write(OutputFrame { index: 1, pts: t(1), width: 64, height: 48, pixels: OutputPixels::Rgb16(rgb16) }).unwrap();
-    let e = sink.write(OutputFrame { index: 2, pts: t(2), width: 64, height: 48, pixels: OutputPixels::Linear(vec![[0.5; 3]; 64 * 48]) });
-    assert!(matches!(e, Err(IoError::Encode { frame: Some(2), .. })), "{e:?}");
+    sink.write(OutputFrame {
+        index: 0,
+        pts: t(0),
+        width: 64,
+        height: 48,
+        pixels: OutputPixels::Rgb8(rgb8),
+    })
+    .unwrap();
+    sink.write(OutputFrame {
+        index: 1,
+        pts: t(1),
+        width: 64,
+        height: 48,
+        pixels: OutputPixels::Rgb16(rgb16),
+    })
+    .unwrap();
+    let e = sink.write(OutputFrame {
+        index: 2,
+        pts: t(2),
+        width: 64,
+        height: 48,
+        pixels: OutputPixels::Linear(vec![[0.5; 3]; 64 * 48]),
+    });
+    assert!(
+        matches!(e, Err(IoError::Encode { frame: Some(2), .. })),
+        "{e:?}"
+    );
     Box::new(sink).finish().unwrap();
     let (_, frames, err) = read_all(&path, &VideoSourceOptions::default());
     assert!(err.is_none());
@@ -431,5 +606,314 @@ fn rgb_frames_are_converted_with_the_reference_matrix() {
         // White: Y' 235, Cb = Cr = 128. BT.709 red: Y' 16 + 219·0.2126 → 63, Cr 240.
         assert_eq!((p.y[0], p.u[0], p.v[0]), (235, 128, 128));
         assert_eq!((p.y[40], p.v[20]), (63, 240));
+    }
+}
+
+// ------------------------------------------------ raw fixtures, formats
+
+type Tags = (
+    ffmpeg::color::Space,
+    ffmpeg::color::Range,
+    ffmpeg::color::TransferCharacteristic,
+    ffmpeg::color::Primaries,
+);
+
+fn untagged() -> Tags {
+    (
+        ffmpeg::color::Space::Unspecified,
+        ffmpeg::color::Range::Unspecified,
+        ffmpeg::color::TransferCharacteristic::Unspecified,
+        ffmpeg::color::Primaries::Unspecified,
+    )
+}
+
+/// A clip written straight through ffmpeg-next, for what the sink will not
+/// make: other pixel formats (`rawvideo` in NUT), odd colour tags, broken
+/// timestamps (`ffv1` in Matroska, packets re-stamped with `pts`/`dts`).
+struct Raw<'a> {
+    codec: &'static str,
+    muxer: &'static str,
+    pix: ffmpeg::format::Pixel,
+    w: u32,
+    h: u32,
+    pts: &'a [i64],
+    dts: Option<&'a [i64]>,
+    tags: Tags,
+}
+
+fn raw_clip(path: &Path, r: &Raw, fill: impl Fn(&mut ffmpeg::frame::Video, usize)) {
+    video::init();
+    let tb = ffmpeg::Rational::new(1, 1000);
+    let mut octx = ffmpeg::format::output_as(path.to_str().unwrap(), r.muxer).unwrap();
+    let codec = ffmpeg::encoder::find_by_name(r.codec).unwrap();
+    let mut enc = ffmpeg::codec::context::Context::new_with_codec(codec)
+        .encoder()
+        .video()
+        .unwrap();
+    enc.set_width(r.w);
+    enc.set_height(r.h);
+    enc.set_format(r.pix);
+    enc.set_time_base(tb);
+    enc.set_colorspace(r.tags.0);
+    enc.set_color_range(r.tags.1);
+    enc.set_color_transfer_characteristic(r.tags.2);
+    enc.set_color_primaries(r.tags.3);
+    if octx
+        .format()
+        .flags()
+        .contains(ffmpeg::format::Flags::GLOBAL_HEADER)
+    {
+        enc.set_flags(ffmpeg::codec::Flags::GLOBAL_HEADER);
+    }
+    let mut enc = enc.open_with(ffmpeg::Dictionary::new()).unwrap();
+    octx.add_stream_with(&enc).unwrap().set_time_base(tb);
+    octx.write_header().unwrap();
+    let stb = octx.stream(0).unwrap().time_base();
+    let mut k = 0;
+    let mut flush = |enc: &mut ffmpeg::encoder::video::Encoder,
+                     octx: &mut ffmpeg::format::context::Output| {
+        let mut p = ffmpeg::Packet::empty();
+        while enc.receive_packet(&mut p).is_ok() {
+            p.set_pts(Some(r.pts[k]));
+            p.set_dts(Some(r.dts.map_or(r.pts[k], |d| d[k])));
+            p.set_duration(0);
+            p.set_stream(0);
+            p.rescale_ts(tb, stb);
+            p.write_interleaved(octx).unwrap();
+            k += 1;
+        }
+    };
+    for i in 0..r.pts.len() {
+        let mut f = ffmpeg::frame::Video::new(r.pix, r.w, r.h);
+        fill(&mut f, i);
+        f.set_pts(Some(i as i64));
+        enc.send_frame(&f).unwrap();
+        flush(&mut enc, &mut octx);
+    }
+    enc.send_eof().unwrap();
+    flush(&mut enc, &mut octx);
+    octx.write_trailer().unwrap();
+}
+
+/// Fills plane `i` row by row with `value(x, y)` as 1- or 2-byte samples.
+fn fill_plane(
+    f: &mut ffmpeg::frame::Video,
+    i: usize,
+    w: usize,
+    h: usize,
+    two: bool,
+    value: impl Fn(usize, usize) -> u16,
+) {
+    let stride = f.stride(i);
+    let data = f.data_mut(i);
+    for y in 0..h {
+        for x in 0..w {
+            let v = value(x, y);
+            if two {
+                data[y * stride + 2 * x..y * stride + 2 * x + 2].copy_from_slice(&v.to_le_bytes());
+            } else {
+                data[y * stride + x] = v as u8;
+            }
+        }
+    }
+}
+
+const ONE_FRAME: &[i64] = &[0, 40];
+
+#[test]
+fn semi_planar_and_packed_formats_are_repacked_exactly() {
+    use ffmpeg::format::Pixel;
+    let dir = tmp();
+    let (w, h) = (64usize, 48usize);
+    let luma = |x: usize, y: usize| (16 + (x * 3 + y * 5) % 200) as u16;
+    let cb = |x: usize, y: usize| (100 + (x + 2 * y) % 50) as u16;
+    let cr = |x: usize, y: usize| (120 + (3 * x + y) % 40) as u16;
+    // NV12: interleaved CbCr.
+    let nv12 = dir.path().join("nv12.nut");
+    let raw = Raw {
+        codec: "rawvideo",
+        muxer: "nut",
+        pix: Pixel::NV12,
+        w: w as u32,
+        h: h as u32,
+        pts: ONE_FRAME,
+        dts: None,
+        tags: untagged(),
+    };
+    raw_clip(&nv12, &raw, |f, _| {
+        fill_plane(f, 0, w, h, false, luma);
+        fill_plane(f, 1, w, h / 2, false, |x, y| {
+            if x % 2 == 0 {
+                cb(x / 2, y)
+            } else {
+                cr(x / 2, y)
+            }
+        });
+    });
+    // YUYV 4:2:2 packed: Y0 Cb Y1 Cr. Checked as 4:2:2 below.
+    let yuyv = dir.path().join("yuyv.nut");
+    raw_clip(
+        &yuyv,
+        &Raw {
+            pix: Pixel::YUYV422,
+            ..raw
+        },
+        |f, _| {
+            fill_plane(f, 0, 2 * w, h, false, |x, y| match x % 4 {
+                0 | 2 => luma(x / 2, y),
+                1 => cb(x / 4, y / 2),
+                _ => cr(x / 4, y / 2),
+            });
+        },
+    );
+    // 10-bit big-endian planar.
+    let be = dir.path().join("be.nut");
+    raw_clip(
+        &be,
+        &Raw {
+            pix: Pixel::YUV420P10BE,
+            ..raw
+        },
+        |f, _| {
+            let sw = |v: u16| v.swap_bytes();
+            fill_plane(f, 0, w, h, true, |x, y| sw(luma(x, y) * 4));
+            fill_plane(f, 1, w / 2, h / 2, true, |x, y| sw(cb(x, y) * 4));
+            fill_plane(f, 2, w / 2, h / 2, true, |x, y| sw(cr(x, y) * 4));
+        },
+    );
+    for (path, bits, scale, chroma) in [
+        (&nv12, 8, 1u16, Chroma::Cs420),
+        (&be, 10, 4, Chroma::Cs420),
+        (&yuyv, 8, 1, Chroma::Cs422),
+    ] {
+        let (src, frames, err) = read_all(path, &VideoSourceOptions::default());
+        assert!(err.is_none(), "{err:?}");
+        assert_eq!(frames.len(), 2);
+        let p = yuv(&frames[0]);
+        assert_eq!((p.chroma, p.signal.bits), (chroma, bits));
+        let yshift = if chroma == Chroma::Cs422 { 0 } else { 1 };
+        for y in 0..h {
+            for x in 0..w {
+                assert_eq!(
+                    p.y[y * w + x],
+                    luma(x, y) * scale,
+                    "{} Y({x},{y})",
+                    path.display()
+                );
+            }
+        }
+        for y in 0..h >> yshift {
+            for x in 0..w / 2 {
+                let (cy, n) = if yshift == 0 {
+                    (y / 2, y * 32 + x)
+                } else {
+                    (y, y * 32 + x)
+                };
+                assert_eq!(
+                    (p.u[n], p.v[n]),
+                    (cb(x, cy) * scale, cr(x, cy) * scale),
+                    "{} C({x},{y})",
+                    path.display()
+                );
+            }
+        }
+        // Untagged: documented defaults, reported.
+        assert_eq!(p.signal.matrix, YuvMatrix::Bt601, "SD default");
+        assert!(
+            src.info().notes.iter().any(|n| n.contains("not tagged")),
+            "{:?}",
+            src.info().notes
+        );
+        assert!(src.info().notes.iter().any(|n| n.contains("swscale")));
+    }
+}
+
+#[test]
+fn native_planar_grey_and_rgb_formats() {
+    use ffmpeg::format::Pixel;
+    let dir = tmp();
+    let (w, h) = (64usize, 48usize);
+    let base = Raw {
+        codec: "rawvideo",
+        muxer: "nut",
+        pix: Pixel::YUV422P10LE,
+        w: w as u32,
+        h: h as u32,
+        pts: ONE_FRAME,
+        dts: None,
+        tags: untagged(),
+    };
+    // 4:2:2 10-bit and 4:4:4 12-bit: planes as they are.
+    for (pix, chroma, bits) in [
+        (Pixel::YUV422P10LE, Chroma::Cs422, 10u32),
+        (Pixel::YUV444P12LE, Chroma::Cs444, 12),
+    ] {
+        let path = dir.path().join(format!("{pix:?}.nut"));
+        let (cw, ch) = chroma.plane_size(w, h);
+        raw_clip(&path, &Raw { pix, ..base }, |f, k| {
+            fill_plane(f, 0, w, h, true, |x, y| {
+                (x * 7 + y * 11 + k) as u16 % (1 << bits)
+            });
+            fill_plane(f, 1, cw, ch, true, |x, y| (x + y) as u16 + 300);
+            fill_plane(f, 2, cw, ch, true, |x, y| (2 * x + y) as u16 + 200);
+        });
+        let (_, frames, err) = read_all(&path, &VideoSourceOptions::default());
+        assert!(err.is_none());
+        let p = yuv(&frames[1]);
+        assert_eq!(
+            (p.chroma, p.signal.bits, p.u.len()),
+            (chroma, bits, cw * ch)
+        );
+        assert_eq!(p.y[w + 3], ((3 * 7 + 11 + 1) % (1 << bits)) as u16);
+        assert_eq!(p.u[cw + 2], 303);
+        assert_eq!(p.v[cw + 2], 205);
+    }
+    // Grey: luma copied, neutral chroma.
+    let gray = dir.path().join("gray.nut");
+    raw_clip(
+        &gray,
+        &Raw {
+            pix: Pixel::GRAY8,
+            ..base
+        },
+        |f, _| fill_plane(f, 0, w, h, false, |x, _| 16 + x as u16),
+    );
+    let (_, frames, _) = read_all(&gray, &VideoSourceOptions::default());
+    let p = yuv(&frames[0]);
+    assert_eq!((p.y[5], p.u[0], p.v[7]), (21, 128, 128));
+    // RGB: decoded to linear light with the transfer (here sRGB, white 80).
+    let rgb = dir.path().join("rgb.nut");
+    raw_clip(
+        &rgb,
+        &Raw {
+            pix: Pixel::RGB24,
+            ..base
+        },
+        |f, _| {
+            fill_plane(f, 0, 3 * w, h, false, |x, _| [255, 128, 0][x % 3]);
+        },
+    );
+    let o = VideoSourceOptions {
+        transfer: Some(TransferName::Srgb),
+        sdr_white: 80.0,
+        ..Default::default()
+    };
+    let (_, frames, _) = read_all(&rgb, &o);
+    match &frames[0].pixels {
+        FramePixels::Linear { space, data } => {
+            assert_eq!(
+                *space,
+                adaptone::io::PixelSpace::LinearRgb(Primaries::BT709)
+            );
+            let mid = 80.0 * ((128.0 / 255.0 + 0.055) / 1.055f64).powf(2.4);
+            assert!(
+                (data[0][0] - 80.0).abs() < 1e-3
+                    && (data[0][1] as f64 - mid).abs() < 1e-3
+                    && data[0][2] == 0.0,
+                "{:?}",
+                data[0]
+            );
+        }
+        other => panic!("expected linear RGB, got {other:?}"),
     }
 }

@@ -8,8 +8,7 @@ use ffmpeg_next::format::Pixel;
 use ffmpeg_next::frame;
 use ffmpeg_next::software::scaling;
 
-/// How decoded pictures of a pixel format become [`YuvPlanes`](crate::io::YuvPlanes)
-/// or linear RGB.
+/// How the pixels of a decoded (or repacked) picture are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Layout {
     /// Planar Y'CbCr in native (little-endian) samples: planes copied as
@@ -21,22 +20,52 @@ pub(crate) enum Layout {
     },
     /// Luma only: copied, chroma planes filled with the neutral code.
     Gray { bits: u32 },
-    /// Other Y'CbCr layouts (semi-planar, packed, big-endian, with alpha,
-    /// odd subsampling): repacked by swscale into `target` first (same
-    /// samples, same range; no matrix involved).
-    Repack {
-        target: Pixel,
-        chroma: Chroma,
+    /// Packed RGB: `step` samples a pixel, red, green, blue at `idx`.
+    PackedRgb {
+        step: usize,
+        idx: [usize; 3],
         bits: u32,
     },
-    /// RGB-family formats: swscale to 16-bit RGB (or planar float), then the
-    /// transfer function gives linear RGB.
-    Rgb { float: bool },
+    /// Planar G, B, R (then alpha) integer planes.
+    PlanarRgb { bits: u32 },
+    /// Planar G, B, R (then alpha) `f32` planes.
+    FloatRgb,
+}
+
+impl Layout {
+    /// True for the RGB layouts (decoded to linear light, no matrix).
+    pub fn is_rgb(self) -> bool {
+        matches!(
+            self,
+            Layout::PackedRgb { .. } | Layout::PlanarRgb { .. } | Layout::FloatRgb
+        )
+    }
+
+    /// Bits per sample of the integer layouts (32 for float).
+    pub fn bits(self) -> u32 {
+        match self {
+            Layout::Planar { bits, .. }
+            | Layout::Gray { bits }
+            | Layout::PackedRgb { bits, .. }
+            | Layout::PlanarRgb { bits } => bits,
+            Layout::FloatRgb => 32,
+        }
+    }
+}
+
+/// How to read a decoder's pixel format: as it is, or after swscale
+/// repacks it into `repack` (same samples: byte order, interleaving,
+/// palettes, dropping alpha; no matrix, no range change).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Plan {
+    pub repack: Option<Pixel>,
+    pub layout: Layout,
 }
 
 /// What the video source takes, for error messages.
-pub(crate) const SUPPORTED_PIXELS: &str = "planar Y'CbCr 4:2:0/4:2:2/4:4:4 at 8–16 bits (yuv420p, yuv420p10le, yuv422p12le, yuvj444p, …) and grey, handed over as they are; \
-     other Y'CbCr layouts (nv12, p010le, yuyv422, yuva420p, big-endian, …) repacked by swscale; RGB formats (rgb24, gbrp10le, rgb48le, gbrpf32le, …) decoded to linear RGB";
+pub(crate) const SUPPORTED_PIXELS: &str = "planar Y'CbCr 4:2:0/4:2:2/4:4:4 at 8–16 bits (yuv420p, yuv420p10le, yuv422p12le, yuvj444p, …), grey, \
+     and 8/16-bit packed or planar RGB (rgb24, bgr0, rgb48le, gbrp10le, gbrpf32le, …), read as they are; \
+     other layouts (nv12, p010le, yuyv422, yuva420p, big-endian, pal8, …) repacked by swscale first";
 
 /// The planar format with this subsampling and depth (8, 10, 12 or 16 bits).
 pub(crate) fn planar_format(chroma: Chroma, bits: u32) -> Pixel {
@@ -57,47 +86,77 @@ pub(crate) fn planar_format(chroma: Chroma, bits: u32) -> Pixel {
     }
 }
 
-/// Classifies a decoder's pixel format. `Err` carries FFmpeg's name.
-pub(crate) fn classify(fmt: Pixel) -> Result<Layout, String> {
+/// The formats read as they are.
+fn native(fmt: Pixel) -> Option<Layout> {
     use Chroma::*;
     use Pixel as P;
     let planar = |chroma, bits, full_range| {
-        Ok(Layout::Planar {
+        Some(Layout::Planar {
             chroma,
             bits,
             full_range,
         })
     };
+    let packed = |step, idx, bits| Some(Layout::PackedRgb { step, idx, bits });
     match fmt {
-        P::YUV420P => return planar(Cs420, 8, false),
-        P::YUVJ420P => return planar(Cs420, 8, true),
-        P::YUV422P => return planar(Cs422, 8, false),
-        P::YUVJ422P => return planar(Cs422, 8, true),
-        P::YUV444P => return planar(Cs444, 8, false),
-        P::YUVJ444P => return planar(Cs444, 8, true),
-        P::YUV420P9LE => return planar(Cs420, 9, false),
-        P::YUV422P9LE => return planar(Cs422, 9, false),
-        P::YUV444P9LE => return planar(Cs444, 9, false),
-        P::YUV420P10LE => return planar(Cs420, 10, false),
-        P::YUV422P10LE => return planar(Cs422, 10, false),
-        P::YUV444P10LE => return planar(Cs444, 10, false),
-        P::YUV420P12LE => return planar(Cs420, 12, false),
-        P::YUV422P12LE => return planar(Cs422, 12, false),
-        P::YUV444P12LE => return planar(Cs444, 12, false),
-        P::YUV420P14LE => return planar(Cs420, 14, false),
-        P::YUV422P14LE => return planar(Cs422, 14, false),
-        P::YUV444P14LE => return planar(Cs444, 14, false),
-        P::YUV420P16LE => return planar(Cs420, 16, false),
-        P::YUV422P16LE => return planar(Cs422, 16, false),
-        P::YUV444P16LE => return planar(Cs444, 16, false),
-        P::GRAY8 => return Ok(Layout::Gray { bits: 8 }),
-        P::GRAY9LE => return Ok(Layout::Gray { bits: 9 }),
-        P::GRAY10LE => return Ok(Layout::Gray { bits: 10 }),
-        P::GRAY12LE => return Ok(Layout::Gray { bits: 12 }),
-        P::GRAY14LE => return Ok(Layout::Gray { bits: 14 }),
-        P::GRAY16LE => return Ok(Layout::Gray { bits: 16 }),
-        P::None => return Err("none".into()),
-        _ => {}
+        P::YUV420P => planar(Cs420, 8, false),
+        P::YUVJ420P => planar(Cs420, 8, true),
+        P::YUV422P => planar(Cs422, 8, false),
+        P::YUVJ422P => planar(Cs422, 8, true),
+        P::YUV444P => planar(Cs444, 8, false),
+        P::YUVJ444P => planar(Cs444, 8, true),
+        P::YUV420P9LE => planar(Cs420, 9, false),
+        P::YUV422P9LE => planar(Cs422, 9, false),
+        P::YUV444P9LE => planar(Cs444, 9, false),
+        P::YUV420P10LE => planar(Cs420, 10, false),
+        P::YUV422P10LE => planar(Cs422, 10, false),
+        P::YUV444P10LE => planar(Cs444, 10, false),
+        P::YUV420P12LE => planar(Cs420, 12, false),
+        P::YUV422P12LE => planar(Cs422, 12, false),
+        P::YUV444P12LE => planar(Cs444, 12, false),
+        P::YUV420P14LE => planar(Cs420, 14, false),
+        P::YUV422P14LE => planar(Cs422, 14, false),
+        P::YUV444P14LE => planar(Cs444, 14, false),
+        P::YUV420P16LE => planar(Cs420, 16, false),
+        P::YUV422P16LE => planar(Cs422, 16, false),
+        P::YUV444P16LE => planar(Cs444, 16, false),
+        P::GRAY8 => Some(Layout::Gray { bits: 8 }),
+        P::GRAY9LE => Some(Layout::Gray { bits: 9 }),
+        P::GRAY10LE => Some(Layout::Gray { bits: 10 }),
+        P::GRAY12LE => Some(Layout::Gray { bits: 12 }),
+        P::GRAY14LE => Some(Layout::Gray { bits: 14 }),
+        P::GRAY16LE => Some(Layout::Gray { bits: 16 }),
+        P::RGB24 => packed(3, [0, 1, 2], 8),
+        P::BGR24 => packed(3, [2, 1, 0], 8),
+        P::RGBA | P::RGBZ => packed(4, [0, 1, 2], 8),
+        P::BGRA | P::BGRZ => packed(4, [2, 1, 0], 8),
+        P::ARGB | P::ZRGB => packed(4, [1, 2, 3], 8),
+        P::ABGR | P::ZBGR => packed(4, [3, 2, 1], 8),
+        P::RGB48LE => packed(3, [0, 1, 2], 16),
+        P::BGR48LE => packed(3, [2, 1, 0], 16),
+        P::RGBA64LE => packed(4, [0, 1, 2], 16),
+        P::BGRA64LE => packed(4, [2, 1, 0], 16),
+        P::GBRP | P::GBRAP => Some(Layout::PlanarRgb { bits: 8 }),
+        P::GBRP9LE => Some(Layout::PlanarRgb { bits: 9 }),
+        P::GBRP10LE | P::GBRAP10LE => Some(Layout::PlanarRgb { bits: 10 }),
+        P::GBRP12LE | P::GBRAP12LE => Some(Layout::PlanarRgb { bits: 12 }),
+        P::GBRP14LE => Some(Layout::PlanarRgb { bits: 14 }),
+        P::GBRP16LE | P::GBRAP16LE => Some(Layout::PlanarRgb { bits: 16 }),
+        P::GBRPF32LE | P::GBRAPF32LE => Some(Layout::FloatRgb),
+        _ => None,
+    }
+}
+
+/// How to read a decoder's pixel format. `Err` carries FFmpeg's name.
+pub(crate) fn classify(fmt: Pixel) -> Result<Plan, String> {
+    if let Some(layout) = native(fmt) {
+        return Ok(Plan {
+            repack: None,
+            layout,
+        });
+    }
+    if fmt == Pixel::None {
+        return Err("none".into());
     }
     let Some(desc) = fmt.descriptor() else {
         return Err(format!("{fmt:?}"));
@@ -117,34 +176,43 @@ pub(crate) fn classify(fmt: Pixel) -> Result<Layout, String> {
     if has(AV_PIX_FMT_FLAG_HWACCEL) {
         return Err(desc.name().to_owned());
     }
-    if has(AV_PIX_FMT_FLAG_RGB)
+    let target = if has(AV_PIX_FMT_FLAG_FLOAT) {
+        Pixel::GBRPF32LE
+    } else if has(AV_PIX_FMT_FLAG_RGB)
         || has(AV_PIX_FMT_FLAG_PAL)
         || has(AV_PIX_FMT_FLAG_BAYER)
         || has(AV_PIX_FMT_FLAG_BITSTREAM)
-        || has(AV_PIX_FMT_FLAG_FLOAT)
-        || desc.nb_components() < 3
     {
-        // Grey formats not listed above (big-endian, with alpha, float) take
-        // the RGB path too: R = G = B.
-        return Ok(Layout::Rgb {
-            float: has(AV_PIX_FMT_FLAG_FLOAT),
-        });
-    }
-    let chroma = match (desc.log2_chroma_w(), desc.log2_chroma_h()) {
-        (1, 1) => Cs420,
-        (1, 0) => Cs422,
-        _ => Cs444,
+        if depth <= 8 {
+            Pixel::RGB24
+        } else {
+            Pixel::RGB48LE
+        }
+    } else if desc.nb_components() < 3 {
+        match depth {
+            0..=8 => Pixel::GRAY8,
+            9..=10 => Pixel::GRAY10LE,
+            11..=12 => Pixel::GRAY12LE,
+            _ => Pixel::GRAY16LE,
+        }
+    } else {
+        let chroma = match (desc.log2_chroma_w(), desc.log2_chroma_h()) {
+            (1, 1) => Chroma::Cs420,
+            (1, 0) => Chroma::Cs422,
+            _ => Chroma::Cs444,
+        };
+        let bits = match depth {
+            0..=8 => 8,
+            9..=10 => 10,
+            11..=12 => 12,
+            _ => 16,
+        };
+        planar_format(chroma, bits)
     };
-    let bits = match depth {
-        0..=8 => 8,
-        9..=10 => 10,
-        11..=12 => 12,
-        _ => 16,
-    };
-    Ok(Layout::Repack {
-        target: planar_format(chroma, bits),
-        chroma,
-        bits,
+    let layout = native(target).ok_or_else(|| desc.name().to_owned())?;
+    Ok(Plan {
+        repack: Some(target),
+        layout,
     })
 }
 
@@ -263,29 +331,50 @@ pub(crate) fn write_plane(
     Ok(())
 }
 
-/// Reads a packed RGB48LE picture as normalised [0, 1] RGB.
-pub(crate) fn read_rgb48(f: &frame::Video, w: usize, h: usize) -> Result<Vec<[f64; 3]>, String> {
-    let samples = read_plane(f, 0, 3 * w, h, true)?;
-    Ok(samples
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]].map(|v| v as f64 / 65535.0))
-        .collect())
-}
-
-/// Reads a planar GBRPF32LE picture as RGB (float values as stored).
-pub(crate) fn read_gbrpf32(f: &frame::Video, w: usize, h: usize) -> Result<Vec<[f64; 3]>, String> {
-    // Planes are G, B, R; each sample is 4 bytes: read as pairs of u16.
-    let plane = |i: usize| -> Result<Vec<f32>, String> {
-        let raw = read_plane(f, i, 2 * w, h, true)?;
-        Ok(raw
-            .chunks_exact(2)
-            .map(|c| f32::from_bits(c[0] as u32 | (c[1] as u32) << 16))
-            .collect())
-    };
-    let (g, b, r) = (plane(0)?, plane(1)?, plane(2)?);
-    Ok((0..w * h)
-        .map(|k| [r[k] as f64, g[k] as f64, b[k] as f64])
-        .collect())
+/// Reads an RGB picture of `layout` as normalised RGB (integer codes over
+/// their maximum; float values as stored).
+pub(crate) fn read_rgb(
+    f: &frame::Video,
+    layout: Layout,
+    w: usize,
+    h: usize,
+) -> Result<Vec<[f64; 3]>, String> {
+    match layout {
+        Layout::PackedRgb { step, idx, bits } => {
+            let max = ((1u32 << bits) - 1) as f64;
+            let s = read_plane(f, 0, step * w, h, bits > 8)?;
+            Ok(s.chunks_exact(step)
+                .map(|c| [c[idx[0]], c[idx[1]], c[idx[2]]].map(|v| v as f64 / max))
+                .collect())
+        }
+        Layout::PlanarRgb { bits } => {
+            let max = ((1u32 << bits) - 1) as f64;
+            let two = bits > 8;
+            let (g, b, r) = (
+                read_plane(f, 0, w, h, two)?,
+                read_plane(f, 1, w, h, two)?,
+                read_plane(f, 2, w, h, two)?,
+            );
+            Ok((0..w * h)
+                .map(|k| [r[k], g[k], b[k]].map(|v| v as f64 / max))
+                .collect())
+        }
+        Layout::FloatRgb => {
+            // Each 4-byte sample read as two little-endian u16 halves.
+            let plane = |i: usize| -> Result<Vec<f32>, String> {
+                let raw = read_plane(f, i, 2 * w, h, true)?;
+                Ok(raw
+                    .chunks_exact(2)
+                    .map(|c| f32::from_bits(c[0] as u32 | (c[1] as u32) << 16))
+                    .collect())
+            };
+            let (g, b, r) = (plane(0)?, plane(1)?, plane(2)?);
+            Ok((0..w * h)
+                .map(|k| [r[k] as f64, g[k] as f64, b[k] as f64])
+                .collect())
+        }
+        _ => Err("internal: not an RGB layout".into()),
+    }
 }
 
 #[cfg(test)]
@@ -294,17 +383,27 @@ mod tests {
 
     #[test]
     fn classification() {
-        assert_eq!(
-            classify(Pixel::YUV420P10LE),
-            Ok(Layout::Planar {
-                chroma: Chroma::Cs420,
-                bits: 10,
-                full_range: false
+        let native = |l| {
+            Ok(Plan {
+                repack: None,
+                layout: l,
             })
-        );
+        };
+        let repack = |p, l| {
+            Ok(Plan {
+                repack: Some(p),
+                layout: l,
+            })
+        };
+        let c420_10 = Layout::Planar {
+            chroma: Chroma::Cs420,
+            bits: 10,
+            full_range: false,
+        };
+        assert_eq!(classify(Pixel::YUV420P10LE), native(c420_10));
         assert_eq!(
             classify(Pixel::YUVJ422P),
-            Ok(Layout::Planar {
+            native(Layout::Planar {
                 chroma: Chroma::Cs422,
                 bits: 8,
                 full_range: true
@@ -312,32 +411,68 @@ mod tests {
         );
         assert_eq!(
             classify(Pixel::NV12),
-            Ok(Layout::Repack {
-                target: Pixel::YUV420P,
-                chroma: Chroma::Cs420,
+            repack(
+                Pixel::YUV420P,
+                Layout::Planar {
+                    chroma: Chroma::Cs420,
+                    bits: 8,
+                    full_range: false
+                }
+            )
+        );
+        assert_eq!(classify(Pixel::P010LE), repack(Pixel::YUV420P10LE, c420_10));
+        assert_eq!(
+            classify(Pixel::YUV420P10BE),
+            repack(Pixel::YUV420P10LE, c420_10)
+        );
+        assert_eq!(
+            classify(Pixel::RGB24),
+            native(Layout::PackedRgb {
+                step: 3,
+                idx: [0, 1, 2],
                 bits: 8
             })
         );
         assert_eq!(
-            classify(Pixel::P010LE),
-            Ok(Layout::Repack {
-                target: Pixel::YUV420P10LE,
-                chroma: Chroma::Cs420,
-                bits: 10
+            classify(Pixel::BGR0),
+            native(Layout::PackedRgb {
+                step: 4,
+                idx: [2, 1, 0],
+                bits: 8
             })
         );
         assert_eq!(
-            classify(Pixel::YUV420P10BE),
-            Ok(Layout::Repack {
-                target: Pixel::YUV420P10LE,
-                chroma: Chroma::Cs420,
-                bits: 10
-            })
+            classify(Pixel::GBRP10LE),
+            native(Layout::PlanarRgb { bits: 10 })
         );
-        assert_eq!(classify(Pixel::RGB24), Ok(Layout::Rgb { float: false }));
-        assert_eq!(classify(Pixel::GBRP10LE), Ok(Layout::Rgb { float: false }));
-        assert_eq!(classify(Pixel::GBRPF32LE), Ok(Layout::Rgb { float: true }));
-        assert_eq!(classify(Pixel::GRAY10LE), Ok(Layout::Gray { bits: 10 }));
+        assert_eq!(classify(Pixel::GBRPF32LE), native(Layout::FloatRgb));
+        assert_eq!(
+            classify(Pixel::RGB48BE),
+            repack(
+                Pixel::RGB48LE,
+                Layout::PackedRgb {
+                    step: 3,
+                    idx: [0, 1, 2],
+                    bits: 16
+                }
+            )
+        );
+        assert_eq!(
+            classify(Pixel::PAL8),
+            repack(
+                Pixel::RGB24,
+                Layout::PackedRgb {
+                    step: 3,
+                    idx: [0, 1, 2],
+                    bits: 8
+                }
+            )
+        );
+        assert_eq!(classify(Pixel::GRAY10LE), native(Layout::Gray { bits: 10 }));
+        assert_eq!(
+            classify(Pixel::GRAY16BE),
+            repack(Pixel::GRAY16LE, Layout::Gray { bits: 16 })
+        );
         assert!(classify(Pixel::VAAPI).is_err());
         assert!(classify(Pixel::None).is_err());
     }

@@ -390,7 +390,7 @@ impl VideoSource {
                 reason: format!("the decoder gives {}×{} pictures", self.width, self.height),
             });
         }
-        let layout = pixels::classify(self.pix_fmt).map_err(|found| IoError::Unsupported {
+        let plan = pixels::classify(self.pix_fmt).map_err(|found| IoError::Unsupported {
             path: path.clone(),
             what: "pixel format",
             found,
@@ -410,6 +410,7 @@ impl VideoSource {
             color::Primaries::Unspecified,
         );
         let mut notes = Vec::new();
+        let layout = plan.layout;
         let signal = resolve_signal(
             &path,
             &self.opts,
@@ -434,14 +435,8 @@ impl VideoSource {
         }
         self.hdr10.merge(from_frame);
 
-        let target = match layout {
-            Layout::Planar { .. } | Layout::Gray { .. } => None,
-            Layout::Repack { target, .. } => Some(target),
-            Layout::Rgb { float: false } => Some(format::Pixel::RGB48LE),
-            Layout::Rgb { float: true } => Some(format::Pixel::GBRPF32LE),
-        };
         self.converter =
-            match target {
+            match plan.repack {
                 None => Converter::Direct(layout),
                 Some(target) => {
                     let scaler = Scaler::new(self.pix_fmt, target, self.width, self.height)
@@ -731,40 +726,8 @@ impl VideoSource {
     }
 
     fn convert(&mut self) -> Result<FramePixels, String> {
-        let (w, h) = (self.width as usize, self.height as usize);
-        let signal = self.signal;
-        let planes = |f: &frame::Video, chroma: Chroma, bits: u32| -> Result<FramePixels, String> {
-            let two = bits > 8;
-            let (cw, ch) = chroma.plane_size(w, h);
-            Ok(FramePixels::Yuv(YuvPlanes {
-                signal,
-                chroma,
-                width: w,
-                height: h,
-                y: pixels::read_plane(f, 0, w, h, two)?,
-                u: pixels::read_plane(f, 1, cw, ch, two)?,
-                v: pixels::read_plane(f, 2, cw, ch, two)?,
-            }))
-        };
-        match &mut self.converter {
-            Converter::Direct(Layout::Planar { chroma, bits, .. }) => {
-                planes(&self.decoded, *chroma, *bits)
-            }
-            Converter::Direct(Layout::Gray { bits }) => {
-                let chroma = Chroma::Cs420;
-                let (cw, ch) = chroma.plane_size(w, h);
-                let mid = 1u16 << (*bits - 1);
-                Ok(FramePixels::Yuv(YuvPlanes {
-                    signal,
-                    chroma,
-                    width: w,
-                    height: h,
-                    y: pixels::read_plane(&self.decoded, 0, w, h, *bits > 8)?,
-                    u: vec![mid; cw * ch],
-                    v: vec![mid; cw * ch],
-                }))
-            }
-            Converter::Direct(_) => Err("internal: no converter for this layout".into()),
+        let (picture, layout) = match &mut self.converter {
+            Converter::Direct(layout) => (&self.decoded, *layout),
             Converter::Scaled {
                 layout,
                 scaler,
@@ -774,33 +737,16 @@ impl VideoSource {
                     .0
                     .run(&self.decoded, out)
                     .map_err(|e| format!("swscale failed: {e}"))?;
-                match *layout {
-                    Layout::Repack { chroma, bits, .. } => planes(out, chroma, bits),
-                    Layout::Rgb { float } => {
-                        let rgb = if float {
-                            pixels::read_gbrpf32(out, w, h)?
-                        } else {
-                            pixels::read_rgb48(out, w, h)?
-                        };
-                        let limited = signal.range == YuvRange::Limited && !float;
-                        let data = rgb
-                            .into_iter()
-                            .map(|mut c| {
-                                if limited {
-                                    c = c.map(|v| (v * 255.0 - 16.0) / 219.0);
-                                }
-                                signal.transfer.decode(c).map(|v| v as f32)
-                            })
-                            .collect();
-                        Ok(FramePixels::Linear {
-                            space: PixelSpace::LinearRgb(signal.primaries),
-                            data,
-                        })
-                    }
-                    _ => Err("internal: no converter for this layout".into()),
-                }
+                (&*out, *layout)
             }
-        }
+        };
+        to_pixels(
+            picture,
+            layout,
+            self.signal,
+            self.width as usize,
+            self.height as usize,
+        )
     }
 
     /// The next good frame, skipping damaged ones under `skip`.
@@ -907,6 +853,69 @@ impl FrameSource for VideoSource {
     }
 }
 
+/// The pixels of a picture of `layout` (`w × h`) under `signal`.
+fn to_pixels(
+    f: &frame::Video,
+    layout: Layout,
+    signal: Signal,
+    w: usize,
+    h: usize,
+) -> Result<FramePixels, String> {
+    let yuv = |chroma: Chroma, y: Vec<u16>, u: Vec<u16>, v: Vec<u16>| {
+        FramePixels::Yuv(YuvPlanes {
+            signal,
+            chroma,
+            width: w,
+            height: h,
+            y,
+            u,
+            v,
+        })
+    };
+    match layout {
+        Layout::Planar { chroma, bits, .. } => {
+            let two = bits > 8;
+            let (cw, ch) = chroma.plane_size(w, h);
+            Ok(yuv(
+                chroma,
+                pixels::read_plane(f, 0, w, h, two)?,
+                pixels::read_plane(f, 1, cw, ch, two)?,
+                pixels::read_plane(f, 2, cw, ch, two)?,
+            ))
+        }
+        Layout::Gray { bits } => {
+            let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+            let mid = 1u16 << (bits - 1);
+            Ok(yuv(
+                Chroma::Cs420,
+                pixels::read_plane(f, 0, w, h, bits > 8)?,
+                vec![mid; cw * ch],
+                vec![mid; cw * ch],
+            ))
+        }
+        _ => {
+            let rgb = pixels::read_rgb(f, layout, w, h)?;
+            let limited = signal.range == YuvRange::Limited && layout != Layout::FloatRgb;
+            let data = rgb
+                .into_iter()
+                .map(|mut c| {
+                    if limited {
+                        // Codes over their maximum → (code − 16)/219 at any depth.
+                        let max = ((1u32 << layout.bits()) - 1) as f64;
+                        let k = (1u32 << (layout.bits() - 8)) as f64;
+                        c = c.map(|v| (v * max - 16.0 * k) / (219.0 * k));
+                    }
+                    signal.transfer.decode(c).map(|v| v as f32)
+                })
+                .collect();
+            Ok(FramePixels::Linear {
+                space: PixelSpace::LinearRgb(signal.primaries),
+                data,
+            })
+        }
+    }
+}
+
 /// Works out the signal from the stream's tags, the options and the
 /// documented defaults.
 fn resolve_signal(
@@ -934,7 +943,7 @@ fn resolve_signal(
         tracing::warn!("{}: {what} is not tagged; assuming {value}", path.display());
         notes.push(format!("{what} not tagged: assumed {value}"));
     };
-    let is_rgb = matches!(layout, Layout::Rgb { .. });
+    let is_rgb = layout.is_rgb();
 
     let transfer = match opts.transfer {
         Some(t) => t,
@@ -1016,8 +1025,8 @@ fn resolve_signal(
         },
     };
     let bits = match layout {
-        Layout::Planar { bits, .. } | Layout::Gray { bits } | Layout::Repack { bits, .. } => bits,
-        Layout::Rgb { .. } => 16,
+        Layout::FloatRgb => 16, // no codes: the range is not used
+        other => other.bits(),
     };
     Ok(Signal {
         matrix,
