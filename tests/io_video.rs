@@ -232,7 +232,7 @@ fn vfr_timestamps_survive_decode_and_encode() {
 fn vfr_with_a_late_start_keeps_its_offset() {
     let dir = tmp();
     let base = tb(1, 600);
-    let ticks = vfr_ticks(900); // starts at 1.5 s
+    let ticks = vfr_ticks(901); // starts at 1.50166… s: not a whole millisecond
     let input: Vec<Timestamp> = ticks.iter().map(|&t| Timestamp::new(t, base)).collect();
     for name in ["late.mp4", "late.mkv"] {
         let path = dir.path().join(name);
@@ -242,9 +242,18 @@ fn vfr_with_a_late_start_keeps_its_offset() {
         let want: Vec<f64> = input.iter().map(|t| t.seconds()).collect();
         assert_eq!(report.frames, ticks.len() as u64);
         // MKV stores milliseconds: within 0.5 ms; MP4 exact.
-        let tol = if name.ends_with("mkv") { 0.0005 } else { 0.0 };
-        for (g, w) in got.iter().zip(&want) {
-            assert!((g - w).abs() <= tol + 1e-12, "{name}: {got:?} vs {want:?}");
+        if name.ends_with("mkv") {
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (g - w).abs() <= 0.0005 + 1e-12,
+                    "{name}: {got:?} vs {want:?}"
+                );
+            }
+        } else {
+            assert!(
+                same_instants(&report.pts, &input),
+                "{name}: {got:?} vs {want:?}"
+            );
         }
     }
 }
@@ -916,4 +925,536 @@ fn native_planar_grey_and_rgb_formats() {
         }
         other => panic!("expected linear RGB, got {other:?}"),
     }
+}
+
+// ------------------------------------------------------- colour tags
+
+#[test]
+fn colour_tags_are_set_on_the_output() {
+    let dir = tmp();
+    let hdr = VideoSinkOptions {
+        codec: VideoCodec::Libx265,
+        bits: 10,
+        preset: "ultrafast".into(),
+        signal: OutputSignal::pq_bt2020(),
+        mastering_display: Some(MasteringDisplayOptions {
+            primaries: PrimariesName::P3D65,
+            min_luminance: 0.005,
+            max_luminance: 1000.0,
+        }),
+        max_cll: Some(1000),
+        max_fall: Some(400),
+        ..Default::default()
+    };
+    let hlg = VideoSinkOptions {
+        signal: OutputSignal::hlg_bt2020(),
+        mastering_display: None,
+        max_cll: None,
+        max_fall: None,
+        ..hdr.clone()
+    };
+    let cases = [
+        ("sdr.mp4", fast_x264(), ["bt709", "bt709", "bt709", "tv"]),
+        ("sdr.mkv", fast_x264(), ["bt709", "bt709", "bt709", "tv"]),
+        (
+            "pq.mp4",
+            hdr.clone(),
+            ["bt2020", "smpte2084", "bt2020nc", "tv"],
+        ),
+        (
+            "pq.mkv",
+            hdr.clone(),
+            ["bt2020", "smpte2084", "bt2020nc", "tv"],
+        ),
+        ("hlg.mov", hlg, ["bt2020", "arib-std-b67", "bt2020nc", "tv"]),
+    ];
+    for (name, opts, want) in cases {
+        let path = dir.path().join(name);
+        write_clip(&path, &opts, 64, 48, tb(1, 25), &[0, 1, 2, 3], false);
+        let r = video::probe(&path).unwrap();
+        for tags in [Some(&r.stream_tags), r.frame_tags.as_ref()] {
+            let t = tags.expect("tags");
+            assert_eq!(
+                [t.primaries.as_str(), &t.transfer, &t.matrix, &t.range],
+                want,
+                "{name}"
+            );
+        }
+        assert_eq!(
+            r.pixel_format,
+            if opts.bits == 10 {
+                "yuv420p10le"
+            } else {
+                "yuv420p"
+            }
+        );
+        let src = VideoSource::open(&path, &VideoSourceOptions::default()).unwrap();
+        assert!(
+            src.info().description.contains(name),
+            "{}",
+            src.info().description
+        );
+        if name.starts_with("pq") {
+            // HDR10 metadata: written as SEI, read from the first frame.
+            let m = r.hdr10.mastering.expect("mastering display");
+            assert!(m.primaries.unwrap().approx_eq(&Primaries::P3_D65));
+            assert_eq!(m.luminance, Some((0.005, 1000.0)));
+            assert_eq!((r.hdr10.max_cll, r.hdr10.max_fall), (Some(1000), Some(400)));
+            assert_eq!(src.hdr10(), &r.hdr10);
+            let notes = src.info().notes.join("\n");
+            assert!(
+                notes.contains("P3-D65") && notes.contains("MaxCLL 1000 cd/m²"),
+                "{notes}"
+            );
+            assert!(src.info().description.contains("MaxCLL 1000"));
+        } else {
+            assert!(src.hdr10().is_empty());
+        }
+    }
+}
+
+// --------------------------------------------------------- bad input
+
+#[test]
+fn missing_garbage_and_unsupported_inputs_give_errors_naming_the_file() {
+    let dir = tmp();
+    let missing = dir.path().join("nope.mkv");
+    let e = VideoSource::open(&missing, &VideoSourceOptions::default())
+        .err()
+        .unwrap();
+    assert!(
+        matches!(&e, IoError::Open { path, .. } if *path == missing),
+        "{e}"
+    );
+    assert!(e.to_string().contains("nope.mkv"));
+
+    let garbage = dir.path().join("garbage.mp4");
+    let mut rng = Rng(42);
+    std::fs::write(
+        &garbage,
+        (0..8192).map(|_| rng.next() as u8).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let text = dir.path().join("notes.mkv");
+    std::fs::write(&text, "this is not a video\n").unwrap();
+    let empty = dir.path().join("empty.mov");
+    std::fs::write(&empty, "").unwrap();
+    for p in [&garbage, &text, &empty, &dir.path().to_path_buf()] {
+        let e = VideoSource::open(p, &VideoSourceOptions::default())
+            .err()
+            .expect("an error");
+        assert!(
+            matches!(e, IoError::Decode { .. } | IoError::Open { .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains(&*p.to_string_lossy()), "{e}");
+        assert!(video::probe(p).is_err());
+    }
+
+    // Tags this crate does not decode: an error listing what it does.
+    use ffmpeg::color::{Primaries as P, Space as S, TransferCharacteristic as T};
+    let (w, h) = (64u32, 48u32);
+    let base = Raw {
+        codec: "rawvideo",
+        muxer: "matroska",
+        pix: ffmpeg::format::Pixel::YUV420P,
+        w,
+        h,
+        pts: ONE_FRAME,
+        dts: None,
+        tags: untagged(),
+    };
+    let fill = |f: &mut ffmpeg::frame::Video, _: usize| {
+        for i in 0..3 {
+            let (pw, ph) = if i == 0 { (64, 48) } else { (32, 24) };
+            fill_plane(f, i, pw, ph, false, |_, _| 128);
+        }
+    };
+    let cases: [(&str, Tags, &str); 3] = [
+        (
+            "gamma28.mkv",
+            (S::BT709, ffmpeg::color::Range::MPEG, T::GAMMA28, P::BT709),
+            "transfer characteristic",
+        ),
+        (
+            "dci.mkv",
+            (S::BT709, ffmpeg::color::Range::MPEG, T::BT709, P::SMPTE431),
+            "colour primaries",
+        ),
+        (
+            "ycgco.mkv",
+            (S::YCGCO, ffmpeg::color::Range::MPEG, T::BT709, P::BT709),
+            "Y'CbCr matrix",
+        ),
+    ];
+    for (name, tags, what) in cases {
+        let path = dir.path().join(name);
+        raw_clip(&path, &Raw { tags, ..base }, fill);
+        let e = VideoSource::open(&path, &VideoSourceOptions::default())
+            .err()
+            .expect("unsupported");
+        let msg = e.to_string();
+        assert!(
+            matches!(e, IoError::Unsupported { what: w, .. } if w == what),
+            "{msg}"
+        );
+        assert!(msg.contains(name) && msg.contains("supported: "), "{msg}");
+    }
+    // An override makes the file readable.
+    let o = VideoSourceOptions {
+        transfer: Some(TransferName::Bt1886),
+        ..Default::default()
+    };
+    let src = VideoSource::open(&dir.path().join("gamma28.mkv"), &o).unwrap();
+    assert_eq!(src.signal().transfer, Transfer::Bt1886 { white: 100.0 });
+    // Bad option values are refused.
+    let o = VideoSourceOptions {
+        hlg_peak: -1.0,
+        ..Default::default()
+    };
+    assert!(matches!(
+        VideoSource::open(&dir.path().join("gamma28.mkv"), &o),
+        Err(IoError::Attribute {
+            field: "hlg_peak",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn broken_timestamps_are_errors_with_both_values() {
+    let dir = tmp();
+    let base = Raw {
+        codec: "rawvideo",
+        muxer: "matroska",
+        pix: ffmpeg::format::Pixel::YUV420P,
+        w: 64,
+        h: 48,
+        pts: &[],
+        dts: None,
+        tags: untagged(),
+    };
+    let fill = |f: &mut ffmpeg::frame::Video, k: usize| {
+        fill_plane(f, 0, 64, 48, false, |x, _| (16 + x + k) as u16);
+        fill_plane(f, 1, 32, 24, false, |_, _| 128);
+        fill_plane(f, 2, 32, 24, false, |_, _| 128);
+    };
+    // Going back: 0, 40, 80, 60, 120 ms (decode timestamps still monotonic).
+    let back = dir.path().join("back.mkv");
+    raw_clip(
+        &back,
+        &Raw {
+            pts: &[0, 40, 80, 60, 120],
+            dts: Some(&[0, 40, 60, 60, 120]),
+            ..base
+        },
+        fill,
+    );
+    let (_, frames, err) = read_all(&back, &VideoSourceOptions::default());
+    assert_eq!(
+        frames.len(),
+        3,
+        "the frames before the bad timestamp are delivered"
+    );
+    match err {
+        Some(IoError::Timestamp {
+            path,
+            frame,
+            previous,
+            found,
+        }) => {
+            assert_eq!((path, frame), (back.clone(), 3));
+            assert_eq!((previous.seconds(), found.seconds()), (0.08, 0.06));
+            let msg = IoError::Timestamp {
+                path: back.clone(),
+                frame,
+                previous,
+                found,
+            }
+            .to_string();
+            assert!(
+                msg.contains("back.mkv")
+                    && msg.contains("0.06 s")
+                    && msg.contains("0.08 s")
+                    && msg.contains("earlier"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected a timestamp error, got {other:?}"),
+    }
+    // Duplicates: an error by default, allowed by an option.
+    let dup = dir.path().join("dup.mkv");
+    raw_clip(
+        &dup,
+        &Raw {
+            pts: &[0, 40, 40, 80],
+            ..base
+        },
+        fill,
+    );
+    let (_, frames, err) = read_all(&dup, &VideoSourceOptions::default());
+    assert_eq!(frames.len(), 2);
+    assert!(
+        matches!(&err, Some(IoError::Timestamp { frame: 2, .. })),
+        "{err:?}"
+    );
+    assert!(err.unwrap().to_string().contains("the same as"));
+    let o = VideoSourceOptions {
+        allow_duplicate_pts: true,
+        ..Default::default()
+    };
+    let (_, frames, err) = read_all(&dup, &o);
+    assert!(err.is_none(), "{err:?}");
+    let ms: Vec<f64> = frames.iter().map(|f| f.pts.seconds()).collect();
+    assert_eq!(ms, [0.0, 0.04, 0.04, 0.08]);
+
+    // The sink refuses timestamps that do not increase.
+    let out = dir.path().join("out.mp4");
+    let mut sink = VideoSink::create(&out, 64, 48, &fast_x264()).unwrap();
+    let s = sink.signal();
+    let t = |k| Timestamp::new(k, tb(1, 1000));
+    sink.write(out_frame(0, t(0), picture(s, 64, 48, 0, false)))
+        .unwrap();
+    sink.write(out_frame(1, t(40), picture(s, 64, 48, 1, false)))
+        .unwrap();
+    let e = sink.write(out_frame(2, t(40), picture(s, 64, 48, 2, false)));
+    assert!(
+        matches!(e, Err(IoError::Timestamp { frame: 2, .. })),
+        "{e:?}"
+    );
+    // … and planes whose signal does not match its tags.
+    let mut wrong = picture(s, 64, 48, 3, false);
+    wrong.signal.matrix = YuvMatrix::Bt2020Ncl;
+    let e = sink.write(out_frame(3, t(80), wrong)).err().unwrap();
+    assert!(e.to_string().contains("tags would be wrong"), "{e}");
+    let summary = Box::new(sink).finish().unwrap();
+    assert_eq!(summary.frames, 2);
+    assert_eq!(video::probe(&out).unwrap().frames, 2);
+}
+
+// ------------------------------------------- truncation, partial outputs
+
+/// A 48-frame noisy clip (so that frames, not headers, fill the file),
+/// then a copy cut in half.
+fn truncated(dir: &Path, name: &str, opts: &VideoSinkOptions) -> (PathBuf, PathBuf) {
+    let full = dir.join(name);
+    let ticks: Vec<i64> = (0..48).collect();
+    write_clip(&full, opts, 128, 72, tb(1, 24), &ticks, true);
+    let bytes = std::fs::read(&full).unwrap();
+    let cut = dir.join(format!("cut_{name}"));
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    (full, cut)
+}
+
+#[test]
+fn truncated_video_reports_the_failing_frame_after_the_good_ones() {
+    let dir = tmp();
+    for (name, opts) in [
+        ("t.mkv", fast_x264()),
+        (
+            "t.mp4",
+            VideoSinkOptions {
+                faststart: true,
+                ..fast_x264()
+            },
+        ),
+        (
+            "t_hevc.mkv",
+            VideoSinkOptions {
+                codec: VideoCodec::Libx265,
+                bits: 10,
+                preset: "ultrafast".into(),
+                ..Default::default()
+            },
+        ),
+    ] {
+        let (full, cut) = truncated(dir.path(), name, &opts);
+        let (src, all, err) = read_all(&full, &VideoSourceOptions::default());
+        assert!(
+            err.is_none() && all.len() == 48 && src.stats().complete(),
+            "{name}: {err:?} {:?}",
+            src.stats()
+        );
+
+        // Policy fail: every good frame, then an error naming the file and
+        // the index of the first frame not delivered.
+        let (src, good, err) = read_all(&cut, &VideoSourceOptions::default());
+        let n = good.len() as u64;
+        assert!(n > 5 && n < 48, "{name}: {n} frames");
+        match &err {
+            Some(IoError::VideoFrame {
+                path,
+                frame,
+                reason,
+            }) => {
+                assert_eq!((path, *frame), (&cut, n), "{name}: {reason}");
+            }
+            other => panic!("{name}: expected a frame error, got {other:?}"),
+        }
+        let msg = err.unwrap().to_string();
+        assert!(
+            msg.contains(&format!("cut_{name}")) && msg.contains(&format!("frame {n}")),
+            "{msg}"
+        );
+        eprintln!("{name} cut in half: {n} frames, then: {msg}");
+        // The frames delivered are original ones, in order, exact. (With
+        // B-frames, a frame whose packet survived the cut can follow one whose
+        // packet did not: at most the decoder's reorder depth of them.)
+        let original: Vec<Timestamp> = all.iter().map(|f| f.pts).collect();
+        assert!(good.iter().all(|f| original.contains(&f.pts)));
+        assert!(
+            good.windows(2)
+                .all(|w| w[0].pts.cmp_exact(&w[1].pts) == Ordering::Less)
+        );
+        let leading = good
+            .iter()
+            .zip(&all)
+            .take_while(|(a, b)| a.pts == b.pts)
+            .count();
+        assert!(
+            leading + 4 >= good.len(),
+            "{name}: {leading} of {} in sequence",
+            good.len()
+        );
+        assert!(!src.stats().complete());
+        assert!(src.stats().finished);
+
+        // Policy skip: a clean end, but the stats say the file is incomplete.
+        let skip = VideoSourceOptions {
+            on_error: ErrorPolicy::Skip,
+            ..Default::default()
+        };
+        let (src, frames, err) = read_all(&cut, &skip);
+        assert!(err.is_none(), "{name}: {err:?}");
+        assert!(frames.len() as u64 >= n && frames.len() < 48);
+        let st = src.stats();
+        assert!(
+            st.incomplete || st.skipped_packets > 0 || st.skipped_frames > 0,
+            "{name}: {st:?}"
+        );
+        assert!(!st.complete(), "{name}: {st:?}");
+        if name.ends_with("mp4") {
+            assert_eq!(st.expected_frames, Some(48));
+        } else {
+            assert!((st.expected_end.unwrap() - 2.0).abs() < 0.01, "{st:?}");
+        }
+    }
+}
+
+#[test]
+fn aborted_or_dropped_sink_leaves_a_playable_partial_file_and_nothing_at_the_final_path() {
+    let dir = tmp();
+    let base = tb(1, 600);
+    let ticks = vfr_ticks(0);
+    for (name, how) in [
+        ("abort.mp4", "abort"),
+        ("abort.mkv", "abort"),
+        ("drop.mp4", "drop"),
+    ] {
+        let path = dir.path().join(name);
+        let mut sink = VideoSink::create(&path, 64, 48, &fast_x264()).unwrap();
+        let s = sink.signal();
+        for (i, &t) in ticks[..10].iter().enumerate() {
+            sink.write(out_frame(
+                i as u64,
+                Timestamp::new(t, base),
+                picture(s, 64, 48, i as u64, false),
+            ))
+            .unwrap();
+        }
+        let partial = adaptone::io::atomic::partial_path(&path);
+        if how == "abort" {
+            let summary = Box::new(sink).abort().unwrap();
+            assert_eq!(
+                (summary.path.clone(), summary.frames),
+                (partial.clone(), 10)
+            );
+        } else {
+            drop(sink);
+        }
+        assert!(!path.exists(), "{name}: nothing at the final path");
+        let (_, frames, err) = read_all(&partial, &VideoSourceOptions::default());
+        assert!(err.is_none(), "{name}: {err:?}");
+        let want: Vec<Timestamp> = ticks[..10]
+            .iter()
+            .map(|&t| Timestamp::new(t, base))
+            .collect();
+        let got: Vec<Timestamp> = frames.iter().map(|f| f.pts).collect();
+        let tol = if name.ends_with("mkv") { 0.0005 } else { 0.0 };
+        assert_eq!(got.len(), 10, "{name}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g.seconds() - w.seconds()).abs() <= tol, "{name}: {got:?}");
+        }
+    }
+    let kept: Vec<PathBuf> = [
+        "abort.partial.mp4",
+        "abort.partial.mkv",
+        "drop.partial.mp4",
+        "one.mov",
+        "one.mp4",
+    ]
+    .iter()
+    .map(|n| dir.path().join(n))
+    .collect();
+    no_stray_files(
+        dir.path(),
+        &kept.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+    );
+
+    // Nothing written: finish is an error, abort keeps nothing; no file either way.
+    let empty = dir.path().join("empty.mp4");
+    let sink = VideoSink::create(&empty, 64, 48, &fast_x264()).unwrap();
+    assert!(Box::new(sink).finish().is_err());
+    let sink = VideoSink::create(&empty, 64, 48, &fast_x264()).unwrap();
+    assert_eq!(Box::new(sink).abort().unwrap().frames, 0);
+    no_stray_files(
+        dir.path(),
+        &kept.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+    );
+
+    // One frame is a valid video, and its start time is kept exactly.
+    for name in ["one.mov", "one.mp4"] {
+        let one = dir.path().join(name);
+        write_clip(&one, &fast_x264(), 64, 48, tb(1, 30), &[7], false);
+        let r = video::probe(&one).unwrap();
+        assert_eq!(r.frames, 1);
+        assert_eq!(
+            r.pts[0].cmp_exact(&Timestamp::new(7, tb(1, 30))),
+            Ordering::Equal,
+            "{:?}",
+            r.pts
+        );
+    }
+}
+
+#[test]
+fn sink_rejects_what_it_cannot_write() {
+    let dir = tmp();
+    let p = dir.path().join("x.avi");
+    assert!(matches!(
+        VideoSink::create(&p, 64, 48, &fast_x264()),
+        Err(IoError::Unsupported { .. })
+    ));
+    let p = dir.path().join("x.mp4");
+    assert!(VideoSink::create(&p, 63, 48, &fast_x264()).is_err());
+    let o = VideoSinkOptions {
+        bits: 12,
+        ..fast_x264()
+    };
+    assert!(VideoSink::create(&p, 64, 48, &o).is_err());
+    let o = VideoSinkOptions {
+        max_cll: Some(1000),
+        max_fall: Some(400),
+        ..fast_x264()
+    };
+    assert!(
+        VideoSink::create(&p, 64, 48, &o).is_err(),
+        "HDR10 SEI needs libx265"
+    );
+    let missing_dir = dir.path().join("no/such/dir/x.mp4");
+    let e = VideoSink::create(&missing_dir, 64, 48, &fast_x264())
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("x.mp4"), "{e}");
+    no_stray_files(dir.path(), &[]);
 }

@@ -434,7 +434,7 @@ mod tests {
             })
         );
         assert_eq!(
-            classify(Pixel::BGR0),
+            classify(Pixel::BGRZ),
             native(Layout::PackedRgb {
                 step: 4,
                 idx: [2, 1, 0],

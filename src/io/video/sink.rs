@@ -636,8 +636,14 @@ impl VideoSink {
             }
         }
         let mut hopts = Dictionary::new();
-        if opts.faststart && self.container != Container::Matroska {
-            hopts.set("movflags", "+faststart");
+        if self.container != Container::Matroska {
+            if opts.faststart {
+                hopts.set("movflags", "+faststart");
+            }
+            // The edit list that shifts a stream starting after 0 (and the B-frame
+            // delay) is in the movie time scale, 1/1000 s by default: use the
+            // track's own so the first timestamp is kept exactly too.
+            hopts.set("movie_timescale", &movie_timescale(time_base).to_string());
         }
         open.octx
             .write_header_with(hopts)
@@ -930,6 +936,17 @@ impl Drop for VideoSink {
             tracing::warn!("{e}");
         }
     }
+}
+
+/// The time scale the MOV/MP4 muxer gives a video track of time base `tb`
+/// (its denominator, doubled up to at least 10 000), so that the movie time
+/// scale can equal it.
+fn movie_timescale(tb: TimeBase) -> i64 {
+    let mut t = tb.den;
+    while t < 10_000 {
+        t *= 2;
+    }
+    t.min(i32::MAX as i64)
 }
 
 /// `a/b` in lowest terms.

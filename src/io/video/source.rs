@@ -93,9 +93,8 @@ pub struct VideoStats {
     pub expected_frames: Option<u64>,
     /// End of the stream (seconds) as the container states it, when known.
     pub expected_end: Option<f64>,
-    /// True when the stream ended before what the container promised, or
-    /// the decoder lost frames (policy `skip` only; under `fail` this is an
-    /// error).
+    /// True when reading stopped on an error, or (policy `skip`) the stream
+    /// ended before what the container promised or the decoder lost frames.
     pub incomplete: bool,
     /// True once `next_frame` has returned `Ok(None)` or an error.
     pub finished: bool,
@@ -589,12 +588,14 @@ impl VideoSource {
                         continue;
                     }
                     if packet.is_corrupt() {
+                        let at = packet
+                            .pts()
+                            .map(|t| {
+                                format!(" at {:.3} s", Timestamp::new(t, self.time_base).seconds())
+                            })
+                            .unwrap_or_default();
                         let reason = format!(
-                            "the container marks the packet at {} as corrupt",
-                            packet
-                                .pts()
-                                .map(|t| t.to_string())
-                                .unwrap_or_else(|| "?".into())
+                            "the container marks the packet{at} as damaged (truncated or corrupt file?)"
                         );
                         self.damaged(reason)?;
                         if self.phase != Phase::Reading {
@@ -846,6 +847,7 @@ impl FrameSource for VideoSource {
         }
         let r = self.decode_next();
         if r.is_err() {
+            self.stats.incomplete = true;
             self.stats.finished = true;
             self.phase = Phase::Done;
         }
