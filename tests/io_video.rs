@@ -1458,3 +1458,58 @@ fn sink_rejects_what_it_cannot_write() {
     assert!(e.to_string().contains("x.mp4"), "{e}");
     no_stray_files(dir.path(), &[]);
 }
+
+/// Damage inside the file (not at its end). Which frames a decoder can
+/// still make depends on the codec; what must hold: under `fail` an error
+/// naming the first frame not delivered, under `skip` more frames and
+/// stats that say the file was not read whole.
+#[test]
+fn corrupt_data_in_the_middle_is_an_error_or_skipped() {
+    let dir = tmp();
+    for name in ["c.mkv", "c.mp4"] {
+        let full = dir.path().join(name);
+        let ticks: Vec<i64> = (0..48).collect();
+        write_clip(&full, &fast_x264(), 128, 72, tb(1, 24), &ticks, true);
+        let mut bytes = std::fs::read(&full).unwrap();
+        // Overwrite 2 KB in the middle with noise.
+        let mut rng = Rng(7);
+        let mid = bytes.len() / 2;
+        for b in &mut bytes[mid..mid + 2048] {
+            *b = rng.next() as u8;
+        }
+        let bad = dir.path().join(format!("bad_{name}"));
+        std::fs::write(&bad, &bytes).unwrap();
+        let (src, good, err) = read_all(&bad, &VideoSourceOptions::default());
+        let n = good.len() as u64;
+        assert!(n > 5 && n < 48, "{name}: {n}");
+        assert!(
+            matches!(&err, Some(IoError::VideoFrame { frame, .. }) if *frame == n),
+            "{name}: {err:?}"
+        );
+        assert!(!src.stats().complete());
+        let failure = err_text(&err);
+        let skip = VideoSourceOptions {
+            on_error: ErrorPolicy::Skip,
+            ..Default::default()
+        };
+        let (src, frames, err) = read_all(&bad, &skip);
+        assert!(err.is_none(), "{name}: {err:?}");
+        assert!(
+            frames.len() as u64 >= n && frames.len() < 48,
+            "{name}: {}",
+            frames.len()
+        );
+        assert!(!src.stats().complete(), "{name}: {:?}", src.stats());
+        eprintln!(
+            "{name}: fail → {n} frames then {failure}; skip → {} frames, {:?}",
+            frames.len(),
+            src.stats()
+        );
+    }
+}
+
+fn err_text(e: &Option<IoError>) -> String {
+    e.as_ref()
+        .map(|e| e.to_string())
+        .unwrap_or_else(|| "no error".into())
+}
