@@ -156,7 +156,12 @@ pub struct VideoSource {
     last_pts: Option<Timestamp>,
     last_interval: Option<i64>,
     last_duration: i64,
+    /// Packets of the stream read from the container.
+    packets_read: u64,
+    /// Packets the decoder took that should give a picture (not marked
+    /// "discard" by an edit list).
     packets_sent: u64,
+    interlaced: bool,
     consecutive_errors: u32,
     stats: VideoStats,
 }
@@ -297,7 +302,9 @@ impl VideoSource {
             last_pts: None,
             last_interval: None,
             last_duration: 0,
+            packets_read: 0,
             packets_sent: 0,
+            interlaced: false,
             consecutive_errors: 0,
             stats: VideoStats {
                 expected_frames,
@@ -461,6 +468,7 @@ impl VideoSource {
                     }
                 }
             };
+        self.interlaced = f.is_interlaced();
         if f.is_interlaced() {
             notes.push("interlaced pictures: delivered as decoded (frames, not fields)".into());
         }
@@ -587,6 +595,7 @@ impl VideoSource {
                     if packet.stream() != self.stream_index {
                         continue;
                     }
+                    self.packets_read += 1;
                     if packet.is_corrupt() {
                         let at = packet
                             .pts()
@@ -605,7 +614,9 @@ impl VideoSource {
                     }
                     match self.decoder.send_packet(&packet) {
                         Ok(()) => {
-                            self.packets_sent += 1;
+                            if !discarded(&packet) {
+                                self.packets_sent += 1;
+                            }
                             return Ok(());
                         }
                         Err(ffmpeg::Error::Eof) => {
@@ -800,14 +811,16 @@ impl VideoSource {
     fn missing_frames(&self) -> Option<String> {
         let got = self.stats.delivered + self.stats.skipped_frames;
         if let Some(n) = self.stats.expected_frames
-            && got < n
+            && self.packets_read < n
         {
             return Some(format!(
-                "the stream ended after {got} frames, but the container lists {n} (truncated or damaged file?)"
+                "the stream ended after {got} frames: the container lists {n}, {} could be read (truncated or damaged file?)",
+                self.packets_read
             ));
         }
-        // Invisible VP8 alt-ref frames are packets without a picture.
-        if self.codec_id != codec::Id::VP8 && got < self.packets_sent {
+        // Invisible VP8 alt-ref frames are packets without a picture;
+        // interlaced streams may carry a field per packet.
+        if self.codec_id != codec::Id::VP8 && !self.interlaced && got < self.packets_sent {
             return Some(format!(
                 "the decoder returned {got} frames for {} packets: {} frames were lost (damaged data?)",
                 self.packets_sent,
@@ -1061,6 +1074,14 @@ fn expected_end(
         return Some(start + input.duration() as f64 / ffmpeg::ffi::AV_TIME_BASE as f64);
     }
     None
+}
+
+/// True for a packet an edit list marks as decoded but not shown.
+fn discarded(p: &ffmpeg::Packet) -> bool {
+    use ffmpeg::packet::Ref;
+    // SAFETY: reads a field of the AVPacket that `p` owns and keeps alive.
+    // (ffmpeg-next's `flags()` drops the DISCARD bit it does not know.)
+    unsafe { (*p.as_ptr()).flags & ffmpeg::ffi::AV_PKT_FLAG_DISCARD != 0 }
 }
 
 /// `a`, unless it is the unspecified value: then `b`.
