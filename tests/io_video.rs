@@ -1513,3 +1513,101 @@ fn err_text(e: &Option<IoError>) -> String {
         .map(|e| e.to_string())
         .unwrap_or_else(|| "no error".into())
 }
+
+/// Cut a clip at many lengths and flip bytes at many places: never a panic,
+/// and never a silent success with frames missing — either every frame
+/// comes out, or there is an error, or the stats say the file was not whole.
+#[test]
+fn cut_or_damaged_files_never_panic_nor_lose_frames_silently() {
+    let dir = tmp();
+    for (name, opts) in [
+        ("p.mkv", fast_x264()),
+        (
+            "p.mp4",
+            VideoSinkOptions {
+                faststart: true,
+                ..fast_x264()
+            },
+        ),
+        ("p.mov", fast_x264()),
+        (
+            "p_hevc.mkv",
+            VideoSinkOptions {
+                codec: VideoCodec::Libx265,
+                bits: 10,
+                preset: "ultrafast".into(),
+                ..Default::default()
+            },
+        ),
+    ] {
+        let full = dir.path().join(name);
+        let ticks: Vec<i64> = (0..24).collect();
+        write_clip(&full, &opts, 64, 48, tb(1, 24), &ticks, true);
+        let bytes = std::fs::read(&full).unwrap();
+        let mut variants: Vec<(String, Vec<u8>)> = Vec::new();
+        for k in 1..40 {
+            let len = bytes.len() * k / 40;
+            variants.push((
+                format!("cut at {len}/{}", bytes.len()),
+                bytes[..len].to_vec(),
+            ));
+        }
+        let mut rng = Rng(99);
+        for k in 0..20 {
+            let mut b = bytes.clone();
+            let at = (rng.next() as usize) % b.len();
+            for x in &mut b[at..(at + 1 + k % 7).min(bytes.len())] {
+                *x ^= (rng.next() as u8) | 1;
+            }
+            variants.push((format!("flipped at {at}"), b));
+        }
+        for (what, data) in variants {
+            let path = dir.path().join(format!("v_{name}"));
+            std::fs::write(&path, &data).unwrap();
+            for policy in [ErrorPolicy::Fail, ErrorPolicy::Skip] {
+                let opts = VideoSourceOptions {
+                    on_error: policy,
+                    ..Default::default()
+                };
+                let mut src = match VideoSource::open(&path, &opts) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        assert!(e.to_string().contains("v_"), "{name} {what}: {e}");
+                        continue;
+                    }
+                };
+                let mut n = 0;
+                let err = loop {
+                    match src.next_frame() {
+                        Ok(Some(_)) => n += 1,
+                        Ok(None) => break None,
+                        Err(e) => break Some(e),
+                    }
+                };
+                assert!(
+                    src.next_frame().unwrap().is_none(),
+                    "finished sources stay finished"
+                );
+                let st = src.stats();
+                if let Some(e) = &err {
+                    assert!(
+                        matches!(e, IoError::VideoFrame { .. } | IoError::Timestamp { .. }),
+                        "{name} {what}: {e}"
+                    );
+                    assert!(e.to_string().contains("v_"), "{e}");
+                    assert!(!st.complete());
+                } else if n < 24 {
+                    assert!(
+                        !st.complete(),
+                        "{name} {what} {policy:?}: {n} of 24 frames and no sign of it: {st:?}"
+                    );
+                    assert_eq!(
+                        policy,
+                        ErrorPolicy::Skip,
+                        "{name} {what}: {n} of 24 frames without an error under fail: {st:?}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -14,7 +14,46 @@
 //!
 //! All calls block (FFmpeg is synchronous); run them on a dedicated thread.
 //! Sources and sinks are `Send`, so they can be built on one thread and
-//! driven from another.
+//! driven from another. A source holds one decoded frame at a time (plus
+//! what the decoder itself buffers).
+//!
+//! # Timestamps
+//! A frame's `pts` is its `best_effort_timestamp` in the stream's own time
+//! base, exact; a frame without one is an error (nothing is invented from a
+//! frame rate). Timestamps must increase; equal ones are an error unless
+//! `allow_duplicate_pts`. The sink uses the first frame's time base as the
+//! encoder time base and gives every packet its frame's duration (the next
+//! timestamp minus this one; the last frame repeats the previous interval).
+//! MP4 and MOV keep that time base (their movie time scale is set to the
+//! track's so a late first timestamp is exact too); Matroska stores
+//! milliseconds, so other timestamps are rounded there, counted by
+//! [`VideoSink::rounded_timestamps`].
+//!
+//! # Damaged input
+//! With the default policy `fail`, a file that is truncated or corrupt gives
+//! [`IoError::VideoFrame`] naming the file and the
+//! index of the first frame not delivered, after every frame the decoder
+//! could produce before it. Truncation is recognised from demuxer errors,
+//! damaged packets, frames the decoder flags, fewer packets than the
+//! container's frame count (MP4/MOV), fewer pictures than packets, or an end
+//! well before the container's stated duration (Matroska). With `skip`,
+//! damaged frames are dropped with a warning and the stream ends normally;
+//! [`VideoStats`] (`incomplete`, `skipped_*`, `expected_frames`,
+//! `expected_end`, `complete()`) tells the pipeline that frames are missing.
+//! Two limits: with B-frames, frames whose packets survived a cut can follow
+//! one that did not (at most the reorder depth; their timestamps are exact);
+//! and damage the decoder itself does not notice (random bytes inside HEVC
+//! slice data can decode "cleanly") cannot be reported.
+//!
+//! # Colour
+//! The signal comes from the stream's tags (the first picture's, else the
+//! container's), each overridable in [`VideoSourceOptions`]. Unspecified
+//! tags get defaults, with a `tracing` warning and a note in `SourceInfo`:
+//! transfer SDR BT.1886; primaries BT.2020 for PQ/HLG, else BT.709; matrix
+//! BT.2020nc for PQ/HLG or BT.2020 primaries, BT.709 for HD (≥ 1280 wide or
+//! ≥ 720 high), BT.601 for SD; range limited (full for `yuvj*` and RGB).
+//! Tags outside [`tags::SUPPORTED_TRANSFERS`], [`tags::SUPPORTED_PRIMARIES`]
+//! and [`tags::SUPPORTED_MATRICES`] are errors listing those.
 
 mod pixels;
 mod probe;

@@ -162,6 +162,7 @@ pub struct VideoSource {
     /// "discard" by an edit list).
     packets_sent: u64,
     interlaced: bool,
+    cadence: Cadence,
     consecutive_errors: u32,
     stats: VideoStats,
 }
@@ -305,6 +306,7 @@ impl VideoSource {
             packets_read: 0,
             packets_sent: 0,
             interlaced: false,
+            cadence: Cadence::default(),
             consecutive_errors: 0,
             stats: VideoStats {
                 expected_frames,
@@ -722,6 +724,7 @@ impl VideoSource {
             self.last_interval = Some(ticks - prev.ticks)
                 .filter(|&d| d > 0)
                 .or(self.last_interval);
+            self.cadence.push(ticks - prev.ticks);
         }
         self.last_duration = f.packet().duration;
         let pixels = self.convert().map_err(&frame_err)?;
@@ -827,6 +830,18 @@ impl VideoSource {
                 self.packets_sent - got
             ));
         }
+        // A regular frame rate with a hole among the last few frames: what a
+        // cut leaves when B-frames after it in decode order were lost.
+        if self.stats.expected_frames.is_none()
+            && let Some((gap, base)) = self.cadence.tail_gap()
+        {
+            let s = |t| Timestamp::new(t, self.time_base).seconds();
+            return Some(format!(
+                "frames are missing before the last ones: a {:.3} s gap in a {:.3} s cadence at the end of the stream (truncated file?)",
+                s(gap),
+                s(base)
+            ));
+        }
         if let (Some(end), Some(last)) = (self.stats.expected_end, self.last_pts) {
             let step = self
                 .last_interval
@@ -834,7 +849,9 @@ impl VideoSource {
                 .max(self.last_duration.max(0));
             let step_s = Timestamp::new(step, self.time_base).seconds();
             let last_end = last.seconds() + step_s;
-            if last_end < end - (2.0 * step_s + 0.1) {
+            // Half a frame of slack (plus Matroska's millisecond rounding):
+            // the last frame's own duration is the uncertain part.
+            if last_end < end - (0.5 * step_s + 0.002) {
                 return Some(format!(
                     "the stream ended at {last_end:.3} s, but the container says it lasts until {end:.3} s (truncated file?)"
                 ));
@@ -1076,6 +1093,53 @@ fn expected_end(
     None
 }
 
+/// The rhythm of frame intervals, to spot a hole at the very end.
+#[derive(Clone, Debug, Default)]
+struct Cadence {
+    /// The most recent intervals (ticks), at most [`Cadence::TAIL`].
+    tail: std::collections::VecDeque<i64>,
+    /// The interval all earlier ones had (within 5 %), if they all agreed.
+    base: Option<i64>,
+    regular: bool,
+    earlier: u64,
+}
+
+impl Cadence {
+    /// How many final intervals may show a hole: a B-frame reorder window.
+    const TAIL: usize = 4;
+
+    fn push(&mut self, interval: i64) {
+        self.tail.push_back(interval);
+        if self.tail.len() > Self::TAIL
+            && let Some(old) = self.tail.pop_front()
+        {
+            match self.base {
+                None => {
+                    self.base = Some(old);
+                    self.regular = true;
+                }
+                Some(b) if (old - b).abs() <= (b / 20).max(1) => {}
+                Some(_) => self.regular = false,
+            }
+            self.earlier += 1;
+        }
+    }
+
+    /// (the gap, the regular interval) when at least 8 earlier intervals were
+    /// regular and one of the last ones is 1.5 times longer.
+    fn tail_gap(&self) -> Option<(i64, i64)> {
+        let b = self.base?;
+        if !self.regular || self.earlier < 8 {
+            return None;
+        }
+        self.tail
+            .iter()
+            .copied()
+            .find(|&d| 2 * d >= 3 * b)
+            .map(|d| (d, b))
+    }
+}
+
 /// True for a packet an edit list marks as decoded but not shown.
 fn discarded(p: &ffmpeg::Packet) -> bool {
     use ffmpeg::packet::Ref;
@@ -1200,6 +1264,28 @@ mod tests {
             s.transfer,
             crate::colour::ycbcr::Transfer::Hlg { peak: 2000.0 }
         );
+    }
+
+    #[test]
+    fn cadence_finds_a_hole_at_the_end_only() {
+        let run = |intervals: &[i64]| {
+            let mut c = Cadence::default();
+            intervals.iter().for_each(|&d| c.push(d));
+            c.tail_gap()
+        };
+        // 24 fps in milliseconds (41/42), then a hole of 3 frames near the end.
+        let mut ms: Vec<i64> = (0..20).map(|k| if k % 3 == 0 { 41 } else { 42 }).collect();
+        assert_eq!(run(&ms), None);
+        ms.extend([42, 167, 41]);
+        assert_eq!(run(&ms), Some((167, 41)));
+        // A gap earlier on makes the stream irregular: no guess.
+        let mut vfr = vec![42; 10];
+        vfr.push(500);
+        vfr.extend(vec![42; 10]);
+        vfr.push(167);
+        assert_eq!(run(&vfr), None);
+        // Too short to tell.
+        assert_eq!(run(&[42, 42, 42, 167]), None);
     }
 
     #[test]

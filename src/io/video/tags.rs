@@ -1,4 +1,4 @@
-//! Colour tags: FFmpeg's colour enums ↔ the crate's [`Signal`] parts, the
+//! Colour tags: FFmpeg's colour enums ↔ the crate's [`Signal`](crate::colour::ycbcr::Signal) parts, the
 //! documented defaults for unspecified tags, and HDR10 side data.
 
 use crate::colour::ycbcr::{Transfer, YuvMatrix, YuvRange};
