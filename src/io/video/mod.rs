@@ -35,8 +35,13 @@
 //! index of the first frame not delivered, after every frame the decoder
 //! could produce before it. Truncation is recognised from demuxer errors,
 //! damaged packets, frames the decoder flags, fewer packets than the
-//! container's frame count (MP4/MOV), fewer pictures than packets, or an end
-//! well before the container's stated duration (Matroska). With `skip`,
+//! container's frame count (MP4/MOV), fewer pictures than packets, an end
+//! more than half a frame before the container's stated duration
+//! (Matroska), or — streams without a frame count — a hole among the last
+//! four intervals of an otherwise regular frame rate, which is what a cut
+//! leaves when the B-frames after it in decode order are lost. (A regular
+//! stream that really has such a gap at its very end is reported too; use
+//! `skip` for it.) With `skip`,
 //! damaged frames are dropped with a warning and the stream ends normally;
 //! [`VideoStats`] (`incomplete`, `skipped_*`, `expected_frames`,
 //! `expected_end`, `complete()`) tells the pipeline that frames are missing.
