@@ -37,7 +37,7 @@ pub enum IoError {
     /// A video frame could not be decoded (corrupt or truncated data), or the
     /// stream ended before what its container promised. `frame` is the
     /// index (presentation order, from 0) of the first frame not delivered;
-    /// every frame before it was delivered.
+    /// the frames before it were delivered (see `io::video` on B-frames).
     #[error("{}: frame {frame}: {reason}", path.display())]
     VideoFrame {
         path: PathBuf,
