@@ -7,6 +7,7 @@ pub mod exr;
 pub mod frame;
 pub mod hdr;
 pub mod png;
+pub mod video;
 
 pub use error::IoError;
 pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
