@@ -32,6 +32,88 @@ pub enum IoError {
     },
     #[error("{}: cannot write: {reason}", path.display())]
     Write { path: PathBuf, reason: String },
+    /// A frame file of a sequence does not exist.
+    #[error("{pattern}: frame {index} is missing: {} does not exist", path.display())]
+    MissingFrame {
+        /// The sequence's file name pattern, as given.
+        pattern: String,
+        /// The frame number (the number in the file name).
+        index: u64,
+        /// The file that was expected.
+        path: PathBuf,
+    },
+    /// No file matches a sequence pattern.
+    #[error("{pattern}: no file in {} matches the pattern", dir.display())]
+    NoFrames { pattern: String, dir: PathBuf },
+    /// A file name pattern that cannot be used.
+    #[error("file name pattern '{pattern}': {reason}")]
+    Pattern { pattern: String, reason: String },
+    /// A timestamps file that cannot be used (line numbers from 1).
+    #[error("{}: line {line}: {reason}", path.display())]
+    Timestamps {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    /// A timestamps file with fewer rows than the sequence has frames.
+    #[error(
+        "{}: {rows} timestamp rows for {frames} frames (no timestamp for frame {rows}, {})",
+        path.display(),
+        first_untimed.display()
+    )]
+    TooFewTimestamps {
+        path: PathBuf,
+        rows: usize,
+        frames: u64,
+        /// The file of the first frame without a timestamp.
+        first_untimed: PathBuf,
+    },
+    /// A timestamp earlier than the one before it (times in seconds, exact text).
+    #[error(
+        "{}{}: frame {frame} at {s} s comes before frame {prev_frame} at {prev_s} s (timestamps must increase)",
+        path.display(),
+        line.map(|l| format!(": line {l}")).unwrap_or_default()
+    )]
+    NonMonotonic {
+        /// Where the timestamps come from (the CSV file, or the source).
+        path: PathBuf,
+        /// The line of the CSV file, when they come from one.
+        line: Option<usize>,
+        frame: u64,
+        prev_frame: u64,
+        s: String,
+        prev_s: String,
+    },
+    /// Two frames with the same timestamp, when duplicates are not allowed.
+    #[error(
+        "{}{}: frame {frame} has the same timestamp as frame {prev_frame}, {s} s \
+         (set allow_duplicate_timestamps to accept equal timestamps)",
+        path.display(),
+        line.map(|l| format!(": line {l}")).unwrap_or_default()
+    )]
+    DuplicateTimestamp {
+        path: PathBuf,
+        line: Option<usize>,
+        frame: u64,
+        prev_frame: u64,
+        s: String,
+    },
+    /// A frame whose size differs from the first frame's.
+    #[error(
+        "{}: frame {frame} is {width}×{height}, but the sequence is {expected_width}×{expected_height}",
+        path.display()
+    )]
+    SizeChanged {
+        path: PathBuf,
+        frame: u64,
+        width: usize,
+        height: usize,
+        expected_width: usize,
+        expected_height: usize,
+    },
+    /// An option (of a source, sink or scene) with a value that cannot be used.
+    #[error("option '{field}': {reason}")]
+    Options { field: &'static str, reason: String },
 }
 
 impl IoError {
@@ -45,6 +127,16 @@ impl IoError {
     pub fn write(path: impl Into<PathBuf>, reason: impl ToString) -> Self {
         IoError::Write {
             path: path.into(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+impl IoError {
+    /// An [`IoError::Options`] error.
+    pub fn options(field: &'static str, reason: impl ToString) -> Self {
+        IoError::Options {
+            field,
             reason: reason.to_string(),
         }
     }

@@ -4,9 +4,14 @@
 pub mod atomic;
 pub mod error;
 pub mod exr;
+pub mod exr_write;
 pub mod frame;
 pub mod hdr;
+pub mod pattern;
 pub mod png;
+pub mod sequence;
+pub mod sequence_sink;
+pub mod timestamps;
 
 pub use error::IoError;
 pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
@@ -45,7 +50,11 @@ pub enum OutputFormat {
     DisplayLinear,
     /// Encoded Y'CbCr planes (BT.709 matrix, limited range) of `bits` bits,
     /// with the given chroma subsampling.
-    Yuv { bits: u32, chroma: Chroma, encoding: Encoding },
+    Yuv {
+        bits: u32,
+        chroma: Chroma,
+        encoding: Encoding,
+    },
 }
 
 /// The pixels of a tone-mapped frame.
@@ -102,7 +111,11 @@ pub fn read_still(path: &Path) -> Result<exr::HdrImage, IoError> {
         _ => Err(IoError::Unsupported {
             path: path.to_path_buf(),
             what: "file type",
-            found: if ext.is_empty() { "(no extension)".into() } else { format!(".{ext}") },
+            found: if ext.is_empty() {
+                "(no extension)".into()
+            } else {
+                format!(".{ext}")
+            },
             supported: ".exr (OpenEXR), .hdr (Radiance RGBE)",
         }),
     }
