@@ -15,4 +15,5 @@ pub mod colour;
 pub mod io;
 pub mod kernel;
 pub mod model;
+pub mod synth;
 pub mod units;

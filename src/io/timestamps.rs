@@ -49,13 +49,17 @@ const MAX_RATE_PART: i64 = i32::MAX as i64;
 impl FrameRate {
     /// `num/den` frames per second, reduced; `None` unless both are > 0 and the
     /// reduced parts fit in 31 bits.
-    pub fn new(num: i64, den: i64) -> Option<Self> {
+    pub const fn new(num: i64, den: i64) -> Option<Self> {
         if num <= 0 || den <= 0 {
             return None;
         }
         let g = gcd(num as u128, den as u128) as i64;
         let (num, den) = (num / g, den / g);
-        (num <= MAX_RATE_PART && den <= MAX_RATE_PART).then_some(FrameRate { num, den })
+        if num <= MAX_RATE_PART && den <= MAX_RATE_PART {
+            Some(FrameRate { num, den })
+        } else {
+            None
+        }
     }
 
     /// Numerator (frames).
@@ -339,9 +343,11 @@ fn div_round(n: i128, d: i128) -> i128 {
     if 2 * r.abs() >= d { q + n.signum() } else { q }
 }
 
-fn gcd(mut a: u128, mut b: u128) -> u128 {
+const fn gcd(mut a: u128, mut b: u128) -> u128 {
     while b != 0 {
-        (a, b) = (b, a % b);
+        let r = a % b;
+        a = b;
+        b = r;
     }
     a
 }
