@@ -1,5 +1,6 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
+mod sample;
 mod still;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,9 @@ pub enum Command {
     /// Tone-map one HDR still (OpenEXR or Radiance .hdr) to an 8-bit sRGB PNG,
     /// with the eye adapted to the image itself (steady state).
     Still(still::Args),
+    /// Write a built-in synthetic scene (tunnel, dark-room) as an OpenEXR
+    /// sequence in absolute cd/m², with a timestamps CSV.
+    Sample(sample::Args),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -75,6 +79,7 @@ pub fn main() -> ExitCode {
     init_logging(cli.quiet);
     let result = match cli.command {
         Command::Still(args) => still::run(args),
+        Command::Sample(args) => sample::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

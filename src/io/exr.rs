@@ -1,7 +1,9 @@
 //! OpenEXR input (via the `exr` crate): scanline or tiled, half/float/uint,
 //! any compression the crate reads; RGB(A), XYZ or Y channels; the
 //! `chromaticities`, `whiteLuminance`, `adoptedNeutral` and
-//! `framesPerSecond` attributes.
+//! `framesPerSecond` attributes. Chromaticities within 1e-4 of BT.709,
+//! BT.2020 or P3-D65 are taken as exactly that standard (the attribute
+//! stores 32-bit floats).
 
 use super::IoError;
 use super::frame::PixelSpace;
@@ -204,6 +206,13 @@ fn primaries_from(c: &exr::meta::attribute::Chromaticities) -> Result<Primaries,
         || p.rgb_to_xyz().iter().flatten().any(|v| !v.is_finite())
     {
         return Err("the primaries are collinear (no RGB → XYZ matrix)".into());
+    }
+    // The attribute holds 32-bit floats: give the exact standard set when the
+    // file means one, so that equal spaces compare equal.
+    for std in [Primaries::BT709, Primaries::BT2020, Primaries::P3_D65] {
+        if p.approx_eq(&std) {
+            return Ok(std);
+        }
     }
     Ok(p)
 }
