@@ -165,12 +165,7 @@ pub fn write_exr(
         channel(2)?,
     ]));
 
-    let mut attrs = LayerAttributes::default();
-    attrs.white_luminance = options.white_luminance.map(|w| w as f32);
-    attrs.adopted_neutral = options
-        .adopted_neutral
-        .map(|w| Vec2(w.x as f32, w.y as f32));
-    attrs.frames_per_second = match options.frames_per_second {
+    let frames_per_second = match options.frames_per_second {
         None => None,
         Some(r) => Some((
             i32::try_from(r.num())
@@ -179,7 +174,15 @@ pub fn write_exr(
                 .map_err(|_| IoError::write(path, "framesPerSecond out of range"))?,
         )),
     };
-    attrs.software_name = Some(Text::from(concat!("adaptone ", env!("CARGO_PKG_VERSION"))));
+    let mut attrs = LayerAttributes {
+        white_luminance: options.white_luminance.map(|w| w as f32),
+        adopted_neutral: options
+            .adopted_neutral
+            .map(|w| Vec2(w.x as f32, w.y as f32)),
+        frames_per_second,
+        software_name: Some(Text::from(concat!("adaptone ", env!("CARGO_PKG_VERSION")))),
+        ..LayerAttributes::default()
+    };
     if let Some(c) = &options.comments {
         attrs.comments = Some(Text::new_or_none(c.as_str()).ok_or_else(|| {
             IoError::write(

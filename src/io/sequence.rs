@@ -366,7 +366,7 @@ impl SequenceSource {
             frame_count: Some(count),
             notes: vec![format!("luminance: {scale_text}")],
         };
-        let frame = src.to_frame(0, &first_path, img)?;
+        let frame = src.make_frame(0, &first_path, img)?;
         src.pending = Some(frame);
         Ok(src)
     }
@@ -431,7 +431,7 @@ impl SequenceSource {
     }
 
     /// Scales the image to cd/m², counts bad pixels and makes the frame.
-    fn to_frame(&mut self, index: u64, path: &Path, img: HdrImage) -> Result<Frame, IoError> {
+    fn make_frame(&mut self, index: u64, path: &Path, img: HdrImage) -> Result<Frame, IoError> {
         if (img.width, img.height) != (self.width, self.height) {
             return Err(IoError::SizeChanged {
                 path: path.to_path_buf(),
@@ -514,6 +514,6 @@ impl FrameSource for SequenceSource {
         }
         let path = self.frame_path(k);
         let img = self.read_image(&path)?;
-        self.to_frame(k, &path, img).map(Some)
+        self.make_frame(k, &path, img).map(Some)
     }
 }

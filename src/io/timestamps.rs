@@ -133,7 +133,7 @@ impl FrameRate {
     pub fn ntsc_hint(&self) -> Option<FrameRate> {
         let f = self.as_f64();
         let n = (f * 1.001).round();
-        if !(n >= 1.0 && n <= 1000.0) {
+        if !(1.0..=1000.0).contains(&n) {
             return None;
         }
         let ntsc = FrameRate::new(n as i64 * 1000, 1001)?;
