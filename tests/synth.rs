@@ -509,3 +509,39 @@ fn sample_command_writes_an_exr_sequence_that_reads_back() {
     assert_eq!(img.white_luminance, Some(1.0));
     assert_eq!(img.frames_per_second, None);
 }
+
+#[test]
+fn the_committed_tiny_sample_reads_and_matches_the_scene() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/tunnel-32x18");
+    let mut src = SequenceSource::open(&SequenceSourceOptions {
+        timestamps: Some(dir.join("timestamps.csv")),
+        ..SequenceSourceOptions::new(dir.join("frame_%04d.exr").to_string_lossy())
+    })
+    .unwrap();
+    let scene = TunnelScene::source(&TunnelParams {
+        width: 32,
+        height: 18,
+        timestamps_s: Some(["0", "4", "8", "11"].map(secs).to_vec()),
+        ..TunnelParams::default()
+    })
+    .unwrap();
+    let mut k = 0;
+    while let Some(f) = src.next_frame().unwrap() {
+        let s = scene.render(k).unwrap();
+        assert_eq!(f.pts, s.pts);
+        let FramePixels::Linear { data: px, .. } = &f.pixels else {
+            panic!()
+        };
+        // Half precision (and libm differences between machines) only.
+        for (a, b) in px.iter().zip(data(&s)) {
+            for c in 0..3 {
+                assert!(
+                    (a[c] - b[c]).abs() <= 1e-3 * b[c].abs() + 1e-6,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+        k += 1;
+    }
+    assert_eq!(k, 4);
+}
