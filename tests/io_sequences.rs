@@ -1148,3 +1148,44 @@ fn sinks_never_leave_partial_files_at_final_names() {
         assert!(!n.starts_with('.'), "temporary file left: {n}");
     }
 }
+
+#[test]
+fn tiled_luminance_only_and_xyz_files() {
+    use exr::prelude::*;
+    let d = tmp();
+    let (w, h) = (70usize, 45usize);
+    let y: Vec<f32> = (0..w * h).map(|i| 0.5 + (i % 13) as f32).collect();
+    // Tiled, 32×32 tiles, PIZ, half: a luminance-only (Y) file.
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes {
+            white_luminance: Some(10.0),
+            ..LayerAttributes::default()
+        },
+        Encoding {
+            compression: Compression::PIZ,
+            blocks: Blocks::Tiles(Vec2(32, 32)),
+            line_order: LineOrder::Increasing,
+        },
+        AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
+            "Y",
+            FlatSamples::F16(y.iter().map(|v| f16::from_f32(*v)).collect()),
+        )])),
+    );
+    Image::from_layer(layer)
+        .write()
+        .to_file(d.path().join("y_0.exr"))
+        .unwrap();
+    let mut src = SequenceSource::open(&opts(d.path(), "y_%d.exr")).unwrap();
+    let f = src.next_frame().unwrap().unwrap();
+    let (space, data) = linear(&f);
+    assert_eq!(*space, PixelSpace::Xyz);
+    let white = adaptone::colour::D65.to_xyz_unit_y();
+    for (px, v) in data.iter().zip(&y) {
+        assert_eq!(px[1], v * 10.0, "Y × whiteLuminance");
+        assert!(
+            (px[0] as f64 - white[0] * (*v * 10.0) as f64).abs() < 1e-3,
+            "a D65 grey"
+        );
+    }
+}
