@@ -422,10 +422,10 @@ mod fuzz {
         ) {
             let mut bytes = small_exr(if zip { ExrCompression::Zip } else { ExrCompression::Piz });
             let n = bytes.len();
-            // Flip bytes after the header's size fields, then cut.
+            // Flip bytes anywhere after the magic number and version, then cut.
             for (i, v) in flips {
-                let i = 100 + i % n.saturating_sub(100).max(1);
-                if i < n { bytes[i] ^= v; }
+                let i = 8 + i % (n - 8);
+                bytes[i] ^= v;
             }
             bytes.truncate(cut.min(n));
             let d = tmp();
@@ -1188,4 +1188,23 @@ fn tiled_luminance_only_and_xyz_files() {
             "a D65 grey"
         );
     }
+}
+
+#[test]
+fn a_header_claiming_a_huge_image_is_refused_before_allocating() {
+    let d = tmp();
+    let p = d.path().join("huge.exr");
+    write_tiny(&p, 1);
+    let mut bytes = std::fs::read(&p).unwrap();
+    // dataWindow box2i: name, type, size 16, then xmin ymin xmax ymax.
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes.windows(key.len()).position(|w| w == key).unwrap() + key.len() + 4;
+    bytes[at + 8..at + 12].copy_from_slice(&400_000i32.to_le_bytes());
+    bytes[at + 12..at + 16].copy_from_slice(&300_000i32.to_le_bytes());
+    std::fs::write(&p, &bytes).unwrap();
+    let e = read_exr(&p).unwrap_err();
+    assert!(
+        e.to_string().contains("huge.exr") && e.to_string().contains("claims"),
+        "{e}"
+    );
 }

@@ -40,6 +40,10 @@ impl HdrImage {
     }
 }
 
+/// The largest image [`read_exr`] decodes: 2²⁶ pixels (e.g. 8192 × 8192; an
+/// 8K UHD frame is 33 megapixels), with up to 4 channels' worth of samples.
+pub const MAX_EXR_PIXELS: usize = 1 << 26;
+
 const SUPPORTED_CHANNELS: &str = "R,G,B[,A] | X,Y,Z | Y (luminance only)";
 
 /// Reads the first valid layer of an OpenEXR file at its largest resolution.
@@ -52,6 +56,30 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
         format: "OpenEXR",
         reason,
     };
+    // A corrupt header can claim a huge image, and allocating for it would
+    // abort the process: check the sizes before decoding.
+    let meta = std::panic::catch_unwind(|| exr::meta::MetaData::read_from_file(path, false));
+    match meta {
+        Ok(Ok(meta)) => {
+            for h in &meta.headers {
+                let (w, hh) = (h.layer_size.width(), h.layer_size.height());
+                let samples = w
+                    .checked_mul(hh)
+                    .and_then(|a| a.checked_mul(h.channels.list.len().max(1)));
+                if w.saturating_mul(hh) > MAX_EXR_PIXELS
+                    || samples.is_none_or(|s| s > 4 * MAX_EXR_PIXELS)
+                {
+                    return Err(decode(format!(
+                        "the header claims a {w}×{hh} image with {} channels, more than this \
+                         reader accepts ({MAX_EXR_PIXELS} pixels of up to 4 channels)",
+                        h.channels.list.len()
+                    )));
+                }
+            }
+        }
+        Ok(Err(e)) => return Err(decode(e.to_string())),
+        Err(_) => return Err(decode("the decoder failed on this file's header".into())),
+    }
     // The exr crate does not panic by design; the guard keeps that promise
     // ours even for inputs it has never seen.
     let result = std::panic::catch_unwind(|| {
