@@ -25,7 +25,8 @@
 //! * Fields are separated by commas; a field may be double-quoted (`""` is a
 //!   quote inside). Spaces around a value are ignored. A UTF-8 BOM is skipped.
 //! * `pts_s` is seconds as decimal text: `12`, `-0.5`, `0.041708333`,
-//!   `1.5e-3`. It is converted exactly into nanosecond ticks
+//!   `1.5e-3` (an exact fraction such as `1001/24000` is accepted too).
+//!   It is converted exactly into nanosecond ticks
 //!   ([`TimeBase::NANOS`]); digits below 1 ns are rounded to the nearest
 //!   nanosecond (halves away from zero), the only rounding anywhere.
 
