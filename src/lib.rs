@@ -16,5 +16,6 @@ pub mod io;
 pub mod kernel;
 pub mod model;
 pub mod pipeline;
+pub mod synth;
 pub mod trace;
 pub mod units;

@@ -1,6 +1,7 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
 mod run;
+mod sample;
 mod still;
 mod trace;
 
@@ -32,6 +33,9 @@ pub enum Command {
     Trace(trace::TraceCommand),
     /// Plot adaptation over time from one or two traces.
     Plot(trace::PlotArgs),
+    /// Write a built-in synthetic scene (tunnel, dark-room) as an OpenEXR
+    /// sequence in absolute cd/m², with a timestamps CSV.
+    Sample(sample::Args),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -96,6 +100,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => run::check(args),
         Command::Trace(cmd) => trace::run(cmd),
         Command::Plot(args) => trace::plot(args),
+        Command::Sample(args) => sample::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,9 +4,14 @@
 pub mod atomic;
 pub mod error;
 pub mod exr;
+pub mod exr_write;
 pub mod frame;
 pub mod hdr;
+pub mod pattern;
 pub mod png;
+pub mod sequence;
+pub mod sequence_sink;
+pub mod timestamps;
 pub mod video;
 
 pub use error::IoError;
