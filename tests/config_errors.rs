@@ -17,7 +17,7 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("wrong type", format!("{io}workers: four\n"), 6, 10, &["workers"]),
         ("negative peak", format!("{io}display:\n  peak: -100\n"), 7, 9, &["display.peak"]),
         ("flare out of range", format!("{io}display:\n  flare: 1.5\n"), 7, 10, &["display.flare"]),
-        ("fps zero", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 0\noutput: {kind: null}\n".into(), 4, 8, &["fps"]),
+        ("fps zero", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 0\noutput: {kind: null}\n".into(), 4, 8, &["frame rate", "> 0"]),
         ("missing input file", "input:\n  kind: video\n  path: no-such-clip.mkv\noutput: {kind: null}\n".into(), 3, 9, &["no such file", "no-such-clip.mkv"]),
         ("unknown input kind", "input:\n  kind: vidoe\n  path: a.mkv\noutput: {kind: null}\n".into(), 2, 9, &["vidoe", "video"]),
         ("unknown output kind", format!("{GOOD_INPUT}output:\n  kind: gif\n"), 5, 9, &["gif", "png-sequence"]),
@@ -28,7 +28,7 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("crf too large", "input: {kind: synthetic, scene: tunnel}\noutput:\n  kind: video\n  path: out.mp4\n  crf: 99\n".into(), 5, 8, &["crf", "0–51"]),
         ("given state incomplete", format!("{io}model:\n  init: given\n  a_cone: 10\n  a_rod: 8\n  b_cone: 1\n"), 7, 9, &["b_rod"]),
         ("given value only with given", format!("{io}model:\n  init: steady\n  a_cone: 10\n"), 8, 11, &["a_cone", "given"]),
-        ("fps and timestamps", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 30\n  timestamps: [0, 1]\noutput: {kind: null}\n".into(), 5, 15, &["not both"]),
+        ("fps and timestamps", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 30\n  timestamps_s: [0, 1]\noutput: {kind: null}\n".into(), 5, 17, &["not both"]),
         ("png bits", format!("{GOOD_INPUT}output:\n  kind: png-sequence\n  path: f_%04d.png\n  bits: 12\n"), 7, 9, &["bits", "8 or 16"]),
         ("exr option on png", format!("{GOOD_INPUT}output:\n  kind: png-sequence\n  path: f_%04d.png\n  values: encoded\n"), 7, 11, &["values", "png-sequence"]),
         ("empty file", String::new(), 1, 1, &[]),
@@ -38,7 +38,7 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("width zero", "input:\n  kind: synthetic\n  scene: tunnel\n  width: 0\noutput: {kind: null}\n".into(), 4, 10, &["width"]),
         ("workers zero", format!("{io}workers: 0\n"), 6, 10, &["workers"]),
         ("unknown init", format!("{io}model:\n  init: sleepy\n"), 7, 9, &["sleepy", "steady"]),
-        ("bad rate text", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 24000/0\noutput: {kind: null}\n".into(), 4, 8, &["denominator"]),
+        ("bad rate text", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 24000/0\noutput: {kind: null}\n".into(), 4, 8, &["frame rate", "> 0"]),
         ("10-bit x264", "input: {kind: synthetic, scene: tunnel}\noutput:\n  kind: video\n  path: out.mp4\n  bits: 10\n".into(), 5, 9, &["libx265"]),
     ]
 }

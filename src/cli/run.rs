@@ -47,8 +47,8 @@ pub fn check(args: CheckArgs) -> CliResult {
 
 pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     let spec = load(&args.file, &args.sets)?;
-    let source = build::open_source(&spec).map_err(Failure::processing)?;
-    let info = source.info().clone();
+    let opened = build::open_source(&spec).map_err(Failure::processing)?;
+    let info = opened.info.clone();
     if !quiet {
         tracing::info!(
             "input: {}",
@@ -62,7 +62,8 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             tracing::info!("  {n}");
         }
     }
-    let sink = build::create_sink(&spec, &info).map_err(Failure::processing)?;
+    let sink = build::create_sink(&spec, &opened).map_err(Failure::processing)?;
+    let source = opened.source;
     let kernel = build::kernel(&spec);
     let progress = if quiet {
         Progress::Quiet
@@ -81,6 +82,15 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
         handle_signals: true,
     };
     let result = pl::run(source, sink, kernel, settings, Arc::new(Control::default()));
+    let report = match &result {
+        Ok(r) => Some(r),
+        Err(RunError::Interrupted { report }) | Err(RunError::Failed { report, .. }) => {
+            Some(report.as_ref())
+        }
+    };
+    if let (Some(plot), Some(trace)) = (&spec.plot, report.and_then(|r| r.trace.as_ref())) {
+        draw_plot(trace, plot, &spec.source, quiet);
+    }
     match result {
         Ok(r) => {
             if !quiet {
@@ -99,6 +109,26 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             summary(&report, "failed");
             Err(Failure::processing(anyhow::Error::new(error)))
         }
+    }
+}
+
+/// Plots the run's trace (a failed plot is a warning: the run's outputs stand).
+fn draw_plot(trace: &std::path::Path, plot: &std::path::Path, title: &str, quiet: bool) {
+    use adaptone::trace::{Trace, plot};
+    let drawn = Trace::read(trace).map_err(|e| e.to_string()).and_then(|t| {
+        let spec = plot::PlotSpec {
+            traces: vec![&t],
+            shaded: Vec::new(),
+            title: format!("{title}: adaptation over time"),
+            width: 1200,
+            height: 900,
+        };
+        plot::write_png(&spec, plot).map_err(|e| e.to_string())
+    });
+    match drawn {
+        Ok(()) if !quiet => tracing::info!("plot: {}", plot.display()),
+        Ok(()) => {}
+        Err(e) => tracing::warn!("no plot: {e}"),
     }
 }
 

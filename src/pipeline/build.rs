@@ -1,25 +1,88 @@
 //! From a validated [`PipelineSpec`] to the concrete source, sink and kernel.
 
 use super::config::{InputSpec, OutputSpec, PipelineSpec};
-use crate::io::{FrameSink, FrameSource, SourceInfo};
+use crate::io::sequence::SequenceSource;
+use crate::io::sequence_sink::{ExrSequenceSink, ExrValues, PngSequenceSink};
+use crate::io::timestamps::FrameRate;
+use crate::io::video::{VideoSink, VideoSource};
+use crate::io::{
+    FrameSink, FrameSource, IoError, OutputFormat, OutputFrame, SinkSummary, SourceInfo,
+};
 use crate::kernel::Kernel;
+use std::path::Path;
 use std::sync::Arc;
 
+/// An opened input and what is known of it before the first frame.
+pub struct OpenedSource {
+    pub source: Box<dyn FrameSource>,
+    pub info: SourceInfo,
+    /// The constant frame rate, when the source has one (a hint for sinks;
+    /// timestamps always come from the frames).
+    pub frame_rate: Option<FrameRate>,
+}
+
 /// Opens the input of a pipeline.
-pub fn open_source(spec: &PipelineSpec) -> anyhow::Result<Box<dyn FrameSource>> {
-    match &spec.input {
-        InputSpec::Video { .. } => anyhow::bail!("video input is not wired yet"),
-        InputSpec::Sequence { .. } => anyhow::bail!("sequence input is not wired yet"),
-        InputSpec::Synthetic { .. } => anyhow::bail!("synthetic input is not wired yet"),
+pub fn open_source(spec: &PipelineSpec) -> Result<OpenedSource, IoError> {
+    let (source, frame_rate): (Box<dyn FrameSource>, Option<FrameRate>) = match &spec.input {
+        InputSpec::Video { path, options } => {
+            let s = VideoSource::open(path, options)?;
+            let rate = s.frame_rate().and_then(|(n, d)| FrameRate::new(n, d));
+            (Box::new(s), rate)
+        }
+        InputSpec::Sequence(options) => {
+            let s = SequenceSource::open(options)?;
+            let rate = s.frame_rate();
+            (Box::new(s), rate)
+        }
+        InputSpec::Synthetic(scene) => {
+            // Rendering is the source stage's work: give it the same threads
+            // as a worker pool (the scenes are bit-identical for any count).
+            let s = scene.open()?.with_threads(spec.workers);
+            let rate = s.frame_rate();
+            (Box::new(s), rate)
+        }
+    };
+    let info = source.info().clone();
+    Ok(OpenedSource {
+        source,
+        info,
+        frame_rate,
+    })
+}
+
+fn make_parent(path: &Path) -> Result<(), IoError> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir)
+            .map_err(|e| IoError::write(dir, format!("cannot create the folder: {e}"))),
+        _ => Ok(()),
     }
 }
 
-/// Creates the output of a pipeline for a source.
-pub fn create_sink(spec: &PipelineSpec, _info: &SourceInfo) -> anyhow::Result<Box<dyn FrameSink>> {
+/// Creates the output of a pipeline for an opened source.
+pub fn create_sink(spec: &PipelineSpec, src: &OpenedSource) -> Result<Box<dyn FrameSink>, IoError> {
+    let (w, h) = (src.info.width, src.info.height);
     match &spec.output {
-        OutputSpec::Video { .. } => anyhow::bail!("video output is not wired yet"),
-        OutputSpec::ExrSequence { .. } | OutputSpec::PngSequence { .. } => {
-            anyhow::bail!("sequence output is not wired yet")
+        OutputSpec::Video { path, options } => {
+            make_parent(path)?;
+            let mut sink = VideoSink::create(path, w, h, options)?;
+            if let Some(r) = src.frame_rate {
+                sink.set_frame_rate_hint(r.num(), r.den());
+            }
+            Ok(Box::new(sink))
+        }
+        OutputSpec::ExrSequence(options) => {
+            make_parent(Path::new(&options.pattern))?;
+            let mut o = options.clone();
+            o.frames_per_second = src.frame_rate;
+            if o.values == ExrValues::DisplayLinear && o.white_luminance.is_none() {
+                // Display-linear 1.0 is the display's peak.
+                o.white_luminance = Some(spec.display.peak);
+            }
+            Ok(Box::new(ExrSequenceSink::create(&o)?))
+        }
+        OutputSpec::PngSequence(options) => {
+            make_parent(Path::new(&options.pattern))?;
+            Ok(Box::new(PngSequenceSink::create(options)?))
         }
         OutputSpec::Null => Ok(Box::new(NullSink::default())),
     }
@@ -37,20 +100,20 @@ pub struct NullSink {
 }
 
 impl FrameSink for NullSink {
-    fn format(&self) -> crate::io::OutputFormat {
-        crate::io::OutputFormat::Rgb8(crate::model::Encoding::Srgb)
+    fn format(&self) -> OutputFormat {
+        OutputFormat::Rgb8(crate::model::Encoding::Srgb)
     }
-    fn write(&mut self, _frame: crate::io::OutputFrame) -> Result<(), crate::io::IoError> {
+    fn write(&mut self, _frame: OutputFrame) -> Result<(), IoError> {
         self.frames += 1;
         Ok(())
     }
-    fn finish(self: Box<Self>) -> Result<crate::io::SinkSummary, crate::io::IoError> {
-        Ok(crate::io::SinkSummary {
+    fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        Ok(SinkSummary {
             path: "(null)".into(),
             frames: self.frames,
         })
     }
-    fn abort(self: Box<Self>) -> Result<crate::io::SinkSummary, crate::io::IoError> {
+    fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
         self.finish()
     }
 }

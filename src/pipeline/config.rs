@@ -12,7 +12,16 @@
 //! Every key is documented in `docs/PIPELINES.md`.
 
 use crate::colour::Xy;
+use crate::colour::ycbcr::{YuvMatrix, YuvRange};
+use crate::io::exr_write::{ExrCompression, SampleType};
+use crate::io::sequence::SequenceSourceOptions;
+use crate::io::sequence_sink::{ExrSequenceSinkOptions, ExrValues, PngSequenceSinkOptions};
+use crate::io::timestamps::{ExactSeconds, FrameRate};
+use crate::io::video::{
+    ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
+};
 use crate::model::{AdaptationState, Display, Encoding, Init, ModelParams};
+use crate::synth::{DarkRoomParams, SyntheticScene, TunnelParams};
 use crate::units::Seconds;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, Visitor};
@@ -82,72 +91,6 @@ fn pos<T>(s: &Spanned<T>) -> (u64, u64) {
 
 // ---------------------------------------------------------------------------
 // Scalar helpers
-
-/// A rate or a frame rate as an exact fraction: `30`, `"24000/1001"`, `29.97`
-/// (a decimal is read exactly as written: 29.97 = 2997/100).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Rate {
-    pub num: i64,
-    pub den: i64,
-}
-
-impl Rate {
-    pub fn as_f64(self) -> f64 {
-        self.num as f64 / self.den as f64
-    }
-
-    /// Parses `N`, `N/D` or a decimal, exactly.
-    pub fn parse(s: &str) -> Result<Rate, String> {
-        let s = s.trim();
-        let bad = || format!("'{s}' is not a rate: expected N, N/D (e.g. 24000/1001) or a decimal");
-        if let Some((n, d)) = s.split_once('/') {
-            let n: i64 = n.trim().parse().map_err(|_| bad())?;
-            let d: i64 = d.trim().parse().map_err(|_| bad())?;
-            if d == 0 {
-                return Err(format!("'{s}': the denominator is 0"));
-            }
-            return Ok(Rate { num: n, den: d });
-        }
-        let (int, frac) = s.split_once('.').unwrap_or((s, ""));
-        if frac.len() > 9 || int.is_empty() && frac.is_empty() {
-            return Err(bad());
-        }
-        let digits = format!("{int}{frac}");
-        let num: i64 = digits.parse().map_err(|_| bad())?;
-        Ok(Rate {
-            num,
-            den: 10i64.pow(frac.len() as u32),
-        })
-    }
-}
-
-impl<'de> Deserialize<'de> for Rate {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl Visitor<'_> for V {
-            type Value = Rate;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a rate: N, \"N/D\" (e.g. \"24000/1001\") or a decimal")
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Rate, E> {
-                i64::try_from(v)
-                    .map(|num| Rate { num, den: 1 })
-                    .map_err(|_| E::custom("rate too large"))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Rate, E> {
-                Ok(Rate { num: v, den: 1 })
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Rate, E> {
-                // The shortest decimal that round-trips is what the user wrote.
-                Rate::parse(&format!("{v}")).map_err(E::custom)
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<Rate, E> {
-                Rate::parse(v).map_err(E::custom)
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
 
 /// `workers: auto | N`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -260,71 +203,57 @@ struct Probe {
     output: KindOnly<OutputKind>,
 }
 
-/// `on_error:` policy of a source.
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ErrorPolicy {
-    /// Stop at the first undecodable frame (exit non-zero, output kept as partial).
-    #[default]
-    Fail,
-    /// Skip undecodable frames with a warning.
-    Skip,
-}
-
-/// `input: { kind: video, … }`
+/// `input: { kind: video, … }` (fields of [`VideoSourceOptions`]).
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct VideoInputFile {
     pub kind: Spanned<InputKind>,
     pub path: Spanned<PathBuf>,
-    /// Nominal peak of the HLG display, cd/m² (default 1000).
+    pub matrix: Option<YuvMatrix>,
+    pub range: Option<YuvRange>,
+    pub transfer: Option<TransferName>,
+    pub primaries: Option<PrimariesName>,
     pub hlg_peak: Option<Spanned<f64>>,
-    /// Luminance of SDR code white, cd/m² (default 100).
     pub sdr_white: Option<Spanned<f64>>,
-    /// Override the stream's transfer tag: pq | hlg | bt1886 | srgb.
-    pub transfer: Option<Spanned<String>>,
-    /// Override the stream's primaries: bt709 | bt2020 | p3-d65.
-    pub primaries: Option<Spanned<String>>,
-    /// Override the stream's matrix: bt601 | bt709 | bt2020nc.
-    pub matrix: Option<Spanned<String>>,
-    /// Override the stream's range: limited | full.
-    pub range: Option<Spanned<String>>,
-    #[serde(default)]
-    pub on_error: ErrorPolicy,
-    #[serde(default)]
-    pub allow_duplicate_timestamps: bool,
+    pub on_error: Option<ErrorPolicy>,
+    pub allow_duplicate_timestamps: Option<bool>,
+    pub threads: Option<u32>,
 }
 
-/// `input: { kind: exr-sequence | hdr-sequence, … }`
+/// `input: { kind: exr-sequence | hdr-sequence, … }` (fields of [`SequenceSourceOptions`]).
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct SequenceInputFile {
     pub kind: Spanned<InputKind>,
     /// Frame pattern: `f_%04d.exr` or `f_####.exr`.
     pub path: Spanned<String>,
-    pub start: Option<Spanned<i64>>,
+    pub start: Option<u64>,
     pub count: Option<Spanned<u64>>,
-    pub fps: Option<Spanned<Rate>>,
-    /// CSV with header `pts_s`, one row per frame.
+    pub end: Option<u64>,
+    pub fps: Option<Spanned<FrameRate>>,
+    /// CSV with a `pts_s` column, one row per frame.
     pub timestamps: Option<Spanned<PathBuf>>,
     /// cd/m² per unit for relative data.
     pub luminance_scale: Option<Spanned<f64>>,
-    #[serde(default)]
-    pub allow_duplicate_timestamps: bool,
+    pub allow_duplicate_timestamps: Option<bool>,
 }
 
-/// `input: { kind: synthetic, … }`
+/// `input: { kind: synthetic, scene: tunnel | dark-room, … }`
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct SyntheticInputFile {
     pub kind: Spanned<InputKind>,
     pub scene: Spanned<Scene>,
-    pub width: Option<Spanned<u32>>,
-    pub height: Option<Spanned<u32>>,
-    pub duration_s: Option<Spanned<f64>>,
-    pub fps: Option<Spanned<Rate>>,
+    pub width: Option<Spanned<usize>>,
+    pub height: Option<Spanned<usize>>,
+    pub duration_s: Option<Spanned<ExactSeconds>>,
+    pub fps: Option<Spanned<FrameRate>>,
     /// Explicit frame times in seconds (instead of `fps` and `duration_s`).
-    pub timestamps: Option<Spanned<Vec<f64>>>,
+    pub timestamps_s: Option<Spanned<Vec<ExactSeconds>>>,
+    /// The tunnel's own parameters (walking speed, luminances, …).
+    pub tunnel: Option<Spanned<TunnelParams>>,
+    /// The dark room's own parameters (direction, luminances, …).
+    pub dark_room: Option<Spanned<DarkRoomParams>>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -371,43 +300,20 @@ pub struct DisplayFile {
     pub adaptation: Option<Spanned<f64>>,
 }
 
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Codec {
-    #[serde(rename = "libx264")]
-    X264,
-    #[serde(rename = "libx265")]
-    X265,
-}
-
-/// `output: { kind: video, … }`
+/// `output: { kind: video, … }` (fields of [`VideoSinkOptions`]).
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct VideoOutputFile {
     pub kind: Spanned<OutputKind>,
     pub path: Spanned<PathBuf>,
-    pub codec: Option<Spanned<Codec>>,
-    pub crf: Option<Spanned<u32>>,
+    pub codec: Option<Spanned<VideoCodec>>,
+    pub crf: Option<Spanned<f32>>,
     pub preset: Option<Spanned<String>>,
     /// 8 (default) or 10 (libx265 only).
     pub bits: Option<Spanned<u32>>,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ExrValues {
-    /// Linear BT.709 RGB relative to the display peak, after gamut mapping.
-    #[default]
-    DisplayLinear,
-    /// The encoded signal values (sRGB or BT.1886), 0–1.
-    Encoded,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum SampleType {
-    #[default]
-    Half,
-    Float,
+    pub lossless: Option<bool>,
+    pub faststart: Option<bool>,
+    pub threads: Option<u32>,
 }
 
 /// `output: { kind: exr-sequence | png-sequence, … }`
@@ -416,13 +322,18 @@ pub enum SampleType {
 pub struct SequenceOutputFile {
     pub kind: Spanned<OutputKind>,
     pub path: Spanned<String>,
+    pub start: Option<u64>,
     /// EXR only.
     pub values: Option<Spanned<ExrValues>>,
     /// EXR only.
-    pub sample: Option<Spanned<SampleType>>,
+    pub sample_type: Option<Spanned<SampleType>>,
+    /// EXR only.
+    pub compression: Option<Spanned<ExrCompression>>,
     /// PNG only: 8 (default) or 16.
     pub bits: Option<Spanned<u32>>,
-    pub encoding: Option<Spanned<Encoding>>,
+    pub encoding: Option<Encoding>,
+    /// Where to write the frames' timestamps CSV (default: next to the frames).
+    pub timestamps: Option<PathBuf>,
 }
 
 /// `output: { kind: null }`
@@ -442,6 +353,8 @@ struct PipelineFile<I, O> {
     display: DisplayFile,
     output: O,
     trace: Option<Spanned<PathBuf>>,
+    /// A PNG plot of the trace, drawn after the run (needs `trace`).
+    plot: Option<Spanned<PathBuf>>,
     workers: Option<Spanned<Workers>>,
     queue: Option<Spanned<u64>>,
 }
@@ -454,42 +367,11 @@ struct PipelineFile<I, O> {
 pub enum InputSpec {
     Video {
         path: PathBuf,
-        hlg_peak: f64,
-        sdr_white: f64,
-        transfer: Option<String>,
-        primaries: Option<String>,
-        matrix: Option<String>,
-        range: Option<String>,
-        on_error: ErrorPolicy,
-        allow_duplicate_timestamps: bool,
+        options: VideoSourceOptions,
     },
-    Sequence {
-        /// Radiance `.hdr` frames instead of OpenEXR.
-        hdr: bool,
-        pattern: PathBuf,
-        start: Option<i64>,
-        count: Option<u64>,
-        timing: SequenceTiming,
-        luminance_scale: Option<f64>,
-        allow_duplicate_timestamps: bool,
-    },
-    Synthetic {
-        scene: Scene,
-        width: Option<u32>,
-        height: Option<u32>,
-        duration_s: Option<f64>,
-        fps: Option<Rate>,
-        timestamps: Option<Vec<f64>>,
-    },
-}
-
-/// Where a sequence's timestamps come from.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SequenceTiming {
-    Fps(Rate),
-    Csv(PathBuf),
-    /// The EXR `framesPerSecond` attribute of the first frame.
-    FromFile,
+    /// An OpenEXR or Radiance sequence (the pattern resolved).
+    Sequence(SequenceSourceOptions),
+    Synthetic(SyntheticScene),
 }
 
 /// Where to write.
@@ -497,22 +379,10 @@ pub enum SequenceTiming {
 pub enum OutputSpec {
     Video {
         path: PathBuf,
-        codec: Codec,
-        crf: u32,
-        preset: String,
-        bits: u32,
+        options: VideoSinkOptions,
     },
-    ExrSequence {
-        pattern: PathBuf,
-        values: ExrValues,
-        sample: SampleType,
-        encoding: Encoding,
-    },
-    PngSequence {
-        pattern: PathBuf,
-        bits: u32,
-        encoding: Encoding,
-    },
+    ExrSequence(ExrSequenceSinkOptions),
+    PngSequence(PngSequenceSinkOptions),
     Null,
 }
 
@@ -537,6 +407,8 @@ pub struct PipelineSpec {
     pub display: Display,
     pub output: OutputSpec,
     pub trace: Option<PathBuf>,
+    /// Where to draw the trace's plot after the run.
+    pub plot: Option<PathBuf>,
     /// Tone-mapping worker threads.
     pub workers: usize,
     /// Capacity of every channel between stages, in frames.
@@ -756,7 +628,20 @@ fn build<I, O>(
         }
         Some(q) => q.value as usize,
     };
+    if let (Some(p), None) = (&f.plot, &f.trace) {
+        return Err(ConfigError::at(
+            name,
+            p,
+            "plot: needs a `trace:` file to plot",
+        ));
+    }
+    if let Some(p) = &f.plot
+        && p.value.extension().map(|e| e.to_ascii_lowercase()) != Some("png".into())
+    {
+        return Err(ConfigError::at(name, p, "plot: expected a .png file"));
+    }
     let trace = f.trace.map(|t| resolve(base, &t.value));
+    let plot = f.plot.map(|p| resolve(base, &p.value));
     Ok(PipelineSpec {
         source: name.to_string(),
         input,
@@ -764,6 +649,7 @@ fn build<I, O>(
         display,
         output,
         trace,
+        plot,
         workers,
         queue,
     })
@@ -834,99 +720,107 @@ fn existing_file(
 }
 
 fn video_input(f: VideoInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
+    let d = VideoSourceOptions::default();
+    let options = VideoSourceOptions {
+        matrix: f.matrix,
+        range: f.range,
+        transfer: f.transfer,
+        primaries: f.primaries,
+        hlg_peak: positive(name, "input.hlg_peak", &f.hlg_peak, d.hlg_peak)?,
+        sdr_white: positive(name, "input.sdr_white", &f.sdr_white, d.sdr_white)?,
+        on_error: f.on_error.unwrap_or(d.on_error),
+        allow_duplicate_pts: f
+            .allow_duplicate_timestamps
+            .unwrap_or(d.allow_duplicate_pts),
+        threads: f.threads.unwrap_or(d.threads),
+    };
     Ok(InputSpec::Video {
         path: existing_file(name, "input.path", &f.path, base)?,
-        hlg_peak: positive(name, "input.hlg_peak", &f.hlg_peak, 1000.0)?,
-        sdr_white: positive(name, "input.sdr_white", &f.sdr_white, 100.0)?,
-        transfer: one_of(
-            name,
-            "input.transfer",
-            &f.transfer,
-            &["pq", "hlg", "bt1886", "srgb"],
-        )?,
-        primaries: one_of(
-            name,
-            "input.primaries",
-            &f.primaries,
-            &["bt709", "bt2020", "p3-d65"],
-        )?,
-        matrix: one_of(
-            name,
-            "input.matrix",
-            &f.matrix,
-            &["bt601", "bt709", "bt2020nc"],
-        )?,
-        range: one_of(name, "input.range", &f.range, &["limited", "full"])?,
-        on_error: f.on_error,
-        allow_duplicate_timestamps: f.allow_duplicate_timestamps,
+        options,
     })
-}
-
-fn check_rate(name: &str, key: &str, r: &Spanned<Rate>) -> Result<Rate, ConfigError> {
-    if r.value.num > 0 && r.value.den > 0 {
-        Ok(r.value)
-    } else {
-        Err(ConfigError::at(
-            name,
-            r,
-            format!(
-                "{key}: expected a frame rate > 0, got {}/{}",
-                r.value.num, r.value.den
-            ),
-        ))
-    }
 }
 
 fn sequence_input(f: SequenceInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
     let hdr = f.kind.value == InputKind::HdrSequence;
-    let timing = match (&f.fps, &f.timestamps) {
-        (Some(r), None) => SequenceTiming::Fps(check_rate(name, "input.fps", r)?),
-        (None, Some(t)) => SequenceTiming::Csv(existing_file(name, "input.timestamps", t, base)?),
-        (None, None) if !hdr => SequenceTiming::FromFile,
-        (None, None) => {
-            return Err(ConfigError::at(
-                name,
-                &f.kind,
-                "input: an hdr-sequence needs `fps:` or `timestamps:` (Radiance files carry no frame rate)",
-            ));
-        }
-        (Some(r), Some(_)) => {
-            return Err(ConfigError::at(
-                name,
-                r,
-                "input: give either `fps:` or `timestamps:`, not both",
-            ));
-        }
-    };
-    if f.path.value.trim().is_empty() {
+    let pattern = f.path.value.trim();
+    if pattern.is_empty() {
         return Err(ConfigError::at(
             name,
             &f.path,
             "input.path: expected a frame pattern like f_%04d.exr",
         ));
     }
-    if let Some(c) = &f.count
-        && c.value == 0
-    {
+    let ext = Path::new(pattern)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ok_ext = if hdr {
+        matches!(ext.as_deref(), Some("hdr" | "pic"))
+    } else {
+        ext.as_deref() == Some("exr")
+    };
+    if !ok_ext {
+        let want = if hdr {
+            ".hdr frames for kind hdr-sequence"
+        } else {
+            ".exr frames for kind exr-sequence"
+        };
         return Err(ConfigError::at(
             name,
-            c,
-            "input.count: expected at least 1 frame",
+            &f.path,
+            format!("input.path: expected {want}"),
         ));
+    }
+    if let Err(e) = crate::io::pattern::FramePattern::parse(pattern) {
+        return Err(ConfigError::at(name, &f.path, format!("input.path: {e}")));
+    }
+    if let (Some(r), Some(_)) = (&f.fps, &f.timestamps) {
+        return Err(ConfigError::at(
+            name,
+            r,
+            "input: give either `fps:` or `timestamps:`, not both",
+        ));
+    }
+    if hdr && f.fps.is_none() && f.timestamps.is_none() {
+        return Err(ConfigError::at(
+            name,
+            &f.kind,
+            "input: an hdr-sequence needs `fps:` or `timestamps:` (Radiance files carry no frame rate)",
+        ));
+    }
+    if let Some(c) = &f.count {
+        if c.value == 0 {
+            return Err(ConfigError::at(
+                name,
+                c,
+                "input.count: expected at least 1 frame",
+            ));
+        }
+        if f.end.is_some() {
+            return Err(ConfigError::at(
+                name,
+                c,
+                "input: give either `count:` or `end:`, not both",
+            ));
+        }
     }
     let luminance_scale = match &f.luminance_scale {
         None => None,
         s => Some(positive(name, "input.luminance_scale", s, 1.0)?),
     };
-    Ok(InputSpec::Sequence {
-        hdr,
-        pattern: resolve(base, Path::new(&f.path.value)),
-        start: f.start.map(|s| s.value),
+    let timestamps = match &f.timestamps {
+        None => None,
+        Some(t) => Some(existing_file(name, "input.timestamps", t, base)?),
+    };
+    Ok(InputSpec::Sequence(SequenceSourceOptions {
+        pattern: resolve(base, Path::new(pattern)).display().to_string(),
+        start: f.start,
         count: f.count.map(|c| c.value),
-        timing,
+        end: f.end,
+        fps: f.fps.map(|r| r.value),
+        timestamps,
         luminance_scale,
-        allow_duplicate_timestamps: f.allow_duplicate_timestamps,
-    })
+        allow_duplicate_timestamps: f.allow_duplicate_timestamps.unwrap_or(false),
+    }))
 }
 
 fn synthetic_input(
@@ -934,68 +828,115 @@ fn synthetic_input(
     name: &str,
     _base: &Path,
 ) -> Result<InputSpec, ConfigError> {
-    let dim = |key: &str, v: &Option<Spanned<u32>>| -> Result<Option<u32>, ConfigError> {
-        match v {
-            Some(s) if s.value == 0 || s.value > 16384 => Err(ConfigError::at(
+    for (key, v) in [("input.width", &f.width), ("input.height", &f.height)] {
+        if let Some(s) = v
+            && (s.value == 0 || s.value > crate::synth::MAX_SIDE)
+        {
+            return Err(ConfigError::at(
                 name,
                 s,
-                format!("{key}: expected 1–16384 pixels, got {}", s.value),
-            )),
-            s => Ok(s.as_ref().map(|s| s.value)),
-        }
-    };
-    let duration_s = match &f.duration_s {
-        None => None,
-        d => Some(positive(name, "input.duration_s", d, 1.0)?),
-    };
-    let fps = match &f.fps {
-        None => None,
-        Some(r) => Some(check_rate(name, "input.fps", r)?),
-    };
-    if let Some(t) = &f.timestamps {
-        if t.value.is_empty() {
-            return Err(ConfigError::at(
-                name,
-                t,
-                "input.timestamps: expected at least one time",
-            ));
-        }
-        if let Some(bad) = t.value.iter().find(|v| !v.is_finite()) {
-            return Err(ConfigError::at(
-                name,
-                t,
-                format!("input.timestamps: {bad} is not a time in seconds"),
-            ));
-        }
-        if fps.is_some() || duration_s.is_some() {
-            return Err(ConfigError::at(
-                name,
-                t,
-                "input: give either `timestamps:` or `fps:`/`duration_s:`, not both",
+                format!(
+                    "{key}: expected 1–{} pixels, got {}",
+                    crate::synth::MAX_SIDE,
+                    s.value
+                ),
             ));
         }
     }
-    Ok(InputSpec::Synthetic {
-        scene: f.scene.value,
-        width: dim("input.width", &f.width)?,
-        height: dim("input.height", &f.height)?,
-        duration_s,
-        fps,
-        timestamps: f.timestamps.map(|t| t.value),
-    })
+    if let (Some(t), true) = (&f.timestamps_s, f.fps.is_some() || f.duration_s.is_some()) {
+        return Err(ConfigError::at(
+            name,
+            t,
+            "input: give either `timestamps_s:` or `fps:`/`duration_s:`, not both",
+        ));
+    }
+    let scene_pos = pos(&f.scene);
+    macro_rules! overrides {
+        ($p:expr) => {{
+            let p = &mut $p;
+            if let Some(v) = &f.width {
+                p.width = v.value;
+            }
+            if let Some(v) = &f.height {
+                p.height = v.value;
+            }
+            if let Some(v) = &f.fps {
+                p.fps = Some(v.value);
+                p.timestamps_s = None;
+            }
+            if let Some(v) = &f.duration_s {
+                p.duration_s = Some(v.value);
+                p.timestamps_s = None;
+            }
+            if let Some(v) = &f.timestamps_s {
+                p.timestamps_s = Some(v.value.clone());
+                p.fps = None;
+                p.duration_s = None;
+            }
+        }};
+    }
+    let (scene, block) = match f.scene.value {
+        Scene::Tunnel => {
+            if let Some(d) = &f.dark_room {
+                return Err(ConfigError::at(
+                    name,
+                    d,
+                    "input.dark_room: the scene is tunnel",
+                ));
+            }
+            let at = f.tunnel.as_ref().map(pos).unwrap_or(scene_pos);
+            let mut p = f.tunnel.map(|t| t.value).unwrap_or_default();
+            overrides!(p);
+            (SyntheticScene::Tunnel(p), at)
+        }
+        Scene::DarkRoom => {
+            if let Some(t) = &f.tunnel {
+                return Err(ConfigError::at(
+                    name,
+                    t,
+                    "input.tunnel: the scene is dark-room",
+                ));
+            }
+            let at = f.dark_room.as_ref().map(pos).unwrap_or(scene_pos);
+            let mut p = f.dark_room.map(|t| t.value).unwrap_or_default();
+            overrides!(p);
+            (SyntheticScene::DarkRoom(p), at)
+        }
+    };
+    // The scene checks its own parameters when it is opened (cheap: nothing
+    // is rendered before the first frame).
+    if let Err(e) = scene.open() {
+        // Point at the top-level key when the failing field is one of them.
+        let field = match &e {
+            crate::io::IoError::Options { field, .. } => Some(*field),
+            _ => None,
+        };
+        let at = match field {
+            Some("width") => f.width.as_ref().map(pos),
+            Some("height") => f.height.as_ref().map(pos),
+            Some("fps") => f.fps.as_ref().map(pos),
+            Some("duration_s") => f.duration_s.as_ref().map(pos),
+            Some("timestamps_s") => f.timestamps_s.as_ref().map(pos),
+            _ => None,
+        }
+        .unwrap_or(block);
+        return Err(ConfigError::at_pos(name, at, format!("input: {e}")));
+    }
+    Ok(InputSpec::Synthetic(scene))
 }
 
 fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Result<OutputSpec, ConfigError> {
-    let codec = f.codec.as_ref().map(|c| c.value).unwrap_or(Codec::X264);
+    let d = VideoSinkOptions::default();
+    let codec = f.codec.as_ref().map(|c| c.value).unwrap_or(d.codec);
     let crf = match &f.crf {
-        Some(c) if c.value > 51 => {
+        Some(c) if !(0.0..=51.0).contains(&c.value) => {
             return Err(ConfigError::at(
                 name,
                 c,
                 format!("output.crf: expected 0–51, got {}", c.value),
             ));
         }
-        c => c.as_ref().map(|c| c.value).unwrap_or(18),
+        c => c.as_ref().map(|c| c.value).unwrap_or(d.crf),
     };
     const PRESETS: &[&str] = &[
         "ultrafast",
@@ -1009,12 +950,11 @@ fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Result<OutputSpe
         "veryslow",
         "placebo",
     ];
-    let preset =
-        one_of(name, "output.preset", &f.preset, PRESETS)?.unwrap_or_else(|| "medium".into());
+    let preset = one_of(name, "output.preset", &f.preset, PRESETS)?.unwrap_or(d.preset);
     let bits = match &f.bits {
         None => 8,
         Some(b) if b.value == 8 => 8,
-        Some(b) if b.value == 10 && codec == Codec::X265 => 10,
+        Some(b) if b.value == 10 && codec == VideoCodec::Libx265 => 10,
         Some(b) if b.value == 10 => {
             return Err(ConfigError::at(
                 name,
@@ -1034,20 +974,24 @@ fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Result<OutputSpe
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if !matches!(ext.as_deref(), Some("mp4" | "mkv" | "mov")) {
+    if !matches!(ext.as_deref(), Some("mp4" | "m4v" | "mkv" | "mov")) {
         return Err(ConfigError::at(
             name,
             &f.path,
             "output.path: expected a .mp4, .mkv or .mov file",
         ));
     }
-    Ok(OutputSpec::Video {
-        path,
+    let options = VideoSinkOptions {
         codec,
         crf,
         preset,
         bits,
-    })
+        lossless: f.lossless.unwrap_or(d.lossless),
+        faststart: f.faststart.unwrap_or(d.faststart),
+        threads: f.threads.unwrap_or(d.threads),
+        ..d
+    };
+    Ok(OutputSpec::Video { path, options })
 }
 
 fn sequence_output(
@@ -1055,7 +999,6 @@ fn sequence_output(
     name: &str,
     base: &Path,
 ) -> Result<OutputSpec, ConfigError> {
-    let pattern = resolve(base, Path::new(&f.path.value));
     if f.path.value.trim().is_empty() {
         return Err(ConfigError::at(
             name,
@@ -1063,6 +1006,13 @@ fn sequence_output(
             "output.path: expected a frame pattern like out/f_%04d.png",
         ));
     }
+    if let Err(e) = crate::io::pattern::FramePattern::parse(&f.path.value) {
+        return Err(ConfigError::at(name, &f.path, format!("output.path: {e}")));
+    }
+    let pattern = resolve(base, Path::new(&f.path.value))
+        .display()
+        .to_string();
+    let timestamps = f.timestamps.as_ref().map(|t| resolve(base, t));
     let exr = f.kind.value == OutputKind::ExrSequence;
     let kind = if exr { "exr-sequence" } else { "png-sequence" };
     let not_for = |key: &str, at: Option<(u64, u64)>| -> Result<(), ConfigError> {
@@ -1077,15 +1027,22 @@ fn sequence_output(
     };
     if exr {
         not_for("bits", f.bits.as_ref().map(pos))?;
-        Ok(OutputSpec::ExrSequence {
-            pattern,
-            values: f.values.map(|v| v.value).unwrap_or_default(),
-            sample: f.sample.map(|v| v.value).unwrap_or_default(),
-            encoding: f.encoding.map(|v| v.value).unwrap_or(Encoding::Srgb),
-        })
+        let mut o = ExrSequenceSinkOptions::new(pattern);
+        o.start = f.start.unwrap_or(0);
+        o.values = f.values.map(|v| v.value).unwrap_or_default();
+        o.sample_type = f.sample_type.map(|v| v.value).unwrap_or_default();
+        if let Some(c) = f.compression {
+            o.compression = c.value;
+        }
+        if let Some(e) = f.encoding {
+            o.encoding = e;
+        }
+        o.timestamps = timestamps;
+        Ok(OutputSpec::ExrSequence(o))
     } else {
         not_for("values", f.values.as_ref().map(pos))?;
-        not_for("sample", f.sample.as_ref().map(pos))?;
+        not_for("sample_type", f.sample_type.as_ref().map(pos))?;
+        not_for("compression", f.compression.as_ref().map(pos))?;
         let bits = match &f.bits {
             None => 8,
             Some(b) if b.value == 8 || b.value == 16 => b.value,
@@ -1097,11 +1054,14 @@ fn sequence_output(
                 ));
             }
         };
-        Ok(OutputSpec::PngSequence {
-            pattern,
-            bits,
-            encoding: f.encoding.map(|v| v.value).unwrap_or(Encoding::Srgb),
-        })
+        let mut o = PngSequenceSinkOptions::new(pattern);
+        o.start = f.start.unwrap_or(0);
+        o.bits = bits;
+        if let Some(e) = f.encoding {
+            o.encoding = e;
+        }
+        o.timestamps = timestamps;
+        Ok(OutputSpec::PngSequence(o))
     }
 }
 
