@@ -29,12 +29,12 @@ impl std::fmt::Display for Stage {
 
 /// A failure in one stage, with the frame it concerns.
 #[derive(Debug, thiserror::Error)]
-#[error("{stage} stage{}: {error}", frame_desc(*frame, *pts_s))]
+#[error("{stage} stage{}: {error:#}", frame_desc(*frame, *pts_s))]
 pub struct StageError {
     pub stage: Stage,
     pub frame: Option<u64>,
     pub pts_s: Option<f64>,
-    #[source]
+    /// The cause (shown in the message; not repeated as a `source`).
     pub error: anyhow::Error,
 }
 
