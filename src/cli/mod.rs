@@ -1,5 +1,6 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
+mod regress;
 mod run;
 mod sample;
 mod still;
@@ -33,6 +34,8 @@ pub enum Command {
     Trace(trace::TraceCommand),
     /// Plot adaptation over time from one or two traces.
     Plot(trace::PlotArgs),
+    /// Run a list of pipelines and compare their traces with golden ones.
+    Regress(regress::Args),
     /// Write a built-in synthetic scene (tunnel, dark-room) as an OpenEXR
     /// sequence in absolute cd/m², with a timestamps CSV.
     Sample(sample::Args),
@@ -100,6 +103,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => run::check(args),
         Command::Trace(cmd) => trace::run(cmd),
         Command::Plot(args) => trace::plot(args),
+        Command::Regress(args) => regress::run(args),
         Command::Sample(args) => sample::run(args),
     };
     match result {

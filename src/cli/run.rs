@@ -2,9 +2,8 @@
 
 use super::{CliResult, Failure};
 use adaptone::pipeline::config::{self, PipelineSpec};
-use adaptone::pipeline::{self as pl, Control, Progress, RunError, RunSettings, build};
+use adaptone::pipeline::{self as pl, PipelineError, Progress, RunError};
 use std::path::PathBuf;
-use std::sync::Arc;
 
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -47,24 +46,6 @@ pub fn check(args: CheckArgs) -> CliResult {
 
 pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     let spec = load(&args.file, &args.sets)?;
-    let opened = build::open_source(&spec).map_err(Failure::processing)?;
-    let info = opened.info.clone();
-    if !quiet {
-        tracing::info!(
-            "input: {}",
-            if info.description.is_empty() {
-                "(source)"
-            } else {
-                &info.description
-            }
-        );
-        for n in &info.notes {
-            tracing::info!("  {n}");
-        }
-    }
-    let sink = build::create_sink(&spec, &opened).map_err(Failure::processing)?;
-    let source = opened.source;
-    let kernel = build::kernel(&spec);
     let progress = if quiet {
         Progress::Quiet
     } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -72,21 +53,27 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     } else {
         Progress::Log
     };
-    let settings = RunSettings {
-        model: spec.model.clone(),
-        display: spec.display,
-        trace: spec.trace.clone(),
-        workers: spec.workers,
-        queue: spec.queue,
-        progress,
-        handle_signals: true,
-    };
-    let result = pl::run(source, sink, kernel, settings, Arc::new(Control::default()));
+    let result = pl::run_spec(&spec, progress, true, |info| {
+        if !quiet {
+            tracing::info!(
+                "input: {}",
+                if info.description.is_empty() {
+                    "(source)"
+                } else {
+                    &info.description
+                }
+            );
+            for n in &info.notes {
+                tracing::info!("  {n}");
+            }
+        }
+    });
     let report = match &result {
         Ok(r) => Some(r),
-        Err(RunError::Interrupted { report }) | Err(RunError::Failed { report, .. }) => {
-            Some(report.as_ref())
-        }
+        Err(PipelineError::Run(
+            RunError::Interrupted { report } | RunError::Failed { report, .. },
+        )) => Some(report.as_ref()),
+        Err(PipelineError::Open(_)) => None,
     };
     if let (Some(plot), Some(trace)) = (&spec.plot, report.and_then(|r| r.trace.as_ref())) {
         draw_plot(trace, plot, &spec.source, quiet);
@@ -98,14 +85,15 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             }
             Ok(())
         }
-        Err(RunError::Interrupted { report }) => {
+        Err(PipelineError::Open(e)) => Err(Failure::processing(e)),
+        Err(PipelineError::Run(RunError::Interrupted { report })) => {
             summary(&report, "interrupted");
             Err(Failure {
                 code: 130,
                 error: anyhow::anyhow!("interrupted; partial output kept"),
             })
         }
-        Err(RunError::Failed { error, report }) => {
+        Err(PipelineError::Run(RunError::Failed { error, report })) => {
             summary(&report, "failed");
             Err(Failure::processing(anyhow::Error::new(error)))
         }

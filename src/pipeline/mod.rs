@@ -9,3 +9,46 @@ pub mod run;
 
 pub use control::{Control, Stage, StageError};
 pub use run::{Progress, RunError, RunReport, RunSettings, frames_in_flight_bound, run};
+
+use std::sync::Arc;
+
+/// Why a pipeline did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The input could not be opened or the output created.
+    #[error("{0}")]
+    Open(#[from] crate::io::IoError),
+    /// The run failed or was interrupted (its partial outputs are kept).
+    #[error("{0}")]
+    Run(#[from] RunError),
+}
+
+/// Opens a validated pipeline's source, sink and kernel and runs it;
+/// `on_open` sees the source's description before the first frame.
+pub fn run_spec(
+    spec: &config::PipelineSpec,
+    progress: Progress,
+    handle_signals: bool,
+    on_open: impl FnOnce(&crate::io::SourceInfo),
+) -> Result<RunReport, PipelineError> {
+    let opened = build::open_source(spec)?;
+    on_open(&opened.info);
+    let sink = build::create_sink(spec, &opened)?;
+    let kernel = build::kernel(spec);
+    let settings = RunSettings {
+        model: spec.model.clone(),
+        display: spec.display,
+        trace: spec.trace.clone(),
+        workers: spec.workers,
+        queue: spec.queue,
+        progress,
+        handle_signals,
+    };
+    Ok(run(
+        opened.source,
+        sink,
+        kernel,
+        settings,
+        Arc::new(Control::default()),
+    )?)
+}

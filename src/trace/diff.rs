@@ -13,9 +13,10 @@
 //!   the display or the frame's pixels (`case`, `w_s`, `k_s`, `nonfinite`,
 //!   `black`, `dt_s`) are compared only at matched times.
 //!
-//! When ≥ 90% of golden times are present in NEW (same cadence), a golden time
-//! missing from NEW is a **dropped frame** and fails the diff; otherwise the
-//! traces have different cadences and missing times are interpolated.
+//! When ≥ 90% of each trace's times are present in the other (same cadence),
+//! a golden time missing from NEW is a **dropped frame** and fails the diff;
+//! otherwise the traces have different cadences and missing times are
+//! interpolated.
 
 use super::Trace;
 use crate::model::{AdaptationState, ModelParams, hunt};
@@ -253,9 +254,23 @@ pub fn diff(golden: &Trace, new: &Trace, opts: &DiffOptions) -> DiffReport {
     };
     let exact: Vec<Option<usize>> = gt.iter().map(|&t| find_exact(t)).collect();
     let n_exact = exact.iter().filter(|e| e.is_some()).count();
-    // Same cadence when ≥ 90% of golden times are in NEW (a 24 fps golden
-    // against 60 fps shares every other time, 50%).
-    let cadence = if 10 * n_exact >= 9 * gt.len() {
+    // Same cadence when ≥ 90% of the times of each trace are in the other:
+    // a 24 fps golden against 60 fps shares every other time (50%); against
+    // 120 fps all golden times are in NEW but only 20% of NEW's are in the
+    // golden. A dropped frame leaves both near 100%.
+    let g_sorted = {
+        let mut v = gt.clone();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let new_in_golden = nt
+        .iter()
+        .filter(|&&t| {
+            let i = g_sorted.partition_point(|&g| g < t - TIME_EPS);
+            g_sorted.get(i).is_some_and(|&g| (g - t).abs() <= TIME_EPS)
+        })
+        .count();
+    let cadence = if 10 * n_exact >= 9 * gt.len() && 10 * new_in_golden >= 9 * nt.len() {
         Cadence::Same
     } else {
         Cadence::Resampled

@@ -3,6 +3,7 @@
 
 pub mod diff;
 pub mod plot;
+pub mod regress;
 mod write;
 
 pub use write::{COLUMNS, TraceRow, TraceWriter};
