@@ -110,6 +110,38 @@ fn tunnel_pipeline_writes_video_trace_and_plot_with_the_input_timestamps() {
     assert_eq!(rows.len(), 60);
     assert_eq!(rows[59][1].parse::<f64>().unwrap(), 59.0 / 30.0);
     assert!(image::open(&plot).is_ok());
+    // A contact sheet of four frames, two columns of 100-pixel tiles.
+    let sheet = dir.path().join("sheet.png");
+    let o = run(&[
+        "sheet",
+        mp4.to_str().unwrap(),
+        "-o",
+        sheet.to_str().unwrap(),
+        "--count",
+        "4",
+        "--columns",
+        "2",
+        "--tile-width",
+        "100",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&sheet).unwrap().into_rgb8();
+    // Tiles 100×56 (96×54 scaled) with a 22-pixel label strip each.
+    assert_eq!(img.dimensions(), (200, 2 * (56 + 22)));
+    // The first tile (inside the tunnel) and the last (outside) differ.
+    let diff: u64 = (0..56)
+        .flat_map(|y| (0..100).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (a, b) = (img.get_pixel(x, y).0, img.get_pixel(100 + x, 78 + y).0);
+            (0..3).map(|k| a[k].abs_diff(b[k]) as u64).sum::<u64>()
+        })
+        .sum();
+    assert!(
+        diff / (56 * 100 * 3) > 10,
+        "first and last tiles look alike: mean |Δ| {}",
+        diff / (56 * 100 * 3)
+    );
+    std::fs::remove_file(&sheet).unwrap();
     // No temporary or partial files are left behind.
     let names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()

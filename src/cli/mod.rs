@@ -34,6 +34,8 @@ pub enum Command {
     Trace(trace::TraceCommand),
     /// Plot adaptation over time from one or two traces.
     Plot(trace::PlotArgs),
+    /// A contact sheet of chosen frames of an output video or PNG folder.
+    Sheet(trace::SheetArgs),
     /// Run a list of pipelines and compare their traces with golden ones.
     Regress(regress::Args),
     /// Write a built-in synthetic scene (tunnel, dark-room) as an OpenEXR
@@ -104,6 +106,7 @@ pub fn main() -> ExitCode {
         Command::Trace(cmd) => trace::run(cmd),
         Command::Plot(args) => trace::plot(args),
         Command::Regress(args) => regress::run(args),
+        Command::Sheet(args) => trace::sheet(args),
         Command::Sample(args) => sample::run(args),
     };
     match result {

@@ -142,3 +142,53 @@ pub fn plot(a: PlotArgs) -> CliResult {
     tracing::info!("wrote {}", a.output.display());
     Ok(())
 }
+
+#[derive(clap::Args, Debug)]
+pub struct SheetArgs {
+    /// An output video, or a folder of PNG frames.
+    pub input: PathBuf,
+    /// Output PNG.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Frame indices to show (comma-separated); default: evenly spaced.
+    #[arg(long, value_delimiter = ',')]
+    pub frames: Vec<usize>,
+    /// Number of evenly spaced frames (without --frames).
+    #[arg(long, default_value_t = 8)]
+    pub count: usize,
+    #[arg(long, default_value_t = 4)]
+    pub columns: usize,
+    /// Width of each tile, pixels.
+    #[arg(long, default_value_t = 320)]
+    pub tile_width: usize,
+}
+
+/// `adaptone sheet INPUT -o sheet.png`
+pub fn sheet(a: SheetArgs) -> CliResult {
+    use adaptone::trace::sheet;
+    if a.count == 0 || a.count > 256 || a.columns == 0 || !(16..=4096).contains(&a.tile_width) {
+        return Err(Failure::usage(anyhow::anyhow!(
+            "--count 1–256, --columns ≥ 1, --tile-width 16–4096"
+        )));
+    }
+    let tiles = if a.input.is_dir() {
+        sheet::png_tiles(&a.input, &a.frames, a.count)
+    } else {
+        sheet::video_tiles(&a.input, &a.frames, a.count)
+    }
+    .map_err(Failure::processing)?;
+    let (w, h, buf) = sheet::compose(&tiles, a.columns, a.tile_width)
+        .map_err(|e| Failure::processing(anyhow::anyhow!("{}: {e}", a.input.display())))?;
+    let img = image::RgbImage::from_raw(w, h, buf)
+        .ok_or_else(|| Failure::processing(anyhow::anyhow!("buffer")))?;
+    adaptone::io::atomic::write_atomically(
+        &a.output,
+        |tmp| {
+            img.save_with_format(tmp, image::ImageFormat::Png)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", a.output.display()))
+        },
+        |r| anyhow::anyhow!("{}: {r}", a.output.display()),
+    )?;
+    tracing::info!("wrote {} ({} frames)", a.output.display(), tiles.len());
+    Ok(())
+}

@@ -4,6 +4,7 @@
 pub mod diff;
 pub mod plot;
 pub mod regress;
+pub mod sheet;
 mod write;
 
 pub use write::{COLUMNS, TraceRow, TraceWriter};
