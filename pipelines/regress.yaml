@@ -22,3 +22,7 @@ runs:
     pipeline: dark-room-reverse.yaml
     set: ["input.width=96", "input.height=54", "output={kind: null}"]
     golden: ../tests/golden/dark-room-reverse.trace.csv
+  - name: tunnel-drive
+    pipeline: tunnel-drive.yaml
+    set: ["input.width=96", "input.height=54", "output={kind: null}"]
+    golden: ../tests/golden/tunnel-drive.trace.csv

@@ -30,13 +30,23 @@ fn load(file: &std::path::Path, sets: &[String]) -> Result<PipelineSpec, Failure
 pub fn check(args: CheckArgs) -> CliResult {
     let spec = load(&args.file, &args.sets)?;
     println!("{}: ok", args.file.display());
-    println!("  input:   {:?}", spec.input);
-    println!("  model:   {:?}", spec.model.init);
+    println!("  input:   {}", spec.input.describe());
+    let init = match spec.model.init {
+        adaptone::model::Init::Steady => "steady (adapted to the first frame)".to_string(),
+        adaptone::model::Init::Dark => "dark-adapted".to_string(),
+        adaptone::model::Init::Given(s) => {
+            format!(
+                "given (A {} / {} cd/m², B {} / {})",
+                s.a_cone, s.a_rod, s.b_cone, s.b_rod
+            )
+        }
+    };
+    println!("  model:   {init}");
     println!(
         "  display: peak {} cd/m², flare {}, adaptation {}",
         spec.display.peak, spec.display.flare, spec.display.adaptation
     );
-    println!("  output:  {:?}", spec.output);
+    println!("  output:  {}", spec.output.describe());
     if let Some(t) = &spec.trace {
         println!("  trace:   {}", t.display());
     }

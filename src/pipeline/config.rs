@@ -374,6 +374,25 @@ pub enum InputSpec {
     Synthetic(SyntheticScene),
 }
 
+impl InputSpec {
+    /// One line for people.
+    pub fn describe(&self) -> String {
+        match self {
+            InputSpec::Video { path, .. } => format!("video {}", path.display()),
+            InputSpec::Sequence(o) => format!("image sequence {}", o.pattern),
+            InputSpec::Synthetic(SyntheticScene::Tunnel(p)) => {
+                format!("synthetic tunnel {}×{}", p.width, p.height)
+            }
+            InputSpec::Synthetic(SyntheticScene::DarkRoom(p)) => {
+                format!(
+                    "synthetic dark room ({:?}) {}×{}",
+                    p.direction, p.width, p.height
+                )
+            }
+        }
+    }
+}
+
 /// Where to write.
 #[derive(Clone, Debug, PartialEq)]
 pub enum OutputSpec {
@@ -384,6 +403,27 @@ pub enum OutputSpec {
     ExrSequence(ExrSequenceSinkOptions),
     PngSequence(PngSequenceSinkOptions),
     Null,
+}
+
+impl OutputSpec {
+    /// One line for people.
+    pub fn describe(&self) -> String {
+        match self {
+            OutputSpec::Video { path, options } => format!(
+                "video {} ({:?}, crf {}, preset {}, {}-bit)",
+                path.display(),
+                options.codec,
+                options.crf,
+                options.preset,
+                options.bits
+            ),
+            OutputSpec::ExrSequence(o) => {
+                format!("OpenEXR sequence {} ({:?})", o.pattern, o.values)
+            }
+            OutputSpec::PngSequence(o) => format!("PNG sequence {} ({}-bit)", o.pattern, o.bits),
+            OutputSpec::Null => "nothing (null)".into(),
+        }
+    }
 }
 
 /// The model section, resolved.
@@ -416,7 +456,7 @@ pub struct PipelineSpec {
 }
 
 /// Default channel capacity between stages, in frames.
-pub const DEFAULT_QUEUE: usize = 4;
+pub const DEFAULT_QUEUE: usize = 2;
 /// Largest accepted `queue:`.
 pub const MAX_QUEUE: u64 = 1024;
 /// Largest accepted `workers:`.
