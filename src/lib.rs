@@ -14,5 +14,6 @@
 pub mod colour;
 pub mod io;
 pub mod kernel;
+pub mod metrics;
 pub mod model;
 pub mod units;

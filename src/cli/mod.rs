@@ -33,11 +33,17 @@ pub struct Failure {
 impl Failure {
     /// Bad arguments or configuration (exit 2).
     pub fn usage(error: impl Into<anyhow::Error>) -> Self {
-        Failure { code: 2, error: error.into() }
+        Failure {
+            code: 2,
+            error: error.into(),
+        }
     }
     /// A processing error (exit 1).
     pub fn processing(error: impl Into<anyhow::Error>) -> Self {
-        Failure { code: 1, error: error.into() }
+        Failure {
+            code: 1,
+            error: error.into(),
+        }
     }
 }
 

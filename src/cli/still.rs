@@ -52,7 +52,9 @@ pub fn run(args: Args) -> CliResult {
         adaptation: args.adaptation,
         ..Display::default()
     };
-    display.validate().map_err(|e| Failure::usage(anyhow::anyhow!(e)))?;
+    display
+        .validate()
+        .map_err(|e| Failure::usage(anyhow::anyhow!(e)))?;
     if args.output.extension().map(|e| e.to_ascii_lowercase()) != Some("png".into()) {
         return Err(Failure::usage(anyhow::anyhow!(
             "{}: the output must be a .png file",
@@ -65,7 +67,10 @@ pub fn run(args: Args) -> CliResult {
         e => Failure::processing(e),
     })?;
     let is_hdr = matches!(
-        args.input.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref(),
+        args.input
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .as_deref(),
         Some("hdr" | "pic" | "rgbe")
     );
     let (scale, why) = match (args.luminance_scale, img.white_luminance) {
@@ -97,7 +102,9 @@ pub fn run(args: Args) -> CliResult {
     let kernel = Reference;
     let prepared = kernel.prepare(&fp, &space);
     let mut out = vec![[0u8; 3]; w * h];
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let chunk = (w * h).div_ceil(threads).max(1);
     std::thread::scope(|s| {
         for (src, dst) in img.pixels.chunks(chunk).zip(out.chunks_mut(chunk)) {

@@ -36,7 +36,11 @@ impl YuvMatrix {
         let (kr, kb) = self.coefficients();
         let kg = 1.0 - kr - kb;
         let y = kr * rgb[0] + kg * rgb[1] + kb * rgb[2];
-        [y, (rgb[2] - y) / (2.0 * (1.0 - kb)), (rgb[0] - y) / (2.0 * (1.0 - kr))]
+        [
+            y,
+            (rgb[2] - y) / (2.0 * (1.0 - kb)),
+            (rgb[0] - y) / (2.0 * (1.0 - kr)),
+        ]
     }
 
     /// (Y', Cb, Cr) → R'G'B'.
@@ -97,7 +101,11 @@ impl YuvRange {
             ],
             YuvRange::Full => {
                 let mid = (1u32 << (bits - 1)) as f64;
-                [q(max * ycc[0]), q(mid + max * ycc[1]), q(mid + max * ycc[2])]
+                [
+                    q(max * ycc[0]),
+                    q(mid + max * ycc[1]),
+                    q(mid + max * ycc[2]),
+                ]
             }
         }
     }
@@ -133,11 +141,16 @@ impl Transfer {
     pub fn decode(self, rgb: [f64; 3]) -> [f64; 3] {
         match self {
             Transfer::Pq => rgb.map(transfer::pq_decode),
-            Transfer::Hlg { peak } => {
-                transfer::hlg_ootf(rgb.map(|v| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0))), peak)
+            Transfer::Hlg { peak } => transfer::hlg_ootf(
+                rgb.map(|v| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0))),
+                peak,
+            ),
+            Transfer::Bt1886 { white } => {
+                rgb.map(|v| white * transfer::bt1886_decode(v.clamp(0.0, 1.0)))
             }
-            Transfer::Bt1886 { white } => rgb.map(|v| white * transfer::bt1886_decode(v.clamp(0.0, 1.0))),
-            Transfer::Srgb { white } => rgb.map(|v| white * transfer::srgb_decode(v.clamp(0.0, 1.0))),
+            Transfer::Srgb { white } => {
+                rgb.map(|v| white * transfer::srgb_decode(v.clamp(0.0, 1.0)))
+            }
             Transfer::Linear { white } => rgb.map(|v| white * v.max(0.0)),
         }
     }
@@ -150,8 +163,12 @@ impl Transfer {
             Transfer::Hlg { peak } => {
                 transfer::hlg_inverse_ootf(lin.map(|v| v.max(0.0)), peak).map(transfer::hlg_oetf)
             }
-            Transfer::Bt1886 { white } => lin.map(|v| transfer::bt1886_encode((v / white).clamp(0.0, 1.0))),
-            Transfer::Srgb { white } => lin.map(|v| transfer::srgb_encode((v / white).clamp(0.0, 1.0))),
+            Transfer::Bt1886 { white } => {
+                lin.map(|v| transfer::bt1886_encode((v / white).clamp(0.0, 1.0)))
+            }
+            Transfer::Srgb { white } => {
+                lin.map(|v| transfer::srgb_encode((v / white).clamp(0.0, 1.0)))
+            }
             Transfer::Linear { white } => lin.map(|v| v / white),
         }
     }
@@ -210,7 +227,10 @@ mod tests {
         // 10-bit limited: black 64, white 940, chroma mid 512, extremes 64/960.
         let q = YuvRange::Limited.quantise([1.0, 0.5, -0.5], 10);
         assert_eq!(q, [940, 960, 64]);
-        assert_eq!(YuvRange::Limited.quantise([0.0, 0.0, 0.0], 10), [64, 512, 512]);
+        assert_eq!(
+            YuvRange::Limited.quantise([0.0, 0.0, 0.0], 10),
+            [64, 512, 512]
+        );
         assert_eq!(YuvRange::Full.quantise([1.0, 0.0, 0.0], 8), [255, 128, 128]);
         let n = YuvRange::Limited.normalise([940.0, 512.0, 512.0], 10);
         assert_eq!(n, [1.0, 0.0, 0.0]);
@@ -225,12 +245,19 @@ mod tests {
             primaries: Primaries::BT2020,
             bits: 10,
         };
-        for lin in [[100.0, 100.0, 100.0], [1000.0, 200.0, 50.0], [0.5, 0.4, 0.3]] {
+        for lin in [
+            [100.0, 100.0, 100.0],
+            [1000.0, 200.0, 50.0],
+            [0.5, 0.4, 0.3],
+        ] {
             let back = s.decode(s.encode(lin));
             for k in 0..3 {
                 // One 10-bit PQ step is ≈ 1% of luminance near 100 cd/m²; chroma
                 // quantisation spreads it across channels.
-                assert!((back[k] - lin[k]).abs() / lin[k] < 0.03, "{lin:?} → {back:?}");
+                assert!(
+                    (back[k] - lin[k]).abs() / lin[k] < 0.03,
+                    "{lin:?} → {back:?}"
+                );
             }
         }
     }

@@ -5,13 +5,19 @@ use std::path::{Path, PathBuf};
 /// A temporary name in the same folder as `target` (so the final rename is
 /// atomic): `.NAME.tmp-PID`.
 pub fn temp_path(target: &Path) -> PathBuf {
-    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     target.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
 /// The name under which an unfinished output is kept: `NAME.partial.EXT`.
 pub fn partial_path(target: &Path) -> PathBuf {
-    let stem = target.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = target
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     match target.extension() {
         Some(ext) => target.with_file_name(format!("{stem}.partial.{}", ext.to_string_lossy())),
         None => target.with_file_name(format!("{stem}.partial")),
@@ -44,10 +50,18 @@ mod tests {
 
     #[test]
     fn names() {
-        assert_eq!(partial_path(Path::new("out/a.mp4")), PathBuf::from("out/a.partial.mp4"));
+        assert_eq!(
+            partial_path(Path::new("out/a.mp4")),
+            PathBuf::from("out/a.partial.mp4")
+        );
         assert_eq!(partial_path(Path::new("a")), PathBuf::from("a.partial"));
         let t = temp_path(Path::new("/x/y.png"));
         assert_eq!(t.parent(), Some(Path::new("/x")));
-        assert!(t.file_name().unwrap().to_string_lossy().starts_with(".y.png.tmp-"));
+        assert!(
+            t.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with(".y.png.tmp-")
+        );
     }
 }

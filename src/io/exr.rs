@@ -77,7 +77,8 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
             full == name || full.rsplit('.').next() == Some(name)
         })
     };
-    let values = |c: &AnyChannel<FlatSamples>| -> Vec<f32> { c.sample_data.values_as_f32().collect() };
+    let values =
+        |c: &AnyChannel<FlatSamples>| -> Vec<f32> { c.sample_data.values_as_f32().collect() };
 
     let attrs = &image.attributes;
     let primaries = match &attrs.chromaticities {
@@ -89,19 +90,35 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
         })?),
     };
 
-    let (space, pixels) = match (find("R"), find("G"), find("B"), find("X"), find("Y"), find("Z")) {
+    let (space, pixels) = match (
+        find("R"),
+        find("G"),
+        find("B"),
+        find("X"),
+        find("Y"),
+        find("Z"),
+    ) {
         (Some(r), Some(g), Some(b), ..) => {
             let (r, g, b) = (values(r), values(g), values(b));
             let px = (0..n).map(|i| [r[i], g[i], b[i]]).collect();
-            (PixelSpace::LinearRgb(primaries.unwrap_or(Primaries::BT709)), px)
+            (
+                PixelSpace::LinearRgb(primaries.unwrap_or(Primaries::BT709)),
+                px,
+            )
         }
         (.., Some(x), Some(y), Some(z)) => {
             let (x, y, z) = (values(x), values(y), values(z));
-            (PixelSpace::Xyz, (0..n).map(|i| [x[i], y[i], z[i]]).collect())
+            (
+                PixelSpace::Xyz,
+                (0..n).map(|i| [x[i], y[i], z[i]]).collect(),
+            )
         }
         (_, _, _, None, Some(y), None) => {
             // Luminance only: a grey of the file's white.
-            let w = primaries.map(|p| p.white).unwrap_or(crate::colour::D65).to_xyz_unit_y();
+            let w = primaries
+                .map(|p| p.white)
+                .unwrap_or(crate::colour::D65)
+                .to_xyz_unit_y();
             let y = values(y);
             let px = y
                 .iter()
@@ -110,8 +127,12 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
             (PixelSpace::Xyz, px)
         }
         _ => {
-            let names: Vec<String> =
-                layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+            let names: Vec<String> = layer
+                .channel_data
+                .list
+                .iter()
+                .map(|c| c.name.to_string())
+                .collect();
             return Err(IoError::Unsupported {
                 path: path.to_path_buf(),
                 what: "channel set",
@@ -166,9 +187,17 @@ fn primaries_from(c: &exr::meta::attribute::Chromaticities) -> Result<Primaries,
         blue: xy(c.blue),
         white: xy(c.white),
     };
-    for (name, v) in [("red", p.red), ("green", p.green), ("blue", p.blue), ("white", p.white)] {
+    for (name, v) in [
+        ("red", p.red),
+        ("green", p.green),
+        ("blue", p.blue),
+        ("white", p.white),
+    ] {
         if !valid_xy(v) {
-            return Err(format!("{name} ({}, {}) is not a valid chromaticity", v.x, v.y));
+            return Err(format!(
+                "{name} ({}, {}) is not a valid chromaticity",
+                v.x, v.y
+            ));
         }
     }
     if crate::colour::mat3_inverse(&p.rgb_to_xyz()).is_none()

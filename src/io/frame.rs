@@ -13,7 +13,10 @@ pub struct TimeBase {
 
 impl TimeBase {
     /// Nanoseconds, for timestamps read as decimal text.
-    pub const NANOS: TimeBase = TimeBase { num: 1, den: 1_000_000_000 };
+    pub const NANOS: TimeBase = TimeBase {
+        num: 1,
+        den: 1_000_000_000,
+    };
 
     /// A time base; `None` unless both parts are > 0.
     pub fn new(num: i64, den: i64) -> Option<Self> {
@@ -40,7 +43,10 @@ impl Timestamp {
 
     /// The time in seconds (rounded once, from the exact fraction).
     pub fn seconds(&self) -> f64 {
-        ratio_to_f64(self.ticks as i128 * self.base.num as i128, self.base.den as i128)
+        ratio_to_f64(
+            self.ticks as i128 * self.base.num as i128,
+            self.base.den as i128,
+        )
     }
 
     /// `self − earlier` in seconds, computed exactly as a fraction and rounded
@@ -177,7 +183,10 @@ impl YuvPlanes {
 #[derive(Clone, Debug, PartialEq)]
 pub enum FramePixels {
     /// Linear light in absolute cd/m², row-major.
-    Linear { space: PixelSpace, data: Vec<[f32; 3]> },
+    Linear {
+        space: PixelSpace,
+        data: Vec<[f32; 3]>,
+    },
     /// Video samples as decoded, with the signal that turns them into light.
     Yuv(YuvPlanes),
 }
@@ -226,7 +235,12 @@ mod tests {
         let b = Timestamp::new(15360 / 2, TimeBase::new(1, 15360).unwrap());
         assert_eq!(a.since(&b).get(), 0.0);
         assert_eq!(a.cmp_exact(&b), std::cmp::Ordering::Equal);
-        assert_eq!(a.rescale_exact(TimeBase::new(1, 90000).unwrap()).unwrap().ticks, 45000);
+        assert_eq!(
+            a.rescale_exact(TimeBase::new(1, 90000).unwrap())
+                .unwrap()
+                .ticks,
+            45000
+        );
         assert!(t1.rescale_exact(ms).is_none());
         assert!(TimeBase::new(0, 1).is_none() && TimeBase::new(1, -5).is_none());
     }

@@ -20,11 +20,12 @@ pub fn read_hdr(path: &Path) -> Result<HdrImage, IoError> {
         format: "Radiance HDR",
         reason,
     };
-    let reader = image::ImageReader::with_format(
-        std::io::BufReader::new(file),
-        image::ImageFormat::Hdr,
-    );
-    let img = reader.decode().map_err(|e| decode(e.to_string()))?.into_rgb32f();
+    let reader =
+        image::ImageReader::with_format(std::io::BufReader::new(file), image::ImageFormat::Hdr);
+    let img = reader
+        .decode()
+        .map_err(|e| decode(e.to_string()))?
+        .into_rgb32f();
     let (w, h) = (img.width() as usize, img.height() as usize);
     let pixels = img.pixels().map(|p| p.0).collect();
     Ok(HdrImage {

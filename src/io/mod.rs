@@ -45,7 +45,11 @@ pub enum OutputFormat {
     DisplayLinear,
     /// Encoded Y'CbCr planes (BT.709 matrix, limited range) of `bits` bits,
     /// with the given chroma subsampling.
-    Yuv { bits: u32, chroma: Chroma, encoding: Encoding },
+    Yuv {
+        bits: u32,
+        chroma: Chroma,
+        encoding: Encoding,
+    },
 }
 
 /// The pixels of a tone-mapped frame.
@@ -102,7 +106,11 @@ pub fn read_still(path: &Path) -> Result<exr::HdrImage, IoError> {
         _ => Err(IoError::Unsupported {
             path: path.to_path_buf(),
             what: "file type",
-            found: if ext.is_empty() { "(no extension)".into() } else { format!(".{ext}") },
+            found: if ext.is_empty() {
+                "(no extension)".into()
+            } else {
+                format!(".{ext}")
+            },
             supported: ".exr (OpenEXR), .hdr (Radiance RGBE)",
         }),
     }

@@ -6,7 +6,12 @@ use std::path::Path;
 
 /// Writes an 8-bit RGB PNG. Nothing appears at `path` unless the whole file
 /// was written.
-pub fn write_png8(path: &Path, width: usize, height: usize, rgb: &[[u8; 3]]) -> Result<(), IoError> {
+pub fn write_png8(
+    path: &Path,
+    width: usize,
+    height: usize,
+    rgb: &[[u8; 3]],
+) -> Result<(), IoError> {
     let bytes: Vec<u8> = rgb.iter().flatten().copied().collect();
     let w = u32::try_from(width).map_err(|_| IoError::write(path, "image too wide"))?;
     let h = u32::try_from(height).map_err(|_| IoError::write(path, "image too tall"))?;
