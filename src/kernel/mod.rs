@@ -6,7 +6,16 @@
 //! [`reference::Reference`] is the `f64` model itself, the oracle every fast
 //! strategy is measured against.
 
+pub mod approx;
+pub mod auto;
+pub mod fast;
+pub mod lut;
+pub mod oetf;
 pub mod reference;
+pub mod simd;
+pub mod yuv;
+
+pub use auto::{Auto, KernelConfig, KernelMode, kernel_for};
 
 use crate::io::PixelSpace;
 use crate::model::{Encoding, FrameParams};
@@ -50,4 +59,52 @@ pub trait PreparedKernel: Send + Sync {
     /// Maps `input` (linear pixels in the prepared space, cd/m²) into `out`
     /// (same length).
     fn map(&self, input: &[[f32; 3]], out: OutputBuffer<'_>);
+
+    /// What was decided for this frame (for the pipeline's trace).
+    fn decisions(&self) -> KernelDecisions {
+        KernelDecisions::reference()
+    }
+}
+
+/// What a prepared kernel decided for one frame (issue 5, item 3), small and
+/// `Copy` so that a pipeline can write it to its trace.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct KernelDecisions {
+    /// The strategy that maps the frame: `reference`, `simd` or `lut`.
+    pub strategy: &'static str,
+    /// Scene rods modelled; false when `|slope|·B_rod < fast::ROD_EPS`
+    /// (daylight: B_rod ≈ 4·10⁻⁵), a shortcut of the fast strategies.
+    pub rods: bool,
+    /// Cones-only colour path: the achromatic rod share f is 0 (no blend, S18).
+    pub cones_only_colour: bool,
+    /// von Kries applied (false: scene white = display white, exact identity; S19).
+    pub von_kries: bool,
+    /// 0: no table; 1: table over Y; 2: table over (Y, Y′/(Y + Y′)).
+    pub lut_dims: u8,
+    /// Table nodes per octave of Y (0 without a table).
+    pub lut_per_octave: u16,
+    /// Table nodes along Y′/(Y + Y′) (0 without a table).
+    pub lut_t_nodes: u16,
+    /// Instruction set of the fast paths (`f64` scalar for the reference).
+    pub isa: &'static str,
+    /// Auto mode: the largest ΔE₀₀ measured on the probe colours for the
+    /// chosen strategy (`None` when the strategy was forced).
+    pub probe_max_delta_e: Option<f32>,
+}
+
+impl KernelDecisions {
+    /// The decisions of the reference kernel: everything modelled.
+    pub fn reference() -> Self {
+        KernelDecisions {
+            strategy: "reference",
+            rods: true,
+            cones_only_colour: false,
+            von_kries: true,
+            lut_dims: 0,
+            lut_per_octave: 0,
+            lut_t_nodes: 0,
+            isa: "f64 scalar",
+            probe_max_delta_e: None,
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! The reference kernel: the `f64` model, pixel by pixel, exactly as in
 //! [`crate::model`]. Slow and simple on purpose.
 
-use super::{Kernel, OutputBuffer, PreparedKernel};
+use super::{Kernel, KernelDecisions, OutputBuffer, PreparedKernel};
 use crate::colour::{Mat3, mat3_vec, matrix::IDENTITY};
 use crate::io::PixelSpace;
 use crate::model::{FrameParams, output, pixel};
@@ -42,6 +42,13 @@ impl Prepared {
 }
 
 impl PreparedKernel for Prepared {
+    fn decisions(&self) -> KernelDecisions {
+        KernelDecisions {
+            von_kries: self.fp.von_kries.is_some(),
+            ..KernelDecisions::reference()
+        }
+    }
+
     fn map(&self, input: &[[f32; 3]], out: OutputBuffer<'_>) {
         match out {
             OutputBuffer::Encoded8(dst, enc) => {

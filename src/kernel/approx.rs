@@ -1,0 +1,152 @@
+//! Branch-free `f32` approximations of log2, exp2 and pow for the fast
+//! kernels (MODEL_NOTES §10). They are written as scalar functions without
+//! data-dependent branches (only selects), so that a loop over a block of
+//! lanes vectorises inside a runtime-dispatched SIMD context.
+//!
+//! Accuracy (measured by the unit tests below over dense sweeps):
+//! - [`log2`]: Cephes `logf` polynomial on a mantissa in [√½, √2);
+//!   absolute error ≤ 3·10⁻⁷ for any positive finite input (subnormals
+//!   included), i.e. a few ulp of the result.
+//! - [`exp2`]: Cephes `exp2f` degree-6 polynomial on [−½, ½]; relative error
+//!   ≤ 2·10⁻⁷ on [−126, 127].
+//! - [`pow`] `= exp2(e·log2 c)`: relative error ≤ 2·10⁻⁷ + |e·log2 c|·2·10⁻⁷
+//!   (≤ 5·10⁻⁶ for the chroma ratios of S17, which the kernels clamp to
+//!   [0, 10⁶]).
+//!
+//! Special values (the guards of MODEL_NOTES §7, S17): `log2(0) = −∞`,
+//! `log2(+∞) = +∞`, `log2(x < 0 or NaN) = NaN`; `exp2(−∞) = 0`,
+//! `exp2(x ≥ 128) = +∞`, `exp2(x < −126) = 0`; `pow(0, 0) = 1` and
+//! `pow(0, e > 0) = 0` (never `exp2(0·(−∞)) = NaN`).
+
+const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
+const MIN_NORMAL: f32 = f32::MIN_POSITIVE;
+
+/// log2(x), see the module docs for the error bound and special values.
+#[inline(always)]
+pub fn log2(x: f32) -> f32 {
+    // Subnormals: scale into the normal range first.
+    let sub = x < MIN_NORMAL;
+    let xs = if sub { x * 8_388_608.0 } else { x }; // 2^23
+    let bits = xs.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 126;
+    // Mantissa in [0.5, 1).
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000);
+    // Move to [√½, √2).
+    let small = m < SQRT_HALF;
+    e -= small as i32;
+    m = if small { m + m } else { m };
+    let t = m - 1.0;
+    let z = t * t;
+    let mut p = 7.037_683_6e-2_f32;
+    p = p.mul_add(t, -1.151_461e-1);
+    p = p.mul_add(t, 1.167_699_9e-1);
+    p = p.mul_add(t, -1.242_014_1e-1);
+    p = p.mul_add(t, 1.424_932_3e-1);
+    p = p.mul_add(t, -1.666_805_8e-1);
+    p = p.mul_add(t, 2.000_071_4e-1);
+    p = p.mul_add(t, -2.499_999_4e-1);
+    p = p.mul_add(t, 3.333_333_1e-1);
+    let y = (p * t * z) - 0.5 * z;
+    let ln_m = t + y;
+    let e = e as f32 - if sub { 23.0 } else { 0.0 };
+    let r = ln_m.mul_add(std::f32::consts::LOG2_E, e);
+    let r = if x == f32::INFINITY { f32::INFINITY } else { r };
+    let r = if x == 0.0 { f32::NEG_INFINITY } else { r };
+    if x < 0.0 || x.is_nan() { f32::NAN } else { r }
+}
+
+/// 2^x, see the module docs for the error bound and special values.
+#[inline(always)]
+pub fn exp2(x: f32) -> f32 {
+    let xc = x.clamp(-126.0, 127.0);
+    let i = xc.round_ties_even();
+    let f = xc - i; // [−0.5, 0.5]
+    let mut p = 1.535_336_2e-4_f32;
+    p = p.mul_add(f, 1.339_887_4e-3);
+    p = p.mul_add(f, 9.618_437e-3);
+    p = p.mul_add(f, 5.550_332_5e-2);
+    p = p.mul_add(f, 2.402_264_8e-1);
+    p = p.mul_add(f, 6.931_472e-1);
+    let two_f = p.mul_add(f, 1.0);
+    // 2^i from the bits of i + 127 + 1.5·2²³ (exact for integers in range;
+    // avoids a float → int conversion, which does not vectorise).
+    let biased = (i + (127.0 + 12_582_912.0)).to_bits().wrapping_sub(0x4b40_0000);
+    let scale = f32::from_bits(biased << 23);
+    let r = two_f * scale;
+    let r = if x >= 128.0 { f32::INFINITY } else { r };
+    let r = if x < -126.0 { 0.0 } else { r };
+    if x.is_nan() { f32::NAN } else { r }
+}
+
+/// c^e for c ≥ 0 as `exp2(e·log2 c)`, with c = 0 special-cased
+/// (`0^0 = 1`, `0^e = 0` for e > 0; MODEL_NOTES S17).
+#[inline(always)]
+pub fn pow(c: f32, e: f32) -> f32 {
+    let l = log2(c.max(MIN_NORMAL));
+    let r = exp2(e * l);
+    if c > 0.0 {
+        r
+    } else if e == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log2_error_bound() {
+        let mut worst: f64 = 0.0;
+        let mut x = 1e-44f32;
+        while x < 3e38 {
+            let got = log2(x) as f64;
+            let want = (x as f64).log2();
+            worst = worst.max((got - want).abs());
+            x *= 1.000_37;
+        }
+        assert!(worst <= 3e-7, "log2 abs error {worst:e}");
+        assert_eq!(log2(0.0), f32::NEG_INFINITY);
+        assert_eq!(log2(f32::INFINITY), f32::INFINITY);
+        assert!(log2(-1.0).is_nan() && log2(f32::NAN).is_nan());
+        assert_eq!(log2(1.0), 0.0);
+    }
+
+    #[test]
+    fn exp2_error_bound() {
+        let mut worst: f64 = 0.0;
+        let mut x = -126.0f32;
+        while x < 127.0 {
+            let got = exp2(x) as f64;
+            let want = (x as f64).exp2();
+            worst = worst.max((got / want - 1.0).abs());
+            x += 0.000_731;
+        }
+        assert!(worst <= 2e-7, "exp2 rel error {worst:e}");
+        assert_eq!(exp2(f32::NEG_INFINITY), 0.0);
+        assert_eq!(exp2(f32::INFINITY), f32::INFINITY);
+        assert_eq!(exp2(200.0), f32::INFINITY);
+        assert_eq!(exp2(-200.0), 0.0);
+        assert_eq!(exp2(0.0), 1.0);
+        assert!(exp2(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn pow_special_cases_and_error() {
+        assert_eq!(pow(0.0, 0.0), 1.0);
+        assert_eq!(pow(0.0, 0.3), 0.0);
+        assert_eq!(pow(5.0, 0.0), 1.0);
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let c = 10f32.powf(-6.0 + 12.0 * i as f32 / 2000.0);
+            for e in [0.01f32, 0.14, 0.5, 0.9, 1.0] {
+                let got = pow(c, e) as f64;
+                let want = (c as f64).powf(e as f64);
+                worst = worst.max((got / want - 1.0).abs());
+            }
+        }
+        assert!(worst <= 5e-6, "pow rel error {worst:e}");
+    }
+}

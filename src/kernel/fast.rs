@@ -1,0 +1,487 @@
+//! The shared `f32` machinery of the fast strategies: per-frame constants,
+//! the block loop (blocks of [`LANES`] pixels in structure-of-arrays form,
+//! written as branch-free lane loops so that they vectorise), the colour
+//! recomposition (S17–S21) and the encoders (S22), and runtime dispatch
+//! (AVX-512 / AVX2+FMA / baseline, chosen once per process by CPUID).
+//!
+//! A strategy only supplies the three per-pixel quantities that depend on the
+//! pixel's cone and rod luminance (Y, Y′): display luminance `L_d` (S15),
+//! colour exponent `e` (S17) and achromatic rod share `f` (S18) — see
+//! [`Tone`]. Everything else is common.
+//!
+//! Guards (MODEL_NOTES §7): S0 sanitising in `f32` (NaN → 0, −∞/negative → 0,
+//! +∞ → L_ceil, chromaticity-preserving scale above L_ceil); Y ≤ 0 → black;
+//! chroma ratios clamped to [0, 10⁶] (larger ratios need X or Z ≥ 10⁶·Y, which
+//! no physical stimulus has) so that nothing overflows; `pow` with `c = 0`
+//! special-cased; a final non-finite → 0 safety net before encoding.
+//! Every per-pixel result depends only on that pixel (block-level shortcuts
+//! are exact per lane), so output never depends on how a frame is split.
+
+use super::approx::{exp2, log2, pow};
+use super::oetf::{Oetf8, OetfF};
+use super::{KernelDecisions, OutputBuffer};
+use crate::colour::gamut::BT709_Y;
+use crate::colour::{D65, Mat3, mat3_mul, matrix::IDENTITY};
+use crate::io::PixelSpace;
+use crate::model::output::XYZ_TO_BT709;
+use crate::model::{Encoding, FrameParams};
+use std::sync::{Arc, OnceLock};
+
+/// Pixels per block.
+pub const LANES: usize = 16;
+
+/// Largest white-relative chroma ratio the fast paths carry (S17).
+pub const CHROMA_MAX: f32 = 1e6;
+
+/// Scene rods are dropped when their largest possible contribution to the
+/// mapped response, `|slope|·B_rod`, is below this (response units). The
+/// display response changes by at least 7·10⁻³ per unit ln L at display
+/// black (n·B_cd·r·(1−r) at 1 cd/m²), so the dropped term moves L_d by
+/// < 0.1% at display black and < 0.01% at mid-grey; and with f_s ≤ B_rod/R
+/// below the display's own rod share, the achromatic share f is 0 (S18).
+pub const ROD_EPS: f64 = 5e-5;
+
+/// `f32` constants of one frame.
+#[derive(Clone, Debug)]
+pub struct Consts {
+    pub black: bool,
+    pub to_xyz: [[f32; 3]; 3],
+    pub l_ceil: f32,
+    pub n: f32,
+    pub inv_n: f32,
+    pub log2_sigma_c: f32,
+    pub log2_sigma_r: f32,
+    pub b_c: f32,
+    pub b_r: f32,
+    pub slope: f32,
+    pub offset: f32,
+    pub r_max: f32,
+    pub b_cd: f32,
+    pub b_rd: f32,
+    /// log2(s_r/s_c) = n·(log2 σ_rd − log2 σ_cd) (S15's κ without the pixel ratio).
+    pub log2_kappa0: f32,
+    pub log2_sigma_cd: f32,
+    /// `v` of L_clip: (L_clip/σ_cd)^n.
+    pub v_clip: f32,
+    pub e_max: f32,
+    pub w_x: f32,
+    pub w_z: f32,
+    pub inv_wx: f32,
+    pub inv_wz: f32,
+    /// Display XYZ (cd/m², before von Kries) → linear BT.709 RGB relative to
+    /// the display: `rgb = q·xyz + o` (S19 + S20 folded).
+    pub q: [[f32; 3]; 3],
+    pub o: [f32; 3],
+    /// Scene rods modelled (false: `|slope|·B_rod < ROD_EPS`).
+    pub rods: bool,
+}
+
+fn m32(m: &Mat3) -> [[f32; 3]; 3] {
+    m.map(|r| r.map(|v| v as f32))
+}
+
+impl Consts {
+    pub fn new(fp: &FrameParams, space: &PixelSpace) -> Self {
+        let d = &fp.display;
+        let n = fp.n;
+        let vk = fp.von_kries.unwrap_or(IDENTITY);
+        let span = d.peak - d.black;
+        let m = mat3_mul(&XYZ_TO_BT709, &vk).map(|r| r.map(|v| v / span));
+        let w65 = D65.to_xyz_unit_y();
+        let o: [f64; 3] = std::array::from_fn(|i| {
+            -d.black * (0..3).map(|j| XYZ_TO_BT709[i][j] * w65[j]).sum::<f64>() / span
+        });
+        let w = fp.scene_white;
+        Consts {
+            black: fp.black,
+            to_xyz: m32(&space.to_xyz()),
+            l_ceil: fp.model.l_ceil as f32,
+            n: n as f32,
+            inv_n: (1.0 / n) as f32,
+            log2_sigma_c: fp.sigma_cone.log2() as f32,
+            log2_sigma_r: fp.sigma_rod.log2() as f32,
+            b_c: fp.state.b_cone as f32,
+            b_r: fp.state.b_rod as f32,
+            slope: fp.slope as f32,
+            offset: fp.offset as f32,
+            r_max: ((d.b_cd + d.b_rd) * (1.0 - 1e-6)) as f32,
+            b_cd: d.b_cd as f32,
+            b_rd: d.b_rd as f32,
+            log2_kappa0: (n * (d.sigma_rd.log2() - d.sigma_cd.log2())) as f32,
+            log2_sigma_cd: d.sigma_cd.log2() as f32,
+            v_clip: (d.l_clip / d.sigma_cd).powf(n) as f32,
+            e_max: fp.e_max as f32,
+            w_x: w[0] as f32,
+            w_z: w[2] as f32,
+            inv_wx: (1.0 / w[0]) as f32,
+            inv_wz: (1.0 / w[2]) as f32,
+            q: m32(&m),
+            o: o.map(|v| v as f32),
+            rods: fp.slope.abs() * fp.state.b_rod >= ROD_EPS,
+        }
+    }
+
+    /// S0 in `f32`: input pixel → sanitised XYZ.
+    #[inline(always)]
+    pub fn sanitized_xyz(&self, p: [f32; 3]) -> [f32; 3] {
+        let m = &self.to_xyz;
+        let v: [f32; 3] = std::array::from_fn(|i| {
+            let c = m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2];
+            let c = if c == f32::INFINITY { self.l_ceil } else { c.max(0.0) };
+            if c.is_nan() { 0.0 } else { c }
+        });
+        let mx = v[0].max(v[1]).max(v[2]);
+        let s = if mx > self.l_ceil { self.l_ceil / mx } else { 1.0 };
+        v.map(|c| (c * s).min(self.l_ceil))
+    }
+}
+
+/// S2: rod luminance `Y′ = max(0, −0.702X + 1.039Y + 0.433Z)` (seed eq. 4).
+#[inline(always)]
+pub fn rod(x: f32, y: f32, z: f32) -> f32 {
+    (-0.702f32).mul_add(x, 1.039f32.mul_add(y, 0.433 * z)).max(0.0)
+}
+
+/// The per-pixel quantities a strategy computes from (Y, Y′).
+pub trait Tone: Send + Sync {
+    /// `(L_d, e, f)` for `Y > 0`, `Y′ ≥ 0` (finite, sanitised); `L_d = 0`
+    /// means display black.
+    fn tone(&self, k: &Consts, y: f32, yr: f32) -> (f32, f32, f32);
+}
+
+/// Direct `f32` evaluation of S10–S18 with the approximations of
+/// [`super::approx`] (the `simd` strategy).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Direct;
+
+impl Tone for Direct {
+    #[inline(always)]
+    fn tone(&self, k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
+        direct_tone(k, y, yr)
+    }
+}
+
+/// S10–S18 in `f32` (see [`Direct`]).
+#[inline(always)]
+pub fn direct_tone(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
+    let ly = log2(y);
+    let lyr = log2(yr);
+    // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
+    let qc = exp2(k.n * (k.log2_sigma_c - ly));
+    let rc = 1.0 / (1.0 + qc);
+    let rc_c = qc * rc;
+    let r_rod = if k.rods {
+        k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr)))
+    } else {
+        0.0
+    };
+    let r_lum = k.b_c.mul_add(rc, r_rod);
+    // S14 (eqs. 24, 25, compress rule), clamped to [0, R_max,d).
+    let rp = k.slope.mul_add(r_lum, k.offset).max(0.0).min(k.r_max);
+    // S15 (eqs. 28–33), normalised by max(κ, 1) so that f32 never overflows:
+    // κ·s = min(κ, 1), s = 1/max(κ, 1); s = 0 is the cone-only case (Y′ = 0).
+    let lk = k.n.mul_add(ly - lyr, k.log2_kappa0).clamp(-99.657, 99.657);
+    let ks = exp2(lk.min(0.0));
+    let s = if yr > 0.0 { exp2(-lk.max(0.0)) } else { 0.0 };
+    let a = (k.b_cd + k.b_rd - rp) * s;
+    let b = k.b_cd * ks + (k.b_rd - rp) * s - rp * ks;
+    let c = rp * ks;
+    let sd = (b * b + 4.0 * a * c).sqrt();
+    let v = if b >= 0.0 {
+        2.0 * c / (b + sd)
+    } else {
+        (sd - b) / (2.0 * a)
+    };
+    let v = if rp > 0.0 && v > 0.0 { v.min(k.v_clip) } else { 0.0 };
+    let ld = exp2(log2(v).mul_add(k.inv_n, k.log2_sigma_cd));
+    // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
+    // r_d = v/(1+v) and S_d = n·B_cd·v/(1+v)².
+    let s_s = k.n * k.b_c * rc * rc_c;
+    let rd = v / (1.0 + v);
+    let s_d = k.n * k.b_cd * rd * (1.0 - rd);
+    let e = (s_s / s_d.max(1e-30)).min(k.e_max);
+    // S18 (eq. 34, D11): display rod response r(L_d·Y′/Y; σ_rd) = v/(v + κ).
+    let f_s = if r_lum > 0.0 { r_rod / r_lum } else { 0.0 };
+    let r_cd = k.b_cd * rd;
+    let vs = v * s;
+    let r_rd = k.b_rd * (vs / (vs + ks));
+    let f_d = r_rd / (r_cd + r_rd);
+    let f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
+    let f = if f.is_nan() { 0.0 } else { f };
+    if ld > 0.0 { (ld, e, f) } else { (0.0, 1.0, 0.0) }
+}
+
+/// Which encoders a prepared fast kernel carries (built once per process).
+#[derive(Clone, Debug)]
+pub struct Encoders {
+    pub srgb8: Arc<Oetf8>,
+    pub bt1886_8: Arc<Oetf8>,
+    pub srgb_f: Arc<OetfF>,
+    pub bt1886_f: Arc<OetfF>,
+}
+
+impl Encoders {
+    /// The process-wide tables (a few tens of kB, built on first use).
+    pub fn get() -> &'static Encoders {
+        static E: OnceLock<Encoders> = OnceLock::new();
+        E.get_or_init(|| Encoders {
+            srgb8: Arc::new(Oetf8::new(Encoding::Srgb)),
+            bt1886_8: Arc::new(Oetf8::new(Encoding::Bt1886)),
+            srgb_f: Arc::new(OetfF::new(Encoding::Srgb)),
+            bt1886_f: Arc::new(OetfF::new(Encoding::Bt1886)),
+        })
+    }
+
+    pub fn table8(&self, enc: Encoding) -> &Oetf8 {
+        match enc {
+            Encoding::Srgb => &self.srgb8,
+            Encoding::Bt1886 => &self.bt1886_8,
+        }
+    }
+
+    pub fn table_f(&self, enc: Encoding) -> &OetfF {
+        match enc {
+            Encoding::Srgb => &self.srgb_f,
+            Encoding::Bt1886 => &self.bt1886_f,
+        }
+    }
+}
+
+/// Display-linear RGB of one block of pixels (S0–S21).
+///
+/// `input` holds at most [`LANES`] pixels; lanes past its end are zero (black).
+#[inline(always)]
+pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32; LANES]; 3] {
+    let mut px = [[0.0f32; 3]; LANES];
+    px[..input.len()].copy_from_slice(input);
+    let (mut x, mut y, mut z, mut yr) = ([0.0f32; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for i in 0..LANES {
+        let s = k.sanitized_xyz(px[i]);
+        x[i] = s[0];
+        y[i] = s[1];
+        z[i] = s[2];
+        yr[i] = rod(s[0], s[1], s[2]);
+    }
+    let (mut ld, mut e, mut f) = ([0.0f32; LANES], [1.0f32; LANES], [0.0f32; LANES]);
+    for i in 0..LANES {
+        // Y ≤ 0 (S15/S17) is black; the tone of an arbitrary positive value
+        // is computed for it and discarded, keeping the loop branch-free.
+        let pos = y[i] > 0.0;
+        let (l, ee, ff) = tone.tone(k, if pos { y[i] } else { 1.0 }, yr[i]);
+        ld[i] = if pos && !k.black { l } else { 0.0 };
+        e[i] = ee;
+        f[i] = ff;
+    }
+    // Chroma ratios c (S17), raised to e unless e = 1 for the whole block
+    // (per lane `c^1 = c` exactly, so the shortcut never changes a result).
+    let (mut cx, mut cz) = ([0.0f32; LANES], [0.0f32; LANES]);
+    for i in 0..LANES {
+        let inv_y = if y[i] > 0.0 { 1.0 / y[i] } else { 0.0 };
+        cx[i] = (x[i] * inv_y * k.inv_wx).min(CHROMA_MAX);
+        cz[i] = (z[i] * inv_y * k.inv_wz).min(CHROMA_MAX);
+    }
+    if !e.iter().all(|&v| v == 1.0) {
+        for i in 0..LANES {
+            let one = e[i] == 1.0;
+            let px = pow(cx[i], e[i]);
+            let pz = pow(cz[i], e[i]);
+            cx[i] = if one { cx[i] } else { px };
+            cz[i] = if one { cz[i] } else { pz };
+        }
+    }
+    // S18 recomposition, S19 + S20 (one matrix), S21 gamut mapping.
+    let mut rgb = [[0.0f32; LANES]; 3];
+    let q = &k.q;
+    for i in 0..LANES {
+        let fc = 1.0 - f[i];
+        let xd = ld[i] * k.w_x * fc.mul_add(cx[i], f[i]);
+        let zd = ld[i] * k.w_z * fc.mul_add(cz[i], f[i]);
+        let yd = ld[i];
+        for c in 0..3 {
+            rgb[c][i] = q[c][0].mul_add(xd, q[c][1].mul_add(yd, q[c][2].mul_add(zd, k.o[c])));
+        }
+    }
+    let inside = (0..LANES).all(|i| (0..3).all(|c| (0.0..=1.0).contains(&rgb[c][i])));
+    if !inside {
+        for i in 0..LANES {
+            let g = gamut([rgb[0][i], rgb[1][i], rgb[2][i]]);
+            for c in 0..3 {
+                rgb[c][i] = g[c];
+            }
+        }
+    }
+    rgb
+}
+
+/// S21 in `f32`: desaturate toward the grey of equal BT.709 luminance; in-gamut
+/// colours unchanged; non-finite → black.
+#[inline(always)]
+pub fn gamut(rgb: [f32; 3]) -> [f32; 3] {
+    let w = BT709_Y.map(|v| v as f32);
+    let inside = rgb.iter().all(|c| (0.0..=1.0).contains(c));
+    let y = w[0].mul_add(rgb[0], w[1].mul_add(rgb[1], w[2] * rgb[2]));
+    let mut t = 1.0f32;
+    for &c in &rgb {
+        let tc = if c > 1.0 {
+            (1.0 - y) / (c - y)
+        } else if c < 0.0 {
+            y / (y - c)
+        } else {
+            1.0
+        };
+        t = t.min(tc);
+    }
+    let mapped = rgb.map(|c| t.mul_add(c - y, y).clamp(0.0, 1.0));
+    let out = if inside { rgb } else { mapped };
+    let out = if !inside && y >= 1.0 { [1.0; 3] } else { out };
+    if !inside && !(y > 0.0) { [0.0; 3] } else { out }
+}
+
+/// The generic frame loop: blocks of [`LANES`] pixels into `out`; `block`
+/// computes one block's display-linear RGB.
+#[inline(always)]
+fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(block: F, input: &[[f32; 3]], out: OutputBuffer<'_>) {
+    let enc = Encoders::get();
+    match out {
+        OutputBuffer::Encoded8(dst, e) => {
+            let t = enc.table8(e);
+            for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
+                let rgb = block(src);
+                for (i, o) in dst.iter_mut().enumerate() {
+                    *o = [t.encode(rgb[0][i]), t.encode(rgb[1][i]), t.encode(rgb[2][i])];
+                }
+            }
+        }
+        OutputBuffer::Encoded16(dst, e) => {
+            let t = enc.table_f(e);
+            let q = |v: f32| (t.encode(v).mul_add(65535.0, 0.5) as u32).min(65535) as u16;
+            for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
+                let rgb = block(src);
+                for (i, o) in dst.iter_mut().enumerate() {
+                    *o = [q(rgb[0][i]), q(rgb[1][i]), q(rgb[2][i])];
+                }
+            }
+        }
+        OutputBuffer::DisplayLinear(dst) => {
+            for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
+                let rgb = block(src);
+                for (i, o) in dst.iter_mut().enumerate() {
+                    *o = [rgb[0][i], rgb[1][i], rgb[2][i]];
+                }
+            }
+        }
+    }
+}
+
+/// The instruction sets the fast paths are compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// x86-64 baseline (SSE2), or any other architecture.
+    Baseline,
+    /// x86-64-v3: AVX2 + FMA.
+    Avx2,
+    /// x86-64-v4: AVX-512 (F, BW, DQ, VL) + AVX2 + FMA.
+    Avx512,
+}
+
+impl Isa {
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::Avx2 => "avx2+fma",
+            Isa::Avx512 => "avx512",
+        }
+    }
+}
+
+/// The best instruction set of this CPU (CPUID, once per process; the
+/// environment variable `ADAPTONE_ISA=baseline|avx2` caps it, for tests and
+/// benchmarks).
+pub fn isa() -> Isa {
+    static I: OnceLock<Isa> = OnceLock::new();
+    *I.get_or_init(|| {
+        #[allow(unused_mut)]
+        let mut best = Isa::Baseline;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                best = Isa::Avx2;
+                if std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                {
+                    best = Isa::Avx512;
+                }
+            }
+        }
+        match std::env::var("ADAPTONE_ISA").as_deref() {
+            Ok("baseline") => Isa::Baseline,
+            Ok("avx2") if best != Isa::Baseline => Isa::Avx2,
+            _ => best,
+        }
+    })
+}
+
+/// Name of the instruction set [`dispatch_map`] uses here.
+pub fn arch_name() -> &'static str {
+    isa().name()
+}
+
+macro_rules! isa_variant {
+    ($block:ident, $map:ident, $feat:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[inline(never)]
+        #[target_feature(enable = $feat)]
+        fn $block<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
+            block_linear(k, tone, src)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        fn $map<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]], out: OutputBuffer<'_>) {
+            // The closure inherits `$feat`, so calling `$block` is safe here.
+            map_frame(|src| $block(k, tone, src), input, out)
+        }
+    };
+}
+
+isa_variant!(block_avx2, map_avx2, "avx2,fma");
+isa_variant!(block_avx512, map_avx512, "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma");
+
+#[inline(never)]
+fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
+    block_linear(k, tone, src)
+}
+
+/// Runs the frame loop under the best instruction set of this CPU (runtime
+/// dispatch: AVX-512 when present, else AVX2+FMA, else the baseline).
+/// Results are the same bits whichever set runs, except for `mul_add`
+/// (fused on FMA machines, two roundings on the baseline: ≤ 1 ulp per step).
+pub fn dispatch_map<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]], out: OutputBuffer<'_>) {
+    match isa() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` returned Avx512 only after detecting every feature
+        // `map_avx512` is compiled for.
+        Isa::Avx512 => unsafe { map_avx512(k, tone, input, out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` returned Avx2 only after detecting AVX2 and FMA.
+        Isa::Avx2 => unsafe { map_avx2(k, tone, input, out) },
+        _ => map_frame(|src| block_baseline(k, tone, src), input, out),
+    }
+}
+
+/// Decisions common to both fast strategies.
+pub fn base_decisions(k: &Consts, fp: &FrameParams, strategy: &'static str) -> KernelDecisions {
+    KernelDecisions {
+        strategy,
+        rods: k.rods,
+        cones_only_colour: !k.rods,
+        von_kries: fp.von_kries.is_some(),
+        lut_dims: 0,
+        lut_per_octave: 0,
+        lut_t_nodes: 0,
+        isa: arch_name(),
+        probe_max_delta_e: None,
+    }
+}

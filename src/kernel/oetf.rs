@@ -1,0 +1,164 @@
+//! The output encoding (MODEL_NOTES S22) as small tables indexed by the bits
+//! of the `f32` linear value: the exponent and the top 7 mantissa bits pick
+//! one of 128 buckets per octave, so a bucket spans a relative width of
+//! 2^(1/128) − 1 = 0.54%.
+//!
+//! - [`Oetf8`]: **exact** 8-bit quantisation. Consecutive 8-bit code
+//!   thresholds of sRGB and BT.1886 are at least 0.89% apart in linear light,
+//!   so a bucket holds at most one threshold (checked when the table is built):
+//!   the table stores the code at the bucket's start and the first `f32` at
+//!   which the code steps up. The result equals the reference
+//!   `quantize(encode(x), 8)` for every finite `f32` x (tested exhaustively
+//!   over the bucket edges and thresholds in `tests/kernels.rs`).
+//! - [`OetfF`]: the signal value by linear interpolation between bucket
+//!   edges; relative error ≤ 10⁻⁶ of the signal (second-order term of a
+//!   0.54% step; measured in the unit test), used for 16-bit and Y'CbCr output.
+
+use crate::model::Encoding;
+use crate::model::output::quantize;
+
+/// Mantissa bits used for the index (128 buckets per octave).
+const MBITS: u32 = 7;
+const SHIFT: u32 = 23 - MBITS;
+
+fn lowest_octave(enc: Encoding) -> i32 {
+    match enc {
+        // Code 1 of sRGB starts at 1.5e-4 = 2^-12.7; the linear segment is
+        // exact under interpolation.
+        Encoding::Srgb => 24,
+        // x^(1/2.4) is steep near 0: 2^-40 encodes to 1e-5 (0.6 of a 16-bit code).
+        Encoding::Bt1886 => 40,
+    }
+}
+
+#[inline(always)]
+fn index(x: f32, base_bits: u32) -> (usize, f32) {
+    let d = x.to_bits().wrapping_sub(base_bits);
+    ((d >> SHIFT) as usize, (d & ((1 << SHIFT) - 1)) as f32 * (1.0 / (1 << SHIFT) as f32))
+}
+
+/// Exact 8-bit encoding table.
+#[derive(Clone, Debug)]
+pub struct Oetf8 {
+    base: f32,
+    base_bits: u32,
+    code: Vec<u32>,
+    step: Vec<f32>,
+}
+
+impl Oetf8 {
+    pub fn new(enc: Encoding) -> Self {
+        let base = 2f32.powi(-lowest_octave(enc));
+        let base_bits = base.to_bits();
+        let n = (1.0f32.to_bits() - base_bits) >> SHIFT;
+        let q = |x: f32| quantize(enc.encode(x as f64), 8) as u32;
+        let mut code = Vec::with_capacity(n as usize);
+        let mut step = Vec::with_capacity(n as usize);
+        for b in 0..n {
+            let lo_bits = base_bits + (b << SHIFT);
+            let hi_bits = lo_bits + (1 << SHIFT) - 1;
+            let c0 = q(f32::from_bits(lo_bits));
+            let c1 = q(f32::from_bits(hi_bits));
+            debug_assert!(c1 <= c0 + 1, "two thresholds in one bucket");
+            let thr = if c1 > c0 {
+                // First bits value whose code is above c0 (monotone).
+                let (mut lo, mut hi) = (lo_bits, hi_bits);
+                while lo < hi {
+                    let mid = lo + (hi - lo) / 2;
+                    if q(f32::from_bits(mid)) > c0 {
+                        hi = mid
+                    } else {
+                        lo = mid + 1
+                    }
+                }
+                f32::from_bits(lo)
+            } else {
+                f32::INFINITY
+            };
+            code.push(c0);
+            step.push(thr);
+        }
+        Oetf8 {
+            base,
+            base_bits,
+            code,
+            step,
+        }
+    }
+
+    /// The 8-bit code of a linear value (NaN and ≤ 0 → 0, ≥ 1 → 255).
+    #[inline(always)]
+    pub fn encode(&self, x: f32) -> u8 {
+        let (i, _) = index(x, self.base_bits);
+        let i = i.min(self.code.len() - 1);
+        let c = self.code[i] + (x >= self.step[i]) as u32;
+        let c = if x >= 1.0 { 255 } else { c };
+        if x >= self.base { c as u8 } else { 0 }
+    }
+}
+
+/// Interpolated encoding table (signal value in [0, 1]).
+#[derive(Clone, Debug)]
+pub struct OetfF {
+    base: f32,
+    base_bits: u32,
+    /// Slope of the encoding below `base` (sRGB: 12.92; BT.1886: 0).
+    below: f32,
+    v: Vec<f32>,
+}
+
+impl OetfF {
+    pub fn new(enc: Encoding) -> Self {
+        let base = 2f32.powi(-lowest_octave(enc));
+        let base_bits = base.to_bits();
+        let n = (1.0f32.to_bits() - base_bits) >> SHIFT;
+        let v = (0..=n)
+            .map(|b| enc.encode(f32::from_bits(base_bits + (b << SHIFT)) as f64) as f32)
+            .collect();
+        OetfF {
+            base,
+            base_bits,
+            below: match enc {
+                Encoding::Srgb => 12.92,
+                Encoding::Bt1886 => 0.0,
+            },
+            v,
+        }
+    }
+
+    /// The signal of a linear value in [0, 1] (NaN and ≤ 0 → 0, ≥ 1 → 1).
+    #[inline(always)]
+    pub fn encode(&self, x: f32) -> f32 {
+        let (i, w) = index(x, self.base_bits);
+        let i = i.min(self.v.len() - 2);
+        let (a, b) = (self.v[i], self.v[i + 1]);
+        let r = (b - a).mul_add(w, a);
+        let r = if x >= 1.0 { 1.0 } else { r };
+        let r = if x >= self.base { r } else { self.below * x.max(0.0) };
+        if x.is_nan() { 0.0 } else { r }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolated_error_bound() {
+        for enc in [Encoding::Srgb, Encoding::Bt1886] {
+            let t = OetfF::new(enc);
+            let mut worst: f64 = 0.0;
+            let mut x = 1e-12f32;
+            while x < 1.0 {
+                let want = enc.encode(x as f64);
+                let got = t.encode(x) as f64;
+                worst = worst.max((got - want).abs() / want.max(1e-5));
+                x *= 1.000_71;
+            }
+            assert!(worst <= 1e-6, "{enc:?}: {worst:e}");
+            assert_eq!(t.encode(f32::NAN), 0.0);
+            assert_eq!(t.encode(2.0), 1.0);
+            assert_eq!(t.encode(-1.0), 0.0);
+        }
+    }
+}
