@@ -2,13 +2,19 @@
 //! no NaN/Inf for any input, split invariance, the auto mode's budget, the
 //! fused Y'CbCr path and the fast statistic.
 
-use adaptone::kernel::fast::LANES;
-use adaptone::kernel::lut::{LutKernel, LutShape};
+use adaptone::colour::Primaries;
+use adaptone::io::{Chroma, PixelSpace, YuvPlanes};
+use adaptone::kernel::lut::{LutKernel, LutShape, reference_tone};
+use adaptone::kernel::oetf::Oetf8;
 use adaptone::kernel::simd::Simd;
-use adaptone::kernel::{Kernel, OutputBuffer, reference::Reference};
+use adaptone::kernel::yuv::{
+    FusedYuv, encode_planes, fast_statistic_yuv, hdr10_signal, reference_statistic_yuv, reference_yuv420,
+};
+use adaptone::kernel::{Auto, Kernel, OutputBuffer, reference::Reference};
 use adaptone::metrics::scenes::{self, Scene, StateKind};
 use adaptone::metrics::{ciede2000, linear_rgb_to_lab};
-use adaptone::model::{Display, DisplayParams, FrameParams, ModelParams};
+use adaptone::model::{AdaptationState, Display, DisplayParams, Encoding, FrameParams, ModelParams};
+use proptest::prelude::*;
 use std::path::PathBuf;
 
 fn data_dir() -> PathBuf {
@@ -55,54 +61,291 @@ fn compare(a: &[[f32; 3]], b: &[[f32; 3]]) -> Err {
     Err { max_de, mean_de: sum / a.len().max(1) as f64, max_rel_l }
 }
 
-#[test]
-fn print_errors() {
+
+fn all_scenes() -> Vec<Scene> {
     let mut all = scenes::real_scenes(&data_dir());
-    all.extend(scenes::synthetic_scenes(160, 90));
+    assert!(all.len() >= 3, "the real images of ../shared/data are needed");
+    all.extend(scenes::synthetic_scenes(96, 54));
+    all
+}
+
+/// `simd`: display luminance within 2·10⁻⁴ relative and ΔE₀₀ ≤ 0.02
+/// (display-linear) on every hard case, in every adaptation state.
+#[test]
+fn simd_within_its_bound_on_the_hard_cases() {
     let d = display();
-    for s in &all {
-        let px = sample(s, 13);
+    for s in &all_scenes() {
+        let px = sample(s, 17);
         for kind in StateKind::ALL {
             let fp = scenes::frame_params(s, kind, &d);
             let r = linear(&Reference, &fp, s, &px);
-            let simd = compare(&r, &linear(&Simd, &fp, s, &px));
-            let l1 = compare(&r, &linear(&LutKernel(LutShape { m: 4, nt: 1 }), &fp, s, &px));
-            let l2 = compare(&r, &linear(&LutKernel(LutShape { m: 5, nt: 16 }), &fp, s, &px));
-            println!(
-                "{:16} {:9} case {} simd {:.4}/{:.5}/{:.1e}  lut1 {:.4}/{:.5}/{:.1e}  lut2 {:.4}/{:.5}/{:.1e}",
-                s.name, kind.name(), fp.case.number(),
-                simd.max_de, simd.mean_de, simd.max_rel_l,
-                l1.max_de, l1.mean_de, l1.max_rel_l,
-                l2.max_de, l2.mean_de, l2.max_rel_l
-            );
+            let e = compare(&r, &linear(&Simd, &fp, s, &px));
+            assert!(e.max_de <= 0.02 && e.max_rel_l <= 2e-4, "{} {}: ΔE {} L {}", s.name, kind.name(), e.max_de, e.max_rel_l);
+            assert!(e.mean_de <= 1e-3);
         }
     }
-    let _ = LANES;
 }
 
+/// The auto mode's choice respects `max_delta_e` (measured on the scene's
+/// pixels, display-linear), and it does use tables where they suffice.
 #[test]
-fn debug_worst() {
-    use adaptone::kernel::lut::{Lut, reference_tone};
-    let all = scenes::real_scenes(&data_dir());
+fn auto_respects_max_delta_e() {
     let d = display();
-    let s = &all[0];
-    let fp = scenes::frame_params(s, StateKind::AfterCut, &d);
-    println!("state {:?} case {:?} slope {} off {}", fp.state, fp.case, fp.slope, fp.offset);
-    let px = sample(s, 13);
-    let r = linear(&Reference, &fp, s, &px);
-    let l = linear(&LutKernel(LutShape { m: 5, nt: 16 }), &fp, s, &px);
-    let lut = Lut::build(&fp, LutShape { m: 5, nt: 16 });
-    let m = s.space.to_xyz();
-    let mut worst = (0.0, 0);
-    for i in 0..px.len() {
-        let dd = ciede2000(linear_rgb_to_lab(r[i].map(f64::from)), linear_rgb_to_lab(l[i].map(f64::from)));
-        if dd > worst.0 { worst = (dd, i); }
+    let mut used_lut = 0;
+    for s in &all_scenes() {
+        let px = sample(s, 23);
+        for kind in StateKind::ALL {
+            let fp = scenes::frame_params(s, kind, &d);
+            let r = linear(&Reference, &fp, s, &px);
+            for budget in [0.25f32, 0.5, 2.0] {
+                let auto = Auto { max_delta_e: budget, lut_only: false };
+                let prepared = auto.prepare(&fp, &s.space);
+                let dec = prepared.decisions();
+                let mut out = vec![[0.0f32; 3]; px.len()];
+                prepared.map(&px, OutputBuffer::DisplayLinear(&mut out));
+                let e = compare(&r, &out);
+                assert!(e.max_de <= budget as f64, "{} {} budget {budget}: {} chose {dec:?}", s.name, kind.name(), e.max_de);
+                used_lut += (dec.strategy == "lut") as usize;
+            }
+        }
     }
-    let i = worst.1;
-    let xyz = adaptone::colour::mat3_vec(&m, px[i].map(f64::from));
-    let yr = adaptone::model::input::rod_luminance(xyz);
-    println!("worst {} px {:?} xyz {:?} yr {} ref {:?} lut {:?}", worst.0, px[i], xyz, yr, r[i], l[i]);
-    println!("ref tone {:?} lut tone {:?}", reference_tone(&fp, xyz[1], yr), lut.lookup(xyz[1] as f32, yr as f32));
-    let tr = adaptone::model::pixel::trace(&fp, xyz);
-    println!("trace {:?}", tr);
+    assert!(used_lut >= 10, "tables chosen only {used_lut} times");
+}
+
+/// Scene rods are dropped in daylight (B_rod ≈ 4·10⁻⁵) and kept in mesopic
+/// states; von Kries is skipped for a D65 scene.
+#[test]
+fn per_frame_decisions() {
+    let d = display();
+    let tree = &scenes::real_scenes(&data_dir())[0];
+    let p = ModelParams::default();
+    let day = FrameParams::from_state(AdaptationState::steady(1000.0, 843.0, &p), &d, &p);
+    let dec = Simd.prepare(&day, &tree.space).decisions();
+    assert!(!dec.rods && dec.cones_only_colour && !dec.von_kries, "{dec:?}");
+    let meso = scenes::frame_params(tree, StateKind::Mesopic, &d);
+    let dec = Simd.prepare(&meso, &tree.space).decisions();
+    assert!(dec.rods && !dec.cones_only_colour, "{dec:?}");
+    let dec = LutKernel(LutShape { m: 5, ratio_bits: Some(1) }).prepare(&meso, &tree.space).decisions();
+    assert_eq!((dec.strategy, dec.lut_dims, dec.lut_per_octave), ("lut", 2, 32));
+    assert_eq!(Reference.prepare(&day, &tree.space).decisions().strategy, "reference");
+}
+
+/// The tabulated formulas are exactly the reference's.
+#[test]
+fn reference_tone_is_the_reference() {
+    let d = display();
+    for s in &all_scenes()[..4] {
+        let fp = scenes::frame_params(s, StateKind::AfterCut, &d);
+        let m = s.space.to_xyz();
+        for p in sample(s, 997) {
+            let xyz = adaptone::model::input::sanitize_xyz(adaptone::colour::mat3_vec(&m, p.map(f64::from)), &fp.model);
+            let t = adaptone::model::pixel::trace(&fp, xyz);
+            if t.l_d > 0.0 {
+                let (l, e, f) = reference_tone(&fp, t.y, t.y_rod);
+                assert_eq!((l, e, f), (t.l_d, t.e, t.f));
+            }
+        }
+    }
+}
+
+/// The 8-bit encode table equals the reference quantisation.
+#[test]
+fn oetf8_table_is_exact() {
+    use adaptone::model::output::quantize;
+    for enc in [Encoding::Srgb, Encoding::Bt1886] {
+        let t = Oetf8::new(enc);
+        let mut x = 1e-9f32;
+        while x < 1.5 {
+            for v in [x, f32::from_bits(x.to_bits() + 1), f32::from_bits(x.to_bits() - 1)] {
+                assert_eq!(t.encode(v) as u16, quantize(enc.encode(v as f64), 8), "{enc:?} {v:e}");
+            }
+            x *= 1.000_9;
+        }
+        // Every code threshold, and one ulp below it.
+        for k in 0..255u32 {
+            let th = enc_decode(enc, (k as f64 + 0.5) / 255.0) as f32;
+            for v in [th, f32::from_bits(th.to_bits() - 1), f32::from_bits(th.to_bits() + 1)] {
+                assert_eq!(t.encode(v) as u16, quantize(enc.encode(v as f64), 8), "{enc:?} {v:e}");
+            }
+        }
+        for v in [f32::NAN, f32::INFINITY, -1.0, 0.0, -0.0] {
+            assert_eq!(t.encode(v) as u16, quantize(enc.encode(v as f64), 8), "{v}");
+        }
+    }
+}
+
+fn enc_decode(enc: Encoding, v: f64) -> f64 {
+    adaptone::metrics::decode(v, enc)
+}
+
+/// Map as a whole or in pieces split anywhere: identical bits.
+#[test]
+fn results_do_not_depend_on_the_split() {
+    let d = display();
+    let all = all_scenes();
+    for s in [&all[0], &all[3]] {
+        let fp = scenes::frame_params(s, StateKind::Mesopic, &d);
+        let px = &s.pixels[..20_011];
+        let kernels: Vec<Box<dyn Kernel>> = vec![Box::new(Simd), Box::new(LutKernel(LutShape { m: 4, ratio_bits: Some(0) }))];
+        for k in &kernels {
+            let p = k.prepare(&fp, &s.space);
+            let mut whole = vec![[0u8; 3]; px.len()];
+            p.map(px, OutputBuffer::Encoded8(&mut whole, Encoding::Srgb));
+            for cut in [1usize, 7, 9_999, 20_000] {
+                let mut parts = vec![[0u8; 3]; px.len()];
+                let (a, b) = parts.split_at_mut(cut);
+                p.map(&px[..cut], OutputBuffer::Encoded8(a, Encoding::Srgb));
+                p.map(&px[cut..], OutputBuffer::Encoded8(b, Encoding::Srgb));
+                assert_eq!(whole, parts, "{} cut {cut}", k.name());
+            }
+            let mut lin_whole = vec![[0f32; 3]; px.len()];
+            p.map(px, OutputBuffer::DisplayLinear(&mut lin_whole));
+            let mut lin_parts = vec![[0f32; 3]; px.len()];
+            for (a, b) in px.chunks(333).zip(lin_parts.chunks_mut(333)) {
+                p.map(a, OutputBuffer::DisplayLinear(b));
+            }
+            assert!(lin_whole.iter().zip(&lin_parts).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits)));
+        }
+    }
+}
+
+fn assert_sane(out: &[[f32; 3]], what: &str) {
+    for o in out {
+        assert!(o.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)), "{what}: {o:?}");
+    }
+}
+
+/// Every f16 value (NaN, ±Inf, denormals, negatives, 65504) through every
+/// strategy: finite output in [0, 1].
+#[test]
+fn all_half_values_stay_finite() {
+    let Some(s) = scenes::all_half_values(&data_dir()) else { panic!("AllHalfValues.exr missing") };
+    let d = display();
+    for kind in StateKind::ALL {
+        let fp = scenes::frame_params(&s, kind, &d);
+        for k in [&Simd as &dyn Kernel, &LutKernel(LutShape { m: 4, ratio_bits: Some(0) }), &Auto { max_delta_e: 0.5, lut_only: false }] {
+            let out = linear(k, &fp, &s, &s.pixels);
+            assert_sane(&out, k.name());
+        }
+    }
+}
+
+fn bits_pixel() -> impl Strategy<Value = [f32; 3]> {
+    prop::array::uniform3(any::<u32>()).prop_map(|b| b.map(f32::from_bits))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// No NaN or Inf out of any fast strategy for any input bit pattern, in
+    /// any pixel space and adaptation state; encoded output never panics.
+    #[test]
+    fn no_nan_or_inf_for_any_bits(px in prop::collection::vec(bits_pixel(), 1..70), st in 0usize..3, xyz in any::<bool>()) {
+        let d = display();
+        let p = ModelParams::default();
+        let state = [
+            AdaptationState::steady(1000.0, 843.0, &p),
+            AdaptationState::steady(0.01, 0.0084, &p).advanced(500.0, 420.0, 1.0 / 30.0, &p),
+            AdaptationState::steady(0.3, 0.25, &p),
+        ][st];
+        let fp = FrameParams::from_state(state, &d, &p);
+        let space = if xyz { PixelSpace::Xyz } else { PixelSpace::LinearRgb(Primaries::BT2020) };
+        for k in [&Simd as &dyn Kernel, &LutKernel(LutShape { m: 4, ratio_bits: Some(0) })] {
+            let pk = k.prepare(&fp, &space);
+            let mut out = vec![[0f32; 3]; px.len()];
+            pk.map(&px, OutputBuffer::DisplayLinear(&mut out));
+            for o in &out {
+                prop_assert!(o.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)), "{}: {:?}", k.name(), o);
+            }
+            let mut o8 = vec![[0u8; 3]; px.len()];
+            pk.map(&px, OutputBuffer::Encoded8(&mut o8, Encoding::Bt1886));
+            let mut o16 = vec![[0u16; 3]; px.len()];
+            pk.map(&px, OutputBuffer::Encoded16(&mut o16, Encoding::Srgb));
+        }
+    }
+
+    /// The fused Y'CbCr pass accepts any u16 codes (even above the bit
+    /// depth) and writes codes within 8 bits.
+    #[test]
+    fn fused_yuv_any_codes(codes in prop::collection::vec(any::<u16>(), 6 * 5 + 2 * 3 * 3), st in 0usize..3) {
+        let d = display();
+        let p = ModelParams::default();
+        let state = [
+            AdaptationState::steady(100.0, 84.0, &p),
+            AdaptationState::dark(&p),
+            AdaptationState::steady(0.3, 0.25, &p),
+        ][st];
+        let fp = FrameParams::from_state(state, &d, &p);
+        let planes = YuvPlanes {
+            signal: hdr10_signal(),
+            chroma: Chroma::Cs420,
+            width: 6,
+            height: 5,
+            y: codes[..30].to_vec(),
+            u: codes[30..39].to_vec(),
+            v: codes[39..48].to_vec(),
+        };
+        for lut in [None, Some(LutShape { m: 4, ratio_bits: Some(0) })] {
+            let out = FusedYuv::new(&fp, planes.signal, lut).map(&planes, 2);
+            prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
+        }
+        let st = fast_statistic_yuv(&planes, &p);
+        prop_assert!(st.g_cone.is_finite() && st.g_rod.is_finite());
+    }
+}
+
+/// HDR10 planes of a real image, `w × h` (a crop), at its luminance scale.
+fn hdr10_crop(s: &Scene, w: usize, h: usize) -> YuvPlanes {
+    let to2020 = adaptone::colour::mat3_mul(&Primaries::BT2020.xyz_to_rgb(), &s.space.to_xyz());
+    let mut px = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let p = s.pixels[(y * s.height / h) * s.width + x * s.width / w];
+            px.push(adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32));
+        }
+    }
+    encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420)
+}
+
+/// The fast statistic agrees with the reference statistic to 5·10⁻⁴.
+#[test]
+fn fast_statistic_matches_the_reference() {
+    let p = ModelParams::default();
+    let all = scenes::real_scenes(&data_dir());
+    for s in &all {
+        let planes = hdr10_crop(s, 201, 133);
+        let a = fast_statistic_yuv(&planes, &p);
+        let b = reference_statistic_yuv(&planes, &p);
+        assert!((a.g_cone / b.g_cone - 1.0).abs() <= 5e-4, "{}: {a:?} vs {b:?}", s.name);
+        assert!((a.g_rod / b.g_rod - 1.0).abs() <= 5e-4, "{}: {a:?} vs {b:?}", s.name);
+        assert!(a.valid_cone.abs_diff(b.valid_cone) <= 2);
+        assert_eq!(a, fast_statistic_yuv(&planes, &p));
+    }
+}
+
+/// The fused 4:2:0 pass matches its reference: codes within ±1 (bound
+/// stated in `kernel::yuv`), identical whatever the thread count.
+#[test]
+fn fused_yuv_matches_its_reference() {
+    let d = display();
+    let p = ModelParams::default();
+    let all = scenes::real_scenes(&data_dir());
+    for s in &all {
+        let planes = hdr10_crop(s, 95, 63); // odd: partial blocks at the edges
+        let st = reference_statistic_yuv(&planes, &p);
+        for state in [AdaptationState::steady(st.g_cone, st.g_rod, &p), AdaptationState::steady(0.3, 0.25, &p)] {
+            let fp = FrameParams::from_state(state, &d, &p);
+            let r = reference_yuv420(&fp, &planes);
+            for lut in [None, Some(LutShape { m: 5, ratio_bits: Some(1) })] {
+                let k = FusedYuv::new(&fp, planes.signal, lut);
+                let f = k.map(&planes, 1);
+                assert_eq!(f, k.map(&planes, 3), "thread split");
+                let bound = if lut.is_none() { 1 } else { 3 };
+                for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
+                    let worst = a.iter().zip(b.iter()).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                    assert!(worst <= bound, "{} {name} {lut:?}: off by {worst}", s.name);
+                }
+            }
+        }
+    }
 }

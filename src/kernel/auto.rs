@@ -95,10 +95,10 @@ pub fn kernel_for(config: KernelConfig) -> Box<dyn Kernel> {
 
 /// Table shapes tried, cheapest first.
 pub const LUT_SHAPES: [LutShape; 4] = [
-    LutShape { m: 4, nt: 1 },
-    LutShape { m: 5, nt: 1 },
-    LutShape { m: 4, nt: 8 },
-    LutShape { m: 5, nt: 16 },
+    LutShape { m: 4, ratio_bits: None },
+    LutShape { m: 5, ratio_bits: None },
+    LutShape { m: 4, ratio_bits: Some(0) },
+    LutShape { m: 5, ratio_bits: Some(1) },
 ];
 
 /// The auto (and forced-`lut`) kernel.

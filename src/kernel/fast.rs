@@ -130,6 +130,12 @@ impl Consts {
             let c = if c == f32::INFINITY { self.l_ceil } else { c.max(0.0) };
             if c.is_nan() { 0.0 } else { c }
         });
+        v
+    }
+
+    /// The chromaticity-preserving scale of S0 for a pixel above L_ceil.
+    #[inline(always)]
+    pub fn ceil_scaled(&self, v: [f32; 3]) -> [f32; 3] {
         let mx = v[0].max(v[1]).max(v[2]);
         let s = if mx > self.l_ceil { self.l_ceil / mx } else { 1.0 };
         v.map(|c| (c * s).min(self.l_ceil))
@@ -142,11 +148,11 @@ pub fn rod(x: f32, y: f32, z: f32) -> f32 {
     (-0.702f32).mul_add(x, 1.039f32.mul_add(y, 0.433 * z)).max(0.0)
 }
 
-/// The per-pixel quantities a strategy computes from (Y, Y′).
+/// The per-pixel quantities a strategy computes from (Y, Y′), for a block.
 pub trait Tone: Send + Sync {
-    /// `(L_d, e, f)` for `Y > 0`, `Y′ ≥ 0` (finite, sanitised); `L_d = 0`
-    /// means display black.
-    fn tone(&self, k: &Consts, y: f32, yr: f32) -> (f32, f32, f32);
+    /// `(L_d, e, f)` of each lane, for `Y > 0`, `Y′ ≥ 0` (finite,
+    /// sanitised); `L_d = 0` means display black.
+    fn tone_block(&self, k: &Consts, y: &[f32; LANES], yr: &[f32; LANES]) -> [[f32; LANES]; 3];
 }
 
 /// Direct `f32` evaluation of S10–S18 with the approximations of
@@ -156,21 +162,34 @@ pub struct Direct;
 
 impl Tone for Direct {
     #[inline(always)]
-    fn tone(&self, k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
-        direct_tone(k, y, yr)
+    fn tone_block(&self, k: &Consts, y: &[f32; LANES], yr: &[f32; LANES]) -> [[f32; LANES]; 3] {
+        let mut o = [[0.0f32; LANES]; 3];
+        if k.rods {
+            for i in 0..LANES {
+                let (l, e, f) = direct_tone::<true>(k, y[i], yr[i]);
+                (o[0][i], o[1][i], o[2][i]) = (l, e, f);
+            }
+        } else {
+            for i in 0..LANES {
+                let (l, e, f) = direct_tone::<false>(k, y[i], yr[i]);
+                (o[0][i], o[1][i], o[2][i]) = (l, e, f);
+            }
+        }
+        o
     }
 }
 
-/// S10–S18 in `f32` (see [`Direct`]).
+/// S10–S18 in `f32` (see [`Direct`]); `RODS = false` drops the scene rods
+/// (and with them the achromatic share, f = 0; see [`ROD_EPS`]).
 #[inline(always)]
-pub fn direct_tone(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
+pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
     let ly = log2(y);
     let lyr = log2(yr);
     // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
     let qc = exp2(k.n * (k.log2_sigma_c - ly));
     let rc = 1.0 / (1.0 + qc);
     let rc_c = qc * rc;
-    let r_rod = if k.rods {
+    let r_rod = if RODS {
         k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr)))
     } else {
         0.0
@@ -187,27 +206,32 @@ pub fn direct_tone(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
     let b = k.b_cd * ks + (k.b_rd - rp) * s - rp * ks;
     let c = rp * ks;
     let sd = (b * b + 4.0 * a * c).sqrt();
-    let v = if b >= 0.0 {
-        2.0 * c / (b + sd)
-    } else {
-        (sd - b) / (2.0 * a)
-    };
+    // The root without cancellation for the sign of b (one division).
+    let pos = b >= 0.0;
+    let num = if pos { 2.0 * c } else { sd - b };
+    let den = if pos { b + sd } else { 2.0 * a };
+    let v = num / den;
     let v = if rp > 0.0 && v > 0.0 { v.min(k.v_clip) } else { 0.0 };
     let ld = exp2(log2(v).mul_add(k.inv_n, k.log2_sigma_cd));
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
-    // r_d = v/(1+v) and S_d = n·B_cd·v/(1+v)².
-    let s_s = k.n * k.b_c * rc * rc_c;
-    let rd = v / (1.0 + v);
-    let s_d = k.n * k.b_cd * rd * (1.0 - rd);
+    // r_d = v/(1+v), 1 − r_d = 1/(1+v) and S_d = n·B_cd·v/(1+v)².
+    let inv_1v = 1.0 / (1.0 + v);
+    let rd = v * inv_1v;
+    let s_s = k.b_c * rc * rc_c;
+    let s_d = k.b_cd * rd * inv_1v;
     let e = (s_s / s_d.max(1e-30)).min(k.e_max);
     // S18 (eq. 34, D11): display rod response r(L_d·Y′/Y; σ_rd) = v/(v + κ).
-    let f_s = if r_lum > 0.0 { r_rod / r_lum } else { 0.0 };
-    let r_cd = k.b_cd * rd;
-    let vs = v * s;
-    let r_rd = k.b_rd * (vs / (vs + ks));
-    let f_d = r_rd / (r_cd + r_rd);
-    let f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
-    let f = if f.is_nan() { 0.0 } else { f };
+    let f = if RODS {
+        let f_s = if r_lum > 0.0 { r_rod / r_lum } else { 0.0 };
+        let r_cd = k.b_cd * rd;
+        let vs = v * s;
+        let r_rd = k.b_rd * (vs / (vs + ks));
+        let f_d = r_rd / (r_cd + r_rd);
+        let f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
+        if f.is_nan() { 0.0 } else { f }
+    } else {
+        0.0
+    };
     if ld > 0.0 { (ld, e, f) } else { (0.0, 1.0, 0.0) }
 }
 
@@ -255,22 +279,31 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
     let mut px = [[0.0f32; 3]; LANES];
     px[..input.len()].copy_from_slice(input);
     let (mut x, mut y, mut z, mut yr) = ([0.0f32; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let mut over = false;
     for i in 0..LANES {
         let s = k.sanitized_xyz(px[i]);
         x[i] = s[0];
         y[i] = s[1];
         z[i] = s[2];
-        yr[i] = rod(s[0], s[1], s[2]);
+        over |= s[0].max(s[1]).max(s[2]) > k.l_ceil;
     }
-    let (mut ld, mut e, mut f) = ([0.0f32; LANES], [1.0f32; LANES], [0.0f32; LANES]);
+    if over {
+        for i in 0..LANES {
+            [x[i], y[i], z[i]] = k.ceil_scaled([x[i], y[i], z[i]]);
+        }
+    }
     for i in 0..LANES {
-        // Y ≤ 0 (S15/S17) is black; the tone of an arbitrary positive value
-        // is computed for it and discarded, keeping the loop branch-free.
-        let pos = y[i] > 0.0;
-        let (l, ee, ff) = tone.tone(k, if pos { y[i] } else { 1.0 }, yr[i]);
-        ld[i] = if pos && !k.black { l } else { 0.0 };
-        e[i] = ee;
-        f[i] = ff;
+        yr[i] = rod(x[i], y[i], z[i]);
+    }
+    // Y ≤ 0 (S15/S17) is black: the tone of a positive stand-in is
+    // computed for such lanes and discarded, keeping the loops branch-free.
+    let mut yt = [1.0f32; LANES];
+    for i in 0..LANES {
+        yt[i] = if y[i] > 0.0 { y[i] } else { 1.0 };
+    }
+    let [mut ld, e, f] = tone.tone_block(k, &yt, &yr);
+    for i in 0..LANES {
+        ld[i] = if y[i] > 0.0 && !k.black { ld[i] } else { 0.0 };
     }
     // Chroma ratios c (S17), raised to e unless e = 1 for the whole block
     // (per lane `c^1 = c` exactly, so the shortcut never changes a result).
@@ -280,7 +313,11 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
         cx[i] = (x[i] * inv_y * k.inv_wx).min(CHROMA_MAX);
         cz[i] = (z[i] * inv_y * k.inv_wz).min(CHROMA_MAX);
     }
-    if !e.iter().all(|&v| v == 1.0) {
+    let mut all_one = true;
+    for v in &e {
+        all_one &= *v == 1.0;
+    }
+    if !all_one {
         for i in 0..LANES {
             let one = e[i] == 1.0;
             let px = pow(cx[i], e[i]);
@@ -301,7 +338,12 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
             rgb[c][i] = q[c][0].mul_add(xd, q[c][1].mul_add(yd, q[c][2].mul_add(zd, k.o[c])));
         }
     }
-    let inside = (0..LANES).all(|i| (0..3).all(|c| (0.0..=1.0).contains(&rgb[c][i])));
+    let mut inside = true;
+    for ch in &rgb {
+        for v in ch {
+            inside &= *v >= 0.0 && *v <= 1.0;
+        }
+    }
     if !inside {
         for i in 0..LANES {
             let g = gamut([rgb[0][i], rgb[1][i], rgb[2][i]]);
@@ -347,18 +389,19 @@ fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(block: F, input: &[[f32; 3
             let t = enc.table8(e);
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
+                let c = rgb.map(|ch| t.encode_block(&ch));
                 for (i, o) in dst.iter_mut().enumerate() {
-                    *o = [t.encode(rgb[0][i]), t.encode(rgb[1][i]), t.encode(rgb[2][i])];
+                    *o = [c[0][i], c[1][i], c[2][i]];
                 }
             }
         }
         OutputBuffer::Encoded16(dst, e) => {
             let t = enc.table_f(e);
-            let q = |v: f32| (t.encode(v).mul_add(65535.0, 0.5) as u32).min(65535) as u16;
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
+                let c = rgb.map(|ch| t.encode_block(&ch).map(|v| v.mul_add(65535.0, 0.5) as u16));
                 for (i, o) in dst.iter_mut().enumerate() {
-                    *o = [q(rgb[0][i]), q(rgb[1][i]), q(rgb[2][i])];
+                    *o = [c[0][i], c[1][i], c[2][i]];
                 }
             }
         }

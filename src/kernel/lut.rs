@@ -12,16 +12,18 @@
 //!   `m` mantissa bits: 2^m nodes per octave), from 2⁻²⁴ to 2²⁷ cd/m²
 //!   (values below clamp to the first node; sanitised input never exceeds
 //!   L_ceil = 10⁸ < 2²⁷); linear interpolation in Y within a node interval;
-//! - axis t = Y′/(Y + Y′) ∈ [0, 0.95] (t = 0: no rod signal, the cone-only
-//!   inverse; 0.457: D65 grey; 0.87: the BT.2020 blue primary), uniform
-//!   nodes; 1-D tables (one column at the D65 grey value of t) when the
-//!   frame's quantities hardly depend on t.
+//! - axis q = Y′/Y, log-spaced the same way (2^b nodes per octave) from
+//!   2⁻¹² to 2³ (D65 grey: 0.843; BT.2020 blue: 6.8), plus a column at q = 0
+//!   (no rod signal, the cone-only inverse of S15) reached by linear
+//!   interpolation in q below 2⁻¹²; the rod response is smooth in log q, which
+//!   a uniform axis in q is not near 0. 1-D tables (one column at the D65
+//!   grey ratio) when the frame's quantities hardly depend on q.
 //!
 //! The error of a table is not assumed: [`crate::kernel::auto`] measures it
 //! per frame against the reference on probe colours, and the tests bound it
 //! on real images; `docs/PERFORMANCE.md` lists the sizes.
 
-use super::fast::{Consts, Tone, base_decisions, dispatch_map};
+use super::fast::{Consts, LANES, Tone, base_decisions, dispatch_map};
 use super::{KernelDecisions, OutputBuffer, PreparedKernel};
 use crate::model::FrameParams;
 use crate::model::hunt::{ln_lum, unit_response, unit_response_complement};
@@ -31,8 +33,6 @@ use crate::model::inverse::display_luminance;
 pub const Y_LO: f32 = 5.960_464_5e-8;
 /// Octaves covered by the u axis (2⁻²⁴ … 2²⁷).
 pub const OCTAVES: u32 = 51;
-/// Largest tabulated t; larger t (Y′ > 19·Y, no physical colour) clamps.
-pub const T_MAX: f32 = 0.95;
 /// t of a D65 grey (Y′/Y = 0.8433), the column of a 1-D table.
 pub const T_GREY: f64 = 0.843_3 / 1.843_3;
 
@@ -71,15 +71,32 @@ pub fn reference_tone(fp: &FrameParams, y: f64, y_rod: f64) -> (f64, f64, f64) {
 pub struct LutShape {
     /// log2 of the nodes per octave along Y (0–7).
     pub m: u32,
-    /// Nodes along t (1 = a 1-D table).
-    pub nt: usize,
+    /// `None`: a 1-D table (the D65-grey ratio). `Some(b)`: a 2-D table with
+    /// 2^b nodes per octave of the ratio q = Y′/Y from 2⁻¹² to 2³, plus a
+    /// column at q = 0 (no rod signal).
+    pub ratio_bits: Option<u32>,
 }
 
 impl LutShape {
+    /// Nodes along the ratio axis.
+    pub fn nt(&self) -> usize {
+        match self.ratio_bits {
+            None => 1,
+            Some(b) => 2 + (Q_OCTAVES as usize) * (1 << b.min(4)),
+        }
+    }
+
     pub fn nodes(&self) -> usize {
-        (OCTAVES as usize * (1 << self.m) + 1) * self.nt
+        (OCTAVES as usize * (1 << self.m.min(7)) + 1) * self.nt()
     }
 }
+
+/// Smallest tabulated positive ratio q = Y′/Y (2⁻¹²); below it the table
+/// interpolates linearly in q towards the q = 0 column.
+pub const Q_LO: f32 = 2.441_406_3e-4;
+/// Octaves of q covered (2⁻¹² … 2³; q = 8 is beyond the BT.2020 blue
+/// primary's 6.8, larger q clamps).
+pub const Q_OCTAVES: u32 = 15;
 
 /// A per-frame table.
 #[derive(Clone, Debug)]
@@ -88,28 +105,37 @@ pub struct Lut {
     base_bits: u32,
     shift: u32,
     nu: usize,
-    t_scale: f32,
-    /// `(L_d, e, f, 0)` per node, index `iu·nt + it`.
-    nodes: Vec<[f32; 4]>,
+    nt: usize,
+    q_shift: u32,
+    /// `L_d`, `e`, `f` per node, index `iu·nt + it`.
+    ld: Vec<f32>,
+    e: Vec<f32>,
+    f: Vec<f32>,
 }
 
 impl Lut {
     /// Builds the table of one frame from the reference formulas.
     pub fn build(fp: &FrameParams, shape: LutShape) -> Self {
         let m = shape.m.min(7);
-        let nt = shape.nt.max(1);
+        let shape = LutShape {
+            m,
+            ratio_bits: shape.ratio_bits.map(|b| b.min(4)),
+        };
+        let nt = shape.nt();
         let shift = 23 - m;
+        let q_shift = 23 - shape.ratio_bits.unwrap_or(0);
         let nu = OCTAVES as usize * (1 << m) + 1;
         let base_bits = Y_LO.to_bits();
-        let ts: Vec<f64> = if nt == 1 {
-            vec![T_GREY]
-        } else {
-            (0..nt).map(|i| T_MAX as f64 * i as f64 / (nt - 1) as f64).collect()
+        let qs: Vec<f64> = match shape.ratio_bits {
+            None => vec![T_GREY / (1.0 - T_GREY)],
+            Some(_) => std::iter::once(0.0)
+                .chain((0..nt - 1).map(|j| f32::from_bits(Q_LO.to_bits() + ((j as u32) << q_shift)) as f64))
+                .collect(),
         };
-        let mut nodes = vec![[0.0f32; 4]; nu * nt];
-        for (it, &t) in ts.iter().enumerate() {
-            let q = t / (1.0 - t);
-            let mut above = (0.0f32, 1.0f32, 0.0f32);
+        let n = nu * nt;
+        let (mut ld, mut ev, mut fv) = (vec![0.0f32; n], vec![1.0f32; n], vec![0.0f32; n]);
+        for (it, &q) in qs.iter().enumerate() {
+            let mut above = (1.0f32, 0.0f32);
             for iu in (0..nu).rev() {
                 let y = f32::from_bits(base_bits + ((iu as u32) << shift)) as f64;
                 let (l, e, f) = if fp.black {
@@ -117,59 +143,105 @@ impl Lut {
                 } else {
                     reference_tone(fp, y, y * q)
                 };
-                let (e, f) = if l > 0.0 {
-                    above = (l as f32, e as f32, f as f32);
-                    (e as f32, f as f32)
-                } else {
-                    (above.1, above.2)
-                };
-                nodes[iu * nt + it] = [l as f32, e, f, 0.0];
+                // Where L_d = 0, carry e and f of the next brighter node
+                // (they only matter for interpolation next to it).
+                if l > 0.0 {
+                    above = (e as f32, f as f32);
+                }
+                let i = iu * nt + it;
+                ld[i] = l as f32;
+                ev[i] = above.0;
+                fv[i] = above.1;
             }
         }
         Lut {
-            shape: LutShape { m, nt },
+            shape,
             base_bits,
             shift,
             nu,
-            t_scale: if nt == 1 { 0.0 } else { (nt - 1) as f32 / T_MAX },
-            nodes,
+            nt,
+            q_shift,
+            ld,
+            e: ev,
+            f: fv,
         }
     }
 
-    /// Interpolated `(L_d, e, f)`.
+    /// Node index and weights of one pixel: `(i00, wu, wt)`; the four nodes
+    /// are `i00`, `i00 + 1` (next ratio), `i00 + nt`, `i00 + nt + 1`.
     #[inline(always)]
-    pub fn lookup(&self, y: f32, yr: f32) -> (f32, f32, f32) {
+    fn locate(&self, y: f32, yr: f32) -> (usize, f32, f32) {
         let d = if y >= Y_LO { y.to_bits() - self.base_bits } else { 0 };
         let iu = ((d >> self.shift) as usize).min(self.nu - 2);
-        let wu = ((d & ((1 << self.shift) - 1)) as f32 * f32::from_bits((127 - self.shift) << 23))
-            .min(1.0);
-        let nt = self.shape.nt;
-        if nt == 1 {
-            let a = self.nodes[iu];
-            let b = self.nodes[iu + 1];
-            let l = |k: usize| (b[k] - a[k]).mul_add(wu, a[k]);
-            return (l(0), l(1), l(2));
+        let wu = ((d & ((1 << self.shift) - 1)) as f32 * f32::from_bits((127 - self.shift) << 23)).min(1.0);
+        if self.nt == 1 {
+            return (iu, wu, 0.0);
         }
-        let t = yr / (y + yr);
-        let tf = (t.min(T_MAX) * self.t_scale).max(0.0);
-        let it = (tf as usize).min(nt - 2);
-        let wt = tf - it as f32;
-        let i00 = (iu * nt + it).min(self.nodes.len() - nt - 2);
-        let (n00, n01) = (self.nodes[i00], self.nodes[i00 + 1]);
-        let (n10, n11) = (self.nodes[i00 + nt], self.nodes[i00 + nt + 1]);
-        let l = |k: usize| {
-            let a = (n01[k] - n00[k]).mul_add(wt, n00[k]);
-            let b = (n11[k] - n10[k]).mul_add(wt, n10[k]);
-            (b - a).mul_add(wu, a)
-        };
-        (l(0), l(1), l(2))
+        let q = yr / y;
+        let lo = q < Q_LO;
+        let dq = if lo { 0 } else { q.to_bits() - Q_LO.to_bits() };
+        let jq = 1 + (dq >> self.q_shift) as usize;
+        let wq = (dq & ((1 << self.q_shift) - 1)) as f32 * f32::from_bits((127 - self.q_shift) << 23);
+        let (it, wt) = if lo { (0, q * (1.0 / Q_LO)) } else { (jq, wq) };
+        let top = it >= self.nt - 1;
+        let (it, wt) = if top { (self.nt - 2, 1.0) } else { (it, wt) };
+        (iu * self.nt + it, wu, wt.max(0.0))
+    }
+
+    /// Interpolated `(L_d, e, f)` of one pixel.
+    #[inline(always)]
+    pub fn lookup(&self, y: f32, yr: f32) -> (f32, f32, f32) {
+        let (i, wu, wt) = self.locate(y, yr);
+        let tabs = [&self.ld, &self.e, &self.f];
+        let v = tabs.map(|t| {
+            if self.nt == 1 {
+                (t[i + 1] - t[i]).mul_add(wu, t[i])
+            } else {
+                let a = (t[i + 1] - t[i]).mul_add(wt, t[i]);
+                let b = (t[i + self.nt + 1] - t[i + self.nt]).mul_add(wt, t[i + self.nt]);
+                (b - a).mul_add(wu, a)
+            }
+        });
+        (v[0], v[1], v[2])
     }
 }
 
 impl Tone for Lut {
     #[inline(always)]
-    fn tone(&self, _k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
-        self.lookup(y, yr)
+    fn tone_block(&self, _k: &Consts, y: &[f32; LANES], yr: &[f32; LANES]) -> [[f32; LANES]; 3] {
+        let (mut idx, mut wu, mut wt) = ([0usize; LANES], [0f32; LANES], [0f32; LANES]);
+        for i in 0..LANES {
+            (idx[i], wu[i], wt[i]) = self.locate(y[i], yr[i]);
+        }
+        let mut out = [[0f32; LANES]; 3];
+        let nt = self.nt;
+        for (o, t) in out.iter_mut().zip([&self.ld, &self.e, &self.f]) {
+            if nt == 1 {
+                let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
+                for i in 0..LANES {
+                    a[i] = t[idx[i]];
+                    b[i] = t[idx[i] + 1];
+                }
+                for i in 0..LANES {
+                    o[i] = (b[i] - a[i]).mul_add(wu[i], a[i]);
+                }
+            } else {
+                let mut c = [[0f32; LANES]; 4];
+                for i in 0..LANES {
+                    let j = idx[i];
+                    c[0][i] = t[j];
+                    c[1][i] = t[j + 1];
+                    c[2][i] = t[j + nt];
+                    c[3][i] = t[j + nt + 1];
+                }
+                for i in 0..LANES {
+                    let a = (c[1][i] - c[0][i]).mul_add(wt[i], c[0][i]);
+                    let b = (c[3][i] - c[2][i]).mul_add(wt[i], c[2][i]);
+                    o[i] = (b - a).mul_add(wu[i], a);
+                }
+            }
+        }
+        out
     }
 }
 
@@ -185,9 +257,9 @@ impl PreparedLut {
         let consts = Consts::new(fp, space);
         let lut = Lut::build(fp, shape);
         let mut decisions = base_decisions(&consts, fp, "lut");
-        decisions.lut_dims = if lut.shape.nt == 1 { 1 } else { 2 };
+        decisions.lut_dims = if lut.shape.ratio_bits.is_none() { 1 } else { 2 };
         decisions.lut_per_octave = 1 << lut.shape.m;
-        decisions.lut_t_nodes = lut.shape.nt as u16;
+        decisions.lut_t_nodes = lut.shape.nt() as u16;
         PreparedLut {
             consts,
             lut,

@@ -93,7 +93,31 @@ impl Oetf8 {
         let i = i.min(self.code.len() - 1);
         let c = self.code[i] + (x >= self.step[i]) as u32;
         let c = if x >= 1.0 { 255 } else { c };
-        if x >= self.base { c as u8 } else { 0 }
+        // +∞ → 0, as the reference's final safety net (S22) does.
+        if x >= self.base && x < f32::INFINITY { c as u8 } else { 0 }
+    }
+
+    /// [`Self::encode`] of a block: index arithmetic and compares vectorise;
+    /// only the table loads are scalar.
+    #[inline(always)]
+    pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [u8; N] {
+        let last = self.code.len() - 1;
+        let mut idx = [0usize; N];
+        for i in 0..N {
+            idx[i] = (index(x[i], self.base_bits).0).min(last);
+        }
+        let (mut code, mut step) = ([0u32; N], [0f32; N]);
+        for i in 0..N {
+            code[i] = self.code[idx[i]];
+            step[i] = self.step[idx[i]];
+        }
+        let mut out = [0u8; N];
+        for i in 0..N {
+            let c = code[i] + (x[i] >= step[i]) as u32;
+            let c = if x[i] >= 1.0 { 255 } else { c };
+            out[i] = if x[i] >= self.base && x[i] < f32::INFINITY { c as u8 } else { 0 };
+        }
+        out
     }
 }
 
@@ -135,7 +159,32 @@ impl OetfF {
         let r = (b - a).mul_add(w, a);
         let r = if x >= 1.0 { 1.0 } else { r };
         let r = if x >= self.base { r } else { self.below * x.max(0.0) };
-        if x.is_nan() { 0.0 } else { r }
+        if x.is_nan() || x == f32::INFINITY { 0.0 } else { r }
+    }
+
+    /// [`Self::encode`] of a block (scalar table loads only).
+    #[inline(always)]
+    pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
+        let last = self.v.len() - 2;
+        let (mut idx, mut w) = ([0usize; N], [0f32; N]);
+        for i in 0..N {
+            let (j, ww) = index(x[i], self.base_bits);
+            idx[i] = j.min(last);
+            w[i] = ww;
+        }
+        let (mut a, mut b) = ([0f32; N], [0f32; N]);
+        for i in 0..N {
+            a[i] = self.v[idx[i]];
+            b[i] = self.v[idx[i] + 1];
+        }
+        let mut out = [0f32; N];
+        for i in 0..N {
+            let r = (b[i] - a[i]).mul_add(w[i], a[i]);
+            let r = if x[i] >= 1.0 { 1.0 } else { r };
+            let r = if x[i] >= self.base { r } else { self.below * x[i].max(0.0) };
+            out[i] = if x[i].is_nan() || x[i] == f32::INFINITY { 0.0 } else { r };
+        }
+        out
     }
 }
 
@@ -158,6 +207,7 @@ mod tests {
             assert!(worst <= 1e-6, "{enc:?}: {worst:e}");
             assert_eq!(t.encode(f32::NAN), 0.0);
             assert_eq!(t.encode(2.0), 1.0);
+            assert_eq!(t.encode(f32::INFINITY), 0.0);
             assert_eq!(t.encode(-1.0), 0.0);
         }
     }

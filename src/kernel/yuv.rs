@@ -1,0 +1,422 @@
+//! Fused passes over decoded video (issue 5, item 2):
+//!
+//! - [`fast_statistic_yuv`]: the frame statistic (MODEL_NOTES S3) straight
+//!   from decoded Y'CbCr planes, with the same fixed reduction order as
+//!   [`crate::model::statistic::frame_statistic`] (per-row `f64` sums added
+//!   in row order, so any split by rows gives the same bits), but with the
+//!   `f32` decode of [`DecodeTable`] and the `f32` log2 of
+//!   [`super::approx`] instead of the `f64` reference decode. **Difference**:
+//!   not bit-identical; |G_fast/G_ref − 1| ≤ 5·10⁻⁴ (tested, PQ 10-bit), and a
+//!   pixel within that margin of the 10⁻⁶ cd/m² validity floor can fall on
+//!   the other side of it.
+//! - [`FusedYuv`]: **one pass** from decoded planes (e.g. 10-bit PQ BT.2020
+//!   4:2:0) to encoded BT.709 Y'CbCr 4:2:0 (8-bit, limited range, BT.1886):
+//!   per 2×2 block, 4 lumas + 1 chroma pair in, 4 lumas + 1 chroma pair out,
+//!   in strips of 8 blocks (16 pixels), with no intermediate full-frame buffer.
+//!
+//! **The reference of the fused path** ([`reference_yuv420`]): every pixel
+//! decoded by [`YuvPlanes::to_linear`] (nearest chroma, rounded to `f32`), the
+//! `f64` model ([`crate::model::reference_display_linear`]), encoded with
+//! [`crate::model::output::encode_rgb`] (BT.1886, clamped to [0, 1]), then
+//! `YuvMatrix::Bt709.from_rgb`; Y' quantised per pixel with
+//! `YuvRange::Limited.quantise(·, 8)`; Cb and Cr are the **mean of the
+//! (unquantised) Cb, Cr of the block's pixels inside the picture**, then
+//! quantised the same way. The fused kernel computes the same in `f32` with
+//! the fast strategy's error plus the decode table's (≤ 3·10⁻⁵ relative in
+//! linear light above 10⁻² cd/m², PQ) and the encode table's (10⁻⁶):
+//! codes differ by at most ±1 where the strategy's own output would
+//! (bound tested in `tests/kernels.rs`).
+
+use super::approx::log2;
+use super::fast::{Consts, Direct, Encoders, LANES, Tone, block_linear};
+use super::lut::{Lut, LutShape};
+use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
+use crate::colour::{Primaries, mat3_vec};
+use crate::io::{Chroma, PixelSpace, YuvPlanes};
+use crate::model::statistic::{FrameStatistic, RowSums};
+use crate::model::{Encoding, FrameParams, ModelParams, output, reference_display_linear};
+
+/// The transfer decode table covers signals from 2^-DECODE_OCTAVES to 1.
+pub const DECODE_OCTAVES: i32 = 24;
+/// Mantissa bits of the decode table index (256 nodes per octave of signal).
+const DBITS: u32 = 8;
+
+/// A separable transfer's EOTF (signal in [0, 1] → cd/m²) as a table indexed
+/// by the bits of the `f32` signal (256 nodes per octave, 2⁻²⁴ … 1) with
+/// linear interpolation, so that the relative accuracy holds down to the
+/// darkest codes (PQ: ≤ 3·10⁻⁵ relative, measured in the tests through the
+/// statistic); `None` for HLG, whose OOTF mixes the channels (decoded with
+/// the `f64` reference instead).
+#[derive(Clone, Debug)]
+pub struct DecodeTable {
+    base: f32,
+    base_bits: u32,
+    v: Vec<f32>,
+}
+
+impl DecodeTable {
+    pub fn new(t: Transfer) -> Option<Self> {
+        if matches!(t, Transfer::Hlg { .. }) {
+            return None;
+        }
+        let base = 2f32.powi(-DECODE_OCTAVES);
+        let base_bits = base.to_bits();
+        let n = (1.0f32.to_bits() - base_bits) >> (23 - DBITS);
+        let v = (0..=n)
+            .map(|i| {
+                let s = f32::from_bits(base_bits + (i << (23 - DBITS))) as f64;
+                t.decode([s, s, s])[0] as f32
+            })
+            .collect();
+        Some(DecodeTable { base, base_bits, v })
+    }
+
+    #[inline(always)]
+    pub fn decode(&self, s: f32) -> f32 {
+        let s = s.min(1.0);
+        let d = if s >= self.base { s.to_bits() - self.base_bits } else { 0 };
+        let i = ((d >> (23 - DBITS)) as usize).min(self.v.len() - 2);
+        let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
+        let (a, b) = (self.v[i], self.v[i + 1]);
+        let r = (b - a).mul_add(w, a);
+        // Below the table: linear towards 0 (NaN and negative → 0).
+        if s >= self.base { r } else { self.v[0] * (s.max(0.0) / self.base) }
+    }
+}
+
+/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its primaries.
+#[derive(Clone, Debug)]
+pub struct Decoder {
+    signal: Signal,
+    table: Option<DecodeTable>,
+    /// normalised = code·scale + bias, per component.
+    scale: [f32; 3],
+    bias: [f32; 3],
+    /// R = Y + cr_r·Cr; G = Y + cb_g·Cb + cr_g·Cr; B = Y + cb_b·Cb.
+    cr_r: f32,
+    cb_g: f32,
+    cr_g: f32,
+    cb_b: f32,
+}
+
+impl Decoder {
+    pub fn new(signal: Signal) -> Self {
+        let bits = signal.bits;
+        let s = (1u32 << (bits - 8)) as f64;
+        let (scale, bias) = match signal.range {
+            YuvRange::Limited => (
+                [1.0 / (219.0 * s), 1.0 / (224.0 * s), 1.0 / (224.0 * s)],
+                [-16.0 / 219.0, -128.0 / 224.0, -128.0 / 224.0],
+            ),
+            YuvRange::Full => {
+                let max = ((1u32 << bits) - 1) as f64;
+                let mid = (1u32 << (bits - 1)) as f64;
+                ([1.0 / max; 3], [0.0, -mid / max, -mid / max])
+            }
+        };
+        let (kr, kb) = signal.matrix.coefficients();
+        let kg = 1.0 - kr - kb;
+        Decoder {
+            signal,
+            table: DecodeTable::new(signal.transfer),
+            scale: scale.map(|v| v as f32),
+            bias: bias.map(|v| v as f32),
+            cr_r: (2.0 * (1.0 - kr)) as f32,
+            cb_g: (-kb * 2.0 * (1.0 - kb) / kg) as f32,
+            cr_g: (-kr * 2.0 * (1.0 - kr) / kg) as f32,
+            cb_b: (2.0 * (1.0 - kb)) as f32,
+        }
+    }
+
+    /// Linear RGB of one pixel's codes.
+    #[inline(always)]
+    pub fn decode(&self, code: [u16; 3]) -> [f32; 3] {
+        match &self.table {
+            Some(t) => {
+                let n: [f32; 3] = std::array::from_fn(|i| (code[i] as f32).mul_add(self.scale[i], self.bias[i]));
+                let r = self.cr_r.mul_add(n[2], n[0]);
+                let g = self.cb_g.mul_add(n[1], self.cr_g.mul_add(n[2], n[0]));
+                let b = self.cb_b.mul_add(n[1], n[0]);
+                [t.decode(r), t.decode(g), t.decode(b)]
+            }
+            None => self.signal.decode(code).map(|v| v as f32),
+        }
+    }
+}
+
+/// The frame statistic (S3) of decoded planes, fast (see the module docs for
+/// how it differs from the reference).
+pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+    let dec = Decoder::new(planes.signal);
+    let to_xyz = planes.signal.primaries.rgb_to_xyz();
+    let yrow = to_xyz[1].map(|v| v as f32);
+    let rod = crate::model::input::ROD_FROM_XYZ;
+    let rrow: [f32; 3] = std::array::from_fn(|j| (0..3).map(|i| rod[i] * to_xyz[i][j]).sum::<f64>() as f32);
+    let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
+    let ln2 = std::f64::consts::LN_2;
+    let rows = (0..planes.height).map(|y| {
+        let mut s = RowSums::default();
+        let (mut lc, mut lr) = (0.0f64, 0.0f64);
+        for x in 0..planes.width {
+            let c = dec.decode(planes.sample(x, y));
+            let yl = yrow[0] * c[0] + yrow[1] * c[1] + yrow[2] * c[2];
+            let yr = (rrow[0] * c[0] + rrow[1] * c[1] + rrow[2] * c[2]).max(0.0);
+            if yl >= floor {
+                lc += log2(yl.min(ceil)) as f64;
+                s.n_cone += 1;
+            }
+            if yr >= floor {
+                lr += log2(yr.min(ceil)) as f64;
+                s.n_rod += 1;
+            }
+        }
+        s.ln_cone = lc * ln2;
+        s.ln_rod = lr * ln2;
+        s
+    });
+    FrameStatistic::from_rows(rows, p)
+}
+
+/// The tone of the fused pass.
+#[derive(Clone, Debug)]
+pub enum FusedTone {
+    Direct,
+    Lut(Lut),
+}
+
+/// Output signal of the fused pass: BT.709 matrix and primaries, limited
+/// range, 8 bits, BT.1886 at the display's peak.
+pub fn bt709_out_signal(peak: f64) -> Signal {
+    Signal {
+        matrix: YuvMatrix::Bt709,
+        range: YuvRange::Limited,
+        transfer: Transfer::Bt1886 { white: peak },
+        primaries: Primaries::BT709,
+        bits: 8,
+    }
+}
+
+/// The one-pass Y'CbCr → BT.709 Y'CbCr 4:2:0 kernel, prepared for one frame.
+pub struct FusedYuv {
+    consts: Consts,
+    tone: FusedTone,
+    decoder: Decoder,
+    peak: f64,
+}
+
+impl FusedYuv {
+    /// `lut: None` evaluates every pixel (`simd`), `Some(shape)` uses a table.
+    pub fn new(fp: &FrameParams, signal: Signal, lut: Option<LutShape>) -> Self {
+        let space = PixelSpace::LinearRgb(signal.primaries);
+        FusedYuv {
+            consts: Consts::new(fp, &space),
+            tone: match lut {
+                None => FusedTone::Direct,
+                Some(s) => FusedTone::Lut(Lut::build(fp, s)),
+            },
+            decoder: Decoder::new(signal),
+            peak: fp.display.peak,
+        }
+    }
+
+    /// An empty output frame for `input`'s size.
+    pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes {
+        let (cw, ch) = Chroma::Cs420.plane_size(input.width, input.height);
+        YuvPlanes {
+            signal: bt709_out_signal(self.peak),
+            chroma: Chroma::Cs420,
+            width: input.width,
+            height: input.height,
+            y: vec![0; input.width * input.height],
+            u: vec![0; cw * ch],
+            v: vec![0; cw * ch],
+        }
+    }
+
+    /// Maps the whole frame with `threads` workers (bands of whole 2-row
+    /// block rows; the result does not depend on `threads`).
+    pub fn map(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes {
+        let mut out = self.output_for(input);
+        let (w, h) = (input.width, input.height);
+        let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        let threads = threads.clamp(1, ch.max(1));
+        let band = ch.div_ceil(threads).max(1);
+        std::thread::scope(|s| {
+            let ys = out.y.chunks_mut(2 * w * band);
+            let us = out.u.chunks_mut(cw * band);
+            let vs = out.v.chunks_mut(cw * band);
+            for (b, ((yo, uo), vo)) in ys.zip(us).zip(vs).enumerate() {
+                s.spawn(move || self.map_block_rows(input, b * band, yo, uo, vo));
+            }
+        });
+        out
+    }
+
+    /// Maps chroma rows `cy0 ..` (block rows; as many as `u_out` holds) into
+    /// the given slices of the output planes (luma rows `2·cy0 ..`).
+    pub fn map_block_rows(&self, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+        match &self.tone {
+            FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
+            FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
+        }
+    }
+
+    fn rows_with<T: Tone>(&self, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+        match super::fast::isa() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
+            super::fast::Isa::Avx2 | super::fast::Isa::Avx512 => unsafe {
+                rows_avx2(self, tone, input, cy0, y_out, u_out, v_out)
+            },
+            _ => rows_generic(self, tone, input, cy0, y_out, u_out, v_out),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn rows_avx2<T: Tone>(k: &FusedYuv, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+    rows_generic(k, tone, input, cy0, y_out, u_out, v_out)
+}
+
+/// Luma and chroma weights of the BT.709 output in `f32`.
+const KR: f32 = 0.2126;
+const KB: f32 = 0.0722;
+
+#[inline(always)]
+fn q8(v: f32) -> u16 {
+    let v = if v.is_nan() { 0.0 } else { v };
+    (v + 0.5).floor().clamp(0.0, 255.0) as u16
+}
+
+#[inline(always)]
+fn rows_generic<T: Tone>(k: &FusedYuv, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+    let (w, h) = (input.width, input.height);
+    let cw = w.div_ceil(2);
+    let rows = u_out.len() / cw.max(1);
+    let oetf = Encoders::get().table_f(Encoding::Bt1886);
+    const BLOCKS: usize = LANES / 4;
+    for r in 0..rows {
+        let cy = cy0 + r;
+        for bx0 in (0..cw).step_by(BLOCKS) {
+            // Up to 8 blocks = 16 pixels: lane 4·b + (2·dy + dx).
+            let mut px = [[0.0f32; 3]; LANES];
+            let mut valid = [false; LANES];
+            for b in 0..BLOCKS {
+                let bx = bx0 + b;
+                if bx >= cw {
+                    break;
+                }
+                for d in 0..4 {
+                    let (x, y) = (2 * bx + (d & 1), 2 * cy + (d >> 1));
+                    if x < w && y < h {
+                        px[4 * b + d] = k.decoder.decode(input.sample(x, y));
+                        valid[4 * b + d] = true;
+                    }
+                }
+            }
+            let rgb = block_linear(&k.consts, tone, &px);
+            let e = rgb.map(|ch| oetf.encode_block(&ch));
+            for b in 0..BLOCKS {
+                let bx = bx0 + b;
+                if bx >= cw {
+                    break;
+                }
+                let (mut cb, mut cr, mut n) = (0.0f32, 0.0f32, 0.0f32);
+                for d in 0..4 {
+                    let i = 4 * b + d;
+                    if !valid[i] {
+                        continue;
+                    }
+                    let (rr, gg, bb) = (e[0][i], e[1][i], e[2][i]);
+                    let yy = KR * rr + (1.0 - KR - KB) * gg + KB * bb;
+                    cb += (bb - yy) / (2.0 * (1.0 - KB));
+                    cr += (rr - yy) / (2.0 * (1.0 - KR));
+                    n += 1.0;
+                    let (x, y) = (2 * bx + (d & 1), 2 * r + (d >> 1));
+                    y_out[y * w + x] = q8(16.0 + 219.0 * yy);
+                }
+                let ci = r * cw + bx;
+                u_out[ci] = q8(128.0 + 224.0 * cb / n);
+                v_out[ci] = q8(128.0 + 224.0 * cr / n);
+            }
+        }
+    }
+}
+
+/// The reference of the fused path (see the module docs), `f64`, slow.
+pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {
+    let (w, h) = (input.width, input.height);
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let to_xyz = input.signal.primaries.rgb_to_xyz();
+    let mut out = YuvPlanes {
+        signal: bt709_out_signal(fp.display.peak),
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y: vec![0; w * h],
+        u: vec![0; cw * ch],
+        v: vec![0; cw * ch],
+    };
+    let mut acc = vec![([0.0f64; 2], 0u32); cw * ch];
+    for y in 0..h {
+        for x in 0..w {
+            let lin = input.signal.decode(input.sample(x, y)).map(|v| v as f32 as f64);
+            let rgb = reference_display_linear(fp, mat3_vec(&to_xyz, lin));
+            let ycc = YuvMatrix::Bt709.from_rgb(output::encode_rgb(rgb, Encoding::Bt1886));
+            out.y[y * w + x] = YuvRange::Limited.quantise(ycc, 8)[0];
+            let a = &mut acc[(y / 2) * cw + x / 2];
+            a.0[0] += ycc[1];
+            a.0[1] += ycc[2];
+            a.1 += 1;
+        }
+    }
+    for (i, (c, n)) in acc.iter().enumerate() {
+        let q = YuvRange::Limited.quantise([0.0, c[0] / *n as f64, c[1] / *n as f64], 8);
+        out.u[i] = q[1];
+        out.v[i] = q[2];
+    }
+    out
+}
+
+/// The reference frame statistic of decoded planes: `frame_statistic` of
+/// [`YuvPlanes::to_linear`] (for tests and the bench).
+pub fn reference_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+    let lin = planes.to_linear();
+    let m = planes.signal.primaries.rgb_to_xyz();
+    crate::model::statistic::frame_statistic(&lin, planes.width, Some(&m), 1, p)
+}
+
+/// Encodes linear RGB (cd/m², in `signal`'s primaries) as Y'CbCr planes with
+/// the reference encode (test and benchmark input: real images as HDR10).
+pub fn encode_planes(pixels: &[[f32; 3]], width: usize, height: usize, signal: Signal, chroma: Chroma) -> YuvPlanes {
+    let (sx, sy) = chroma.shifts();
+    let (cw, ch) = chroma.plane_size(width, height);
+    let mut y = vec![0u16; width * height];
+    let mut acc = vec![([0.0f64; 3], 0u32); cw * ch];
+    for yy in 0..height {
+        for xx in 0..width {
+            let p = pixels[yy * width + xx].map(|v| if v.is_finite() { v.max(0.0) as f64 } else { 0.0 });
+            let c = signal.encode(p);
+            y[yy * width + xx] = c[0];
+            let a = &mut acc[(yy >> sy) * cw + (xx >> sx)];
+            a.0[1] += c[1] as f64;
+            a.0[2] += c[2] as f64;
+            a.1 += 1;
+        }
+    }
+    let u = acc.iter().map(|(c, n)| (c[1] / *n as f64).round() as u16).collect();
+    let v = acc.iter().map(|(c, n)| (c[2] / *n as f64).round() as u16).collect();
+    YuvPlanes { signal, chroma, width, height, y, u, v }
+}
+
+/// The HDR10 signal: BT.2020 non-constant luminance, limited range, PQ, 10 bits.
+pub fn hdr10_signal() -> Signal {
+    Signal {
+        matrix: YuvMatrix::Bt2020Ncl,
+        range: YuvRange::Limited,
+        transfer: Transfer::Pq,
+        primaries: Primaries::BT2020,
+        bits: 10,
+    }
+}
