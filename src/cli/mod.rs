@@ -1,5 +1,6 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
+mod bench;
 mod still;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,9 @@ pub enum Command {
     /// Tone-map one HDR still (OpenEXR or Radiance .hdr) to an 8-bit sRGB PNG,
     /// with the eye adapted to the image itself (steady state).
     Still(still::Args),
+    /// Speed against error of every tone-mapping strategy on the real test
+    /// images and synthetic hard cases; writes a markdown table and a PNG plot.
+    Bench(bench::Args),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -81,6 +85,7 @@ pub fn main() -> ExitCode {
     init_logging(cli.quiet);
     let result = match cli.command {
         Command::Still(args) => still::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
