@@ -8,12 +8,15 @@ use adaptone::kernel::lut::{LutKernel, LutShape, reference_tone};
 use adaptone::kernel::oetf::Oetf8;
 use adaptone::kernel::simd::Simd;
 use adaptone::kernel::yuv::{
-    FusedYuv, encode_planes, fast_statistic_yuv, hdr10_signal, reference_statistic_yuv, reference_yuv420,
+    FusedYuv, encode_planes, fast_statistic_yuv, hdr10_signal, reference_statistic_yuv,
+    reference_yuv420,
 };
 use adaptone::kernel::{Auto, Kernel, OutputBuffer, reference::Reference};
 use adaptone::metrics::scenes::{self, Scene, StateKind};
 use adaptone::metrics::{ciede2000, linear_rgb_to_lab};
-use adaptone::model::{AdaptationState, Display, DisplayParams, Encoding, FrameParams, ModelParams};
+use adaptone::model::{
+    AdaptationState, Display, DisplayParams, Encoding, FrameParams, ModelParams,
+};
 use proptest::prelude::*;
 use std::path::PathBuf;
 
@@ -58,13 +61,19 @@ fn compare(a: &[[f32; 3]], b: &[[f32; 3]]) -> Err {
         let ly = w[0] * y[0] + w[1] * y[1] + w[2] * y[2];
         max_rel_l = max_rel_l.max((lx - ly).abs() / lx.max(1e-3));
     }
-    Err { max_de, mean_de: sum / a.len().max(1) as f64, max_rel_l }
+    Err {
+        max_de,
+        mean_de: sum / a.len().max(1) as f64,
+        max_rel_l,
+    }
 }
-
 
 fn all_scenes() -> Vec<Scene> {
     let mut all = scenes::real_scenes(&data_dir());
-    assert!(all.len() >= 3, "the real images of ../shared/data are needed");
+    assert!(
+        all.len() >= 3,
+        "the real images of ../shared/data are needed"
+    );
     all.extend(scenes::synthetic_scenes(96, 54));
     all
 }
@@ -80,7 +89,14 @@ fn simd_within_its_bound_on_the_hard_cases() {
             let fp = scenes::frame_params(s, kind, &d);
             let r = linear(&Reference, &fp, s, &px);
             let e = compare(&r, &linear(&Simd, &fp, s, &px));
-            assert!(e.max_de <= 0.02 && e.max_rel_l <= 2e-4, "{} {}: ΔE {} L {}", s.name, kind.name(), e.max_de, e.max_rel_l);
+            assert!(
+                e.max_de <= 0.02 && e.max_rel_l <= 2e-4,
+                "{} {}: ΔE {} L {}",
+                s.name,
+                kind.name(),
+                e.max_de,
+                e.max_rel_l
+            );
             assert!(e.mean_de <= 1e-3);
         }
     }
@@ -98,13 +114,22 @@ fn auto_respects_max_delta_e() {
             let fp = scenes::frame_params(s, kind, &d);
             let r = linear(&Reference, &fp, s, &px);
             for budget in [0.25f32, 0.5, 2.0] {
-                let auto = Auto { max_delta_e: budget, lut_only: false };
+                let auto = Auto {
+                    max_delta_e: budget,
+                    lut_only: false,
+                };
                 let prepared = auto.prepare(&fp, &s.space);
                 let dec = prepared.decisions();
                 let mut out = vec![[0.0f32; 3]; px.len()];
                 prepared.map(&px, OutputBuffer::DisplayLinear(&mut out));
                 let e = compare(&r, &out);
-                assert!(e.max_de <= budget as f64, "{} {} budget {budget}: {} chose {dec:?}", s.name, kind.name(), e.max_de);
+                assert!(
+                    e.max_de <= budget as f64,
+                    "{} {} budget {budget}: {} chose {dec:?}",
+                    s.name,
+                    kind.name(),
+                    e.max_de
+                );
                 used_lut += (dec.strategy == "lut") as usize;
             }
         }
@@ -121,13 +146,27 @@ fn per_frame_decisions() {
     let p = ModelParams::default();
     let day = FrameParams::from_state(AdaptationState::steady(1000.0, 843.0, &p), &d, &p);
     let dec = Simd.prepare(&day, &tree.space).decisions();
-    assert!(!dec.rods && dec.cones_only_colour && !dec.von_kries, "{dec:?}");
+    assert!(
+        !dec.rods && dec.cones_only_colour && !dec.von_kries,
+        "{dec:?}"
+    );
     let meso = scenes::frame_params(tree, StateKind::Mesopic, &d);
     let dec = Simd.prepare(&meso, &tree.space).decisions();
     assert!(dec.rods && !dec.cones_only_colour, "{dec:?}");
-    let dec = LutKernel(LutShape { m: 5, ratio_bits: Some(1) }).prepare(&meso, &tree.space).decisions();
-    assert_eq!((dec.strategy, dec.lut_dims, dec.lut_per_octave), ("lut", 2, 32));
-    assert_eq!(Reference.prepare(&day, &tree.space).decisions().strategy, "reference");
+    let dec = LutKernel(LutShape {
+        m: 5,
+        ratio_bits: Some(1),
+    })
+    .prepare(&meso, &tree.space)
+    .decisions();
+    assert_eq!(
+        (dec.strategy, dec.lut_dims, dec.lut_per_octave),
+        ("lut", 2, 32)
+    );
+    assert_eq!(
+        Reference.prepare(&day, &tree.space).decisions().strategy,
+        "reference"
+    );
 }
 
 /// The tabulated formulas are exactly the reference's.
@@ -138,7 +177,10 @@ fn reference_tone_is_the_reference() {
         let fp = scenes::frame_params(s, StateKind::AfterCut, &d);
         let m = s.space.to_xyz();
         for p in sample(s, 997) {
-            let xyz = adaptone::model::input::sanitize_xyz(adaptone::colour::mat3_vec(&m, p.map(f64::from)), &fp.model);
+            let xyz = adaptone::model::input::sanitize_xyz(
+                adaptone::colour::mat3_vec(&m, p.map(f64::from)),
+                &fp.model,
+            );
             let t = adaptone::model::pixel::trace(&fp, xyz);
             if t.l_d > 0.0 {
                 let (l, e, f) = reference_tone(&fp, t.y, t.y_rod);
@@ -156,16 +198,32 @@ fn oetf8_table_is_exact() {
         let t = Oetf8::new(enc);
         let mut x = 1e-9f32;
         while x < 1.5 {
-            for v in [x, f32::from_bits(x.to_bits() + 1), f32::from_bits(x.to_bits() - 1)] {
-                assert_eq!(t.encode(v) as u16, quantize(enc.encode(v as f64), 8), "{enc:?} {v:e}");
+            for v in [
+                x,
+                f32::from_bits(x.to_bits() + 1),
+                f32::from_bits(x.to_bits() - 1),
+            ] {
+                assert_eq!(
+                    t.encode(v) as u16,
+                    quantize(enc.encode(v as f64), 8),
+                    "{enc:?} {v:e}"
+                );
             }
             x *= 1.000_9;
         }
         // Every code threshold, and one ulp below it.
         for k in 0..255u32 {
             let th = enc_decode(enc, (k as f64 + 0.5) / 255.0) as f32;
-            for v in [th, f32::from_bits(th.to_bits() - 1), f32::from_bits(th.to_bits() + 1)] {
-                assert_eq!(t.encode(v) as u16, quantize(enc.encode(v as f64), 8), "{enc:?} {v:e}");
+            for v in [
+                th,
+                f32::from_bits(th.to_bits() - 1),
+                f32::from_bits(th.to_bits() + 1),
+            ] {
+                assert_eq!(
+                    t.encode(v) as u16,
+                    quantize(enc.encode(v as f64), 8),
+                    "{enc:?} {v:e}"
+                );
             }
         }
         for v in [f32::NAN, f32::INFINITY, -1.0, 0.0, -0.0] {
@@ -186,7 +244,13 @@ fn results_do_not_depend_on_the_split() {
     for s in [&all[0], &all[3]] {
         let fp = scenes::frame_params(s, StateKind::Mesopic, &d);
         let px = &s.pixels[..20_011];
-        let kernels: Vec<Box<dyn Kernel>> = vec![Box::new(Simd), Box::new(LutKernel(LutShape { m: 4, ratio_bits: Some(0) }))];
+        let kernels: Vec<Box<dyn Kernel>> = vec![
+            Box::new(Simd),
+            Box::new(LutKernel(LutShape {
+                m: 4,
+                ratio_bits: Some(0),
+            })),
+        ];
         for k in &kernels {
             let p = k.prepare(&fp, &s.space);
             let mut whole = vec![[0u8; 3]; px.len()];
@@ -204,14 +268,22 @@ fn results_do_not_depend_on_the_split() {
             for (a, b) in px.chunks(333).zip(lin_parts.chunks_mut(333)) {
                 p.map(a, OutputBuffer::DisplayLinear(b));
             }
-            assert!(lin_whole.iter().zip(&lin_parts).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits)));
+            assert!(
+                lin_whole
+                    .iter()
+                    .zip(&lin_parts)
+                    .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits))
+            );
         }
     }
 }
 
 fn assert_sane(out: &[[f32; 3]], what: &str) {
     for o in out {
-        assert!(o.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)), "{what}: {o:?}");
+        assert!(
+            o.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)),
+            "{what}: {o:?}"
+        );
     }
 }
 
@@ -219,11 +291,23 @@ fn assert_sane(out: &[[f32; 3]], what: &str) {
 /// strategy: finite output in [0, 1].
 #[test]
 fn all_half_values_stay_finite() {
-    let Some(s) = scenes::all_half_values(&data_dir()) else { panic!("AllHalfValues.exr missing") };
+    let Some(s) = scenes::all_half_values(&data_dir()) else {
+        panic!("AllHalfValues.exr missing")
+    };
     let d = display();
     for kind in StateKind::ALL {
         let fp = scenes::frame_params(&s, kind, &d);
-        for k in [&Simd as &dyn Kernel, &LutKernel(LutShape { m: 4, ratio_bits: Some(0) }), &Auto { max_delta_e: 0.5, lut_only: false }] {
+        for k in [
+            &Simd as &dyn Kernel,
+            &LutKernel(LutShape {
+                m: 4,
+                ratio_bits: Some(0),
+            }),
+            &Auto {
+                max_delta_e: 0.5,
+                lut_only: false,
+            },
+        ] {
             let out = linear(k, &fp, &s, &s.pixels);
             assert_sane(&out, k.name());
         }
@@ -316,8 +400,16 @@ fn fast_statistic_matches_the_reference() {
         let planes = hdr10_crop(s, 201, 133);
         let a = fast_statistic_yuv(&planes, &p);
         let b = reference_statistic_yuv(&planes, &p);
-        assert!((a.g_cone / b.g_cone - 1.0).abs() <= 5e-4, "{}: {a:?} vs {b:?}", s.name);
-        assert!((a.g_rod / b.g_rod - 1.0).abs() <= 5e-4, "{}: {a:?} vs {b:?}", s.name);
+        assert!(
+            (a.g_cone / b.g_cone - 1.0).abs() <= 5e-4,
+            "{}: {a:?} vs {b:?}",
+            s.name
+        );
+        assert!(
+            (a.g_rod / b.g_rod - 1.0).abs() <= 5e-4,
+            "{}: {a:?} vs {b:?}",
+            s.name
+        );
         assert!(a.valid_cone.abs_diff(b.valid_cone) <= 2);
         assert_eq!(a, fast_statistic_yuv(&planes, &p));
     }
@@ -333,19 +425,60 @@ fn fused_yuv_matches_its_reference() {
     for s in &all {
         let planes = hdr10_crop(s, 95, 63); // odd: partial blocks at the edges
         let st = reference_statistic_yuv(&planes, &p);
-        for state in [AdaptationState::steady(st.g_cone, st.g_rod, &p), AdaptationState::steady(0.3, 0.25, &p)] {
+        for state in [
+            AdaptationState::steady(st.g_cone, st.g_rod, &p),
+            AdaptationState::steady(0.3, 0.25, &p),
+        ] {
             let fp = FrameParams::from_state(state, &d, &p);
             let r = reference_yuv420(&fp, &planes);
-            for lut in [None, Some(LutShape { m: 5, ratio_bits: Some(1) })] {
+            for lut in [
+                None,
+                Some(LutShape {
+                    m: 5,
+                    ratio_bits: Some(1),
+                }),
+            ] {
                 let k = FusedYuv::new(&fp, planes.signal, lut);
                 let f = k.map(&planes, 1);
                 assert_eq!(f, k.map(&planes, 3), "thread split");
                 let bound = if lut.is_none() { 1 } else { 3 };
                 for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
-                    let worst = a.iter().zip(b.iter()).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                    let worst = a
+                        .iter()
+                        .zip(b.iter())
+                        .map(|(x, y)| x.abs_diff(*y))
+                        .max()
+                        .unwrap();
                     assert!(worst <= bound, "{} {name} {lut:?}: off by {worst}", s.name);
                 }
             }
         }
     }
+}
+
+/// `kernel: { mode: auto, max_delta_e: 0.5 }` deserialises; unknown keys are errors.
+#[test]
+fn kernel_config_from_yaml() {
+    use adaptone::kernel::{KernelConfig, KernelMode};
+    let c: KernelConfig = serde_saphyr::from_str("mode: auto\nmax_delta_e: 0.5\n").unwrap();
+    assert_eq!(
+        c,
+        KernelConfig {
+            mode: KernelMode::Auto,
+            max_delta_e: 0.5
+        }
+    );
+    let c: KernelConfig = serde_saphyr::from_str("mode: lut\n").unwrap();
+    assert_eq!(c.mode, KernelMode::Lut);
+    assert_eq!(c.max_delta_e, 0.5);
+    assert!(serde_saphyr::from_str::<KernelConfig>("mode: simd\nmax_de: 1\n").is_err());
+    assert!(serde_saphyr::from_str::<KernelConfig>("mode: fastest\n").is_err());
+    assert!(
+        KernelConfig {
+            mode: KernelMode::Auto,
+            max_delta_e: -1.0
+        }
+        .validate()
+        .is_err()
+    );
 }

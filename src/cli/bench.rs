@@ -54,15 +54,36 @@ struct Strategy {
 fn strategies() -> Vec<Strategy> {
     let lut = |m, r| Box::new(LutKernel(LutShape { m, ratio_bits: r })) as Box<dyn Kernel>;
     vec![
-        Strategy { label: "reference (f64)", kernel: Box::new(Reference) },
-        Strategy { label: "simd (f32)", kernel: Box::new(Simd) },
-        Strategy { label: "lut 1-D 16/oct", kernel: lut(4, None) },
-        Strategy { label: "lut 1-D 32/oct", kernel: lut(5, None) },
-        Strategy { label: "lut 2-D 16×17", kernel: lut(4, Some(0)) },
-        Strategy { label: "lut 2-D 32×32", kernel: lut(5, Some(1)) },
+        Strategy {
+            label: "reference (f64)",
+            kernel: Box::new(Reference),
+        },
+        Strategy {
+            label: "simd (f32)",
+            kernel: Box::new(Simd),
+        },
+        Strategy {
+            label: "lut 1-D 16/oct",
+            kernel: lut(4, None),
+        },
+        Strategy {
+            label: "lut 1-D 32/oct",
+            kernel: lut(5, None),
+        },
+        Strategy {
+            label: "lut 2-D 16×17",
+            kernel: lut(4, Some(0)),
+        },
+        Strategy {
+            label: "lut 2-D 32×32",
+            kernel: lut(5, Some(1)),
+        },
         Strategy {
             label: "auto (max ΔE 0.5)",
-            kernel: Box::new(Auto { max_delta_e: 0.5, lut_only: false }),
+            kernel: Box::new(Auto {
+                max_delta_e: 0.5,
+                lut_only: false,
+            }),
         },
     ]
 }
@@ -77,11 +98,20 @@ fn thread_cpu_ns() -> u64 {
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
-    if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
 }
 
 /// (wall s, cpu s) of mapping `px` with `threads` workers.
-fn time_map(p: &dyn PreparedKernel, px: &[[f32; 3]], out: &mut [[u8; 3]], threads: usize) -> (f64, f64) {
+fn time_map(
+    p: &dyn PreparedKernel,
+    px: &[[f32; 3]],
+    out: &mut [[u8; 3]],
+    threads: usize,
+) -> (f64, f64) {
     let t0 = Instant::now();
     if threads <= 1 {
         let c0 = thread_cpu_ns();
@@ -126,7 +156,11 @@ fn speed(p: &dyn PreparedKernel, px: &[[f32; 3]], threads: usize, reps: usize) -
     Speed {
         wall_mpx: mpx / median(&mut w),
         // Per CPU-second, scaled to the thread count (= wall on an idle machine).
-        cpu_mpx: if cpu > 0.0 { mpx / cpu * threads as f64 } else { f64::NAN },
+        cpu_mpx: if cpu > 0.0 {
+            mpx / cpu * threads as f64
+        } else {
+            f64::NAN
+        },
     }
 }
 
@@ -151,6 +185,9 @@ fn encoded(p: &dyn PreparedKernel, px: &[[f32; 3]]) -> Vec<[u8; 3]> {
     out
 }
 
+/// A scene in one state: parameters, pixels, the reference's output, real?
+type Case<'a> = (&'a Scene, FrameParams, Vec<[f32; 3]>, Vec<[u8; 3]>, bool);
+
 fn subsample(s: &Scene, step: usize) -> Vec<[f32; 3]> {
     s.pixels.iter().step_by(step).copied().collect()
 }
@@ -159,10 +196,17 @@ pub fn run(args: Args) -> CliResult {
     let reps = args.reps.unwrap_or(if args.quick { 3 } else { 5 }).max(1);
     let threads = args
         .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
         .max(1);
     let d = DisplayParams::new(&Display::default(), &ModelParams::default());
-    let dl = DisplayLight { peak: d.peak, black: d.black };
+    let dl = DisplayLight {
+        peak: d.peak,
+        black: d.black,
+    };
     let real = scenes::real_scenes(&args.data);
     if real.is_empty() {
         return Err(super::Failure::usage(anyhow::anyhow!(
@@ -175,10 +219,22 @@ pub fn run(args: Args) -> CliResult {
     let mut hard = scenes::synthetic_scenes(sw, sh);
     hard.extend(scenes::all_half_values(&args.data));
     // Reference outputs, once.
-    tracing::info!("reference outputs for {} real and {} synthetic scenes", real.len(), hard.len());
-    let mut cases: Vec<(&Scene, FrameParams, Vec<[f32; 3]>, Vec<[u8; 3]>, bool)> = Vec::new();
-    for (s, is_real) in real.iter().map(|s| (s, true)).chain(hard.iter().map(|s| (s, false))) {
-        let px = if is_real { subsample(s, step) } else { s.pixels.clone() };
+    tracing::info!(
+        "reference outputs for {} real and {} synthetic scenes",
+        real.len(),
+        hard.len()
+    );
+    let mut cases: Vec<Case> = Vec::new();
+    for (s, is_real) in real
+        .iter()
+        .map(|s| (s, true))
+        .chain(hard.iter().map(|s| (s, false)))
+    {
+        let px = if is_real {
+            subsample(s, step)
+        } else {
+            s.pixels.clone()
+        };
         for kind in StateKind::ALL {
             let fp = scenes::frame_params(s, kind, &d);
             let r = encoded(&*Reference.prepare(&fp, &s.space), &px);
@@ -186,16 +242,25 @@ pub fn run(args: Args) -> CliResult {
         }
     }
     // Speed frames: every real image tiled, steady state.
-    let frames: Vec<(&Scene, FrameParams)> = real.iter().map(|s| (s, scenes::frame_params(s, StateKind::Steady, &d))).collect();
-    let tiles = |w, h| -> Vec<Vec<[f32; 3]>> { real.iter().map(|s| scenes::tile(s, w, h)).collect() };
+    let frames: Vec<(&Scene, FrameParams)> = real
+        .iter()
+        .map(|s| (s, scenes::frame_params(s, StateKind::Steady, &d)))
+        .collect();
+    let tiles =
+        |w, h| -> Vec<Vec<[f32; 3]>> { real.iter().map(|s| scenes::tile(s, w, h)).collect() };
     let t1080 = tiles(1920, 1080);
-    let t4k = if args.quick { Vec::new() } else { tiles(3840, 2160) };
+    let t4k = if args.quick {
+        Vec::new()
+    } else {
+        tiles(3840, 2160)
+    };
 
     let mut rows = Vec::new();
     for st in strategies() {
         tracing::info!("measuring {}", st.label);
         // Error.
-        let (mut real_de, mut lum_max, mut lum_sum, mut lum_n, mut hard_max) = (Vec::new(), 0f64, 0f64, 0usize, 0f64);
+        let (mut real_de, mut lum_max, mut lum_sum, mut lum_n, mut hard_max) =
+            (Vec::new(), 0f64, 0f64, 0usize, 0f64);
         let mut decisions = std::collections::BTreeMap::<String, usize>::new();
         for (s, fp, px, r, is_real) in &cases {
             let p = st.kernel.prepare(fp, &s.space);
@@ -230,7 +295,8 @@ pub fn run(args: Args) -> CliResult {
             let sp = speed(&*p, &t1080[i], 1, reps_here);
             w1.push(sp.wall_mpx);
             c1.push(sp.cpu_mpx);
-            if !t4k.is_empty() && !(is_ref && i > 0) {
+            // The reference is timed at 4K on the first image only (it is slow).
+            if !(t4k.is_empty() || is_ref && i > 0) {
                 let sp = speed(&*p, &t4k[i], 1, reps_here);
                 w4.push(sp.wall_mpx);
                 c4.push(sp.cpu_mpx);
@@ -240,10 +306,18 @@ pub fn run(args: Args) -> CliResult {
             }
         }
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-        let sp = |w: &[f64], c: &[f64]| (!w.is_empty()).then(|| Speed { wall_mpx: mean(w), cpu_mpx: mean(c) });
+        let sp = |w: &[f64], c: &[f64]| {
+            (!w.is_empty()).then(|| Speed {
+                wall_mpx: mean(w),
+                cpu_mpx: mean(c),
+            })
+        };
         rows.push(Row {
             label: st.label,
-            s1080: Speed { wall_mpx: mean(&w1), cpu_mpx: mean(&c1) },
+            s1080: Speed {
+                wall_mpx: mean(&w1),
+                cpu_mpx: mean(&c1),
+            },
             s4k_1: sp(&w4, &c4),
             s4k_n: sp(&w4n, &c4n),
             real: DeltaEStats::from_values(&mut real_de),
@@ -251,7 +325,11 @@ pub fn run(args: Args) -> CliResult {
             lum_mean: lum_sum / lum_n.max(1) as f64,
             hard_max,
             prepare_ms: mean(&prep),
-            decisions: decisions.iter().map(|(k, v)| format!("{k}×{v}")).collect::<Vec<_>>().join(" "),
+            decisions: decisions
+                .iter()
+                .map(|(k, v)| format!("{k}×{v}"))
+                .collect::<Vec<_>>()
+                .join(" "),
         });
     }
     let fused = fused_rows(&real, &d, threads, reps, args.quick);
@@ -268,10 +346,19 @@ pub fn run(args: Args) -> CliResult {
 }
 
 /// The fused HDR10 → BT.709 4:2:0 pass on Tree.exr encoded as 10-bit PQ.
-fn fused_rows(real: &[Scene], d: &DisplayParams, threads: usize, reps: usize, quick: bool) -> Vec<(String, f64, f64)> {
+fn fused_rows(
+    real: &[Scene],
+    d: &DisplayParams,
+    threads: usize,
+    reps: usize,
+    quick: bool,
+) -> Vec<(String, f64, f64)> {
     let s = &real[0];
     let (w, h) = if quick { (1920, 1080) } else { (3840, 2160) };
-    let to2020 = adaptone::colour::mat3_mul(&adaptone::colour::Primaries::BT2020.xyz_to_rgb(), &s.space.to_xyz());
+    let to2020 = adaptone::colour::mat3_mul(
+        &adaptone::colour::Primaries::BT2020.xyz_to_rgb(),
+        &s.space.to_xyz(),
+    );
     let px: Vec<[f32; 3]> = scenes::tile(s, w, h)
         .iter()
         .map(|p| adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32))
@@ -280,7 +367,16 @@ fn fused_rows(real: &[Scene], d: &DisplayParams, threads: usize, reps: usize, qu
     let fp = scenes::frame_params(s, StateKind::Steady, d);
     let _ = PixelSpace::Xyz;
     let mut out = Vec::new();
-    for (name, lut) in [("fused YUV simd", None), ("fused YUV lut 2-D 32×32", Some(LutShape { m: 5, ratio_bits: Some(1) }))] {
+    for (name, lut) in [
+        ("fused YUV simd", None),
+        (
+            "fused YUV lut 2-D 32×32",
+            Some(LutShape {
+                m: 5,
+                ratio_bits: Some(1),
+            }),
+        ),
+    ] {
         let k = FusedYuv::new(&fp, planes.signal, lut);
         let mut t1 = Vec::new();
         let mut tn = Vec::new();
@@ -294,21 +390,39 @@ fn fused_rows(real: &[Scene], d: &DisplayParams, threads: usize, reps: usize, qu
             tn.push(t.elapsed().as_secs_f64());
         }
         let mpx = (w * h) as f64 / 1e6;
-        out.push((format!("{name} ({w}×{h})"), mpx / median(&mut t1), mpx / median(&mut tn)));
+        out.push((
+            format!("{name} ({w}×{h})"),
+            mpx / median(&mut t1),
+            mpx / median(&mut tn),
+        ));
     }
     let t = Instant::now();
     let st = adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default());
     let e = t.elapsed().as_secs_f64();
     let _ = st;
-    out.push((format!("fast statistic ({w}×{h}, 1 thread)"), (w * h) as f64 / 1e6 / e, f64::NAN));
+    out.push((
+        format!("fast statistic ({w}×{h}, 1 thread)"),
+        (w * h) as f64 / 1e6 / e,
+        f64::NAN,
+    ));
     out
 }
 
 fn f(v: f64, digits: usize) -> String {
-    if v.is_finite() { format!("{v:.digits$}") } else { "–".into() }
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        "–".into()
+    }
 }
 
-fn table(rows: &[Row], fused: &[(String, f64, f64)], threads: usize, args: &Args, reps: usize) -> String {
+fn table(
+    rows: &[Row],
+    fused: &[(String, f64, f64)],
+    threads: usize,
+    args: &Args,
+    reps: usize,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -324,7 +438,11 @@ fn table(rows: &[Row], fused: &[(String, f64, f64)], threads: usize, args: &Args
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
-        let sp = |o: &Option<Speed>| o.as_ref().map_or("–".into(), |v| format!("{} / {}", f(v.wall_mpx, 1), f(v.cpu_mpx, 1)));
+        let sp = |o: &Option<Speed>| {
+            o.as_ref().map_or("–".into(), |v| {
+                format!("{} / {}", f(v.wall_mpx, 1), f(v.cpu_mpx, 1))
+            })
+        };
         let _ = writeln!(
             s,
             "| {} | {} / {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} |",
@@ -343,7 +461,10 @@ fn table(rows: &[Row], fused: &[(String, f64, f64)], threads: usize, args: &Args
             r.decisions
         );
     }
-    let _ = writeln!(s, "\n| fused / video paths | Mpx/s, 1 thread | Mpx/s, {threads} threads |\n|---|---|---|");
+    let _ = writeln!(
+        s,
+        "\n| fused / video paths | Mpx/s, 1 thread | Mpx/s, {threads} threads |\n|---|---|---|"
+    );
     for (n, a, b) in fused {
         let _ = writeln!(s, "| {n} | {} | {} |", f(*a, 1), f(*b, 1));
     }
@@ -378,7 +499,10 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
             "Mpx/s, 1080p, 1 thread (wall clock, log)".to_string()
         };
         let mut chart = ChartBuilder::on(&root)
-            .caption("adaptone: speed against error (real images, 8-bit sRGB vs f64 reference)", ("sans-serif", 20))
+            .caption(
+                "adaptone: speed against error (real images, 8-bit sRGB vs f64 reference)",
+                ("sans-serif", 20),
+            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
@@ -390,14 +514,24 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
             .label_style(("sans-serif", 14))
             .draw()?;
         chart.draw_series(LineSeries::new(vec![(0.5, 1.0), (xmax, 1.0)], RED.mix(0.5)))?;
-        chart.draw_series(LineSeries::new(vec![(500.0, 1e-3), (500.0, 10.0)], RED.mix(0.5)))?;
+        chart.draw_series(LineSeries::new(
+            vec![(500.0, 1e-3), (500.0, 10.0)],
+            RED.mix(0.5),
+        ))?;
         chart.draw_series(pts.iter().map(|&(x, y, l)| {
-            EmptyElement::at((x, y)) + Circle::new((0, 0), 5, BLUE.filled()) + Text::new(l.to_string(), (8, -6), ("sans-serif", 13))
+            EmptyElement::at((x, y))
+                + Circle::new((0, 0), 5, BLUE.filled())
+                + Text::new(l.to_string(), (8, -6), ("sans-serif", 13))
         }))?;
-        root.draw(&Text::new("target: p99 ≤ 1 at ≥ 500 Mpx/s", (w as i32 - 260, h as i32 - 80), ("sans-serif", 13).into_font().color(&RED)))?;
+        root.draw(&Text::new(
+            "target: p99 ≤ 1 at ≥ 500 Mpx/s",
+            (w as i32 - 260, h as i32 - 80),
+            ("sans-serif", 13).into_font().color(&RED),
+        ))?;
         root.present()?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| anyhow::anyhow!("plot buffer size"))?;
+    let img =
+        image::RgbImage::from_raw(w, h, buf).ok_or_else(|| anyhow::anyhow!("plot buffer size"))?;
     img.save(path)?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 use super::{CliResult, Failure};
 use adaptone::colour::D65;
 use adaptone::io::{self, PixelSpace};
-use adaptone::kernel::{Kernel, OutputBuffer, reference::Reference};
+use adaptone::kernel::{KernelConfig, KernelMode, OutputBuffer, kernel_for};
 use adaptone::model::statistic::frame_statistic;
 use adaptone::model::{
     Adaptation, Display, DisplayParams, Encoding, FrameParams, Init, ModelParams,
@@ -36,6 +36,22 @@ pub struct Args {
     /// Display adaptation (work) luminance, fraction of the peak.
     #[arg(long, default_value_t = Display::default().adaptation)]
     pub adaptation: f64,
+    /// Tone-mapping strategy: auto (cheapest meeting --max-delta-e),
+    /// reference (f64), simd or lut.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub kernel: KernelArg,
+    /// Error budget of `--kernel auto|lut`: ΔE₀₀ against the f64 reference.
+    #[arg(long, default_value_t = KernelConfig::default().max_delta_e)]
+    pub max_delta_e: f32,
+}
+
+/// `--kernel` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum KernelArg {
+    Auto,
+    Reference,
+    Simd,
+    Lut,
 }
 
 pub fn run(args: Args) -> CliResult {
@@ -99,8 +115,21 @@ pub fn run(args: Args) -> CliResult {
         .context("adapting to the image")?;
     let fp = FrameParams::new(&frame, &dp, white, &p);
 
-    let kernel = Reference;
+    let config = KernelConfig {
+        mode: match args.kernel {
+            KernelArg::Auto => KernelMode::Auto,
+            KernelArg::Reference => KernelMode::Reference,
+            KernelArg::Simd => KernelMode::Simd,
+            KernelArg::Lut => KernelMode::Lut,
+        },
+        max_delta_e: args.max_delta_e,
+    };
+    config
+        .validate()
+        .map_err(|e| Failure::usage(anyhow::anyhow!(e)))?;
+    let kernel = kernel_for(config);
     let prepared = kernel.prepare(&fp, &space);
+    let decisions = prepared.decisions();
     let mut out = vec![[0u8; 3]; w * h];
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -115,12 +144,13 @@ pub fn run(args: Args) -> CliResult {
     io::png::write_png8(&args.output, w, h, &out)?;
     tracing::info!(
         "{} ({w}×{h}, {scale} cd/m² per unit: {why}): G_cone {:.4} cd/m², G_rod {:.4} cd/m², \
-         mapping case {}, {} non-finite pixels → {}",
+         mapping case {}, {} non-finite pixels, kernel {:?} → {}",
         args.input.display(),
         stat.g_cone,
         stat.g_rod,
         fp.case.number(),
         stat.nonfinite,
+        decisions,
         args.output.display()
     );
     Ok(())

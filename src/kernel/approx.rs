@@ -18,6 +18,9 @@
 //! `exp2(x ≥ 128) = +∞`, `exp2(x < −126) = 0`; `pow(0, 0) = 1` and
 //! `pow(0, e > 0) = 0` (never `exp2(0·(−∞)) = NaN`).
 
+// The polynomial coefficients are Cephes' as published (more digits than f32).
+#![allow(clippy::excessive_precision)]
+
 const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
 const MIN_NORMAL: f32 = f32::MIN_POSITIVE;
 
@@ -70,7 +73,9 @@ pub fn exp2(x: f32) -> f32 {
     let two_f = p.mul_add(f, 1.0);
     // 2^i from the bits of i + 127 + 1.5·2²³ (exact for integers in range;
     // avoids a float → int conversion, which does not vectorise).
-    let biased = (i + (127.0 + 12_582_912.0)).to_bits().wrapping_sub(0x4b40_0000);
+    let biased = (i + (127.0 + 12_582_912.0))
+        .to_bits()
+        .wrapping_sub(0x4b40_0000);
     let scale = f32::from_bits(biased << 23);
     let r = two_f * scale;
     let r = if x >= 128.0 { f32::INFINITY } else { r };

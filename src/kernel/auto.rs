@@ -18,10 +18,11 @@
 //! 1 400 reference pixels plus the tables tried, ≈ 0.3–2 ms per frame.
 //!
 //! Candidates, cheapest first (measured in `docs/PERFORMANCE.md`): 1-D table
-//! with 16 then 32 nodes per octave; 2-D table 16×8 then 32×16; `simd`;
+//! with 16 then 32 nodes per octave of Y (only when the scene rods are
+//! dropped); 2-D table 16 × 17 then 32 × 32 nodes (Y × ratio); `simd`;
 //! `reference` (always meets any budget).
 
-use super::fast::LANES;
+use super::fast::{self, LANES};
 use super::lut::{LutShape, PreparedLut};
 use super::reference::Reference;
 use super::simd::{PreparedSimd, Simd};
@@ -95,10 +96,22 @@ pub fn kernel_for(config: KernelConfig) -> Box<dyn Kernel> {
 
 /// Table shapes tried, cheapest first.
 pub const LUT_SHAPES: [LutShape; 4] = [
-    LutShape { m: 4, ratio_bits: None },
-    LutShape { m: 5, ratio_bits: None },
-    LutShape { m: 4, ratio_bits: Some(0) },
-    LutShape { m: 5, ratio_bits: Some(1) },
+    LutShape {
+        m: 4,
+        ratio_bits: None,
+    },
+    LutShape {
+        m: 5,
+        ratio_bits: None,
+    },
+    LutShape {
+        m: 4,
+        ratio_bits: Some(0),
+    },
+    LutShape {
+        m: 5,
+        ratio_bits: Some(1),
+    },
 ];
 
 /// The auto (and forced-`lut`) kernel.
@@ -125,7 +138,8 @@ impl PreparedKernel for Chosen {
 
 /// The probe colours of a frame, as pixels in `space` (see the module docs).
 pub fn probes(fp: &FrameParams, space: &PixelSpace) -> Vec<[f32; 3]> {
-    let to_space = crate::colour::mat3_inverse(&space.to_xyz()).unwrap_or(crate::colour::matrix::IDENTITY);
+    let to_space =
+        crate::colour::mat3_inverse(&space.to_xyz()).unwrap_or(crate::colour::matrix::IDENTITY);
     let m709 = Primaries::BT709.rgb_to_xyz();
     let m2020 = Primaries::BT2020.rgb_to_xyz();
     let mut dirs: Vec<[f64; 3]> = Vec::new();
@@ -161,7 +175,9 @@ pub fn probes(fp: &FrameParams, space: &PixelSpace) -> Vec<[f32; 3]> {
     // Pseudo-random (Y, chroma) pairs: a fixed LCG, so probes are reproducible.
     let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut rnd = || {
-        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     for _ in 0..512 {
@@ -177,7 +193,11 @@ pub fn probes(fp: &FrameParams, space: &PixelSpace) -> Vec<[f32; 3]> {
 
 /// Largest ΔE₀₀ (display-linear) of `kernel` against the reference on `pixels`
 /// (given in `space`), with the reference's Lab precomputed in `reference`.
-pub fn max_delta_e(kernel: &dyn PreparedKernel, pixels: &[[f32; 3]], reference: &[[f64; 3]]) -> f64 {
+pub fn max_delta_e(
+    kernel: &dyn PreparedKernel,
+    pixels: &[[f32; 3]],
+    reference: &[[f64; 3]],
+) -> f64 {
     let mut out = vec![[0.0f32; 3]; pixels.len()];
     for (src, dst) in pixels.chunks(LANES * 64).zip(out.chunks_mut(LANES * 64)) {
         kernel.map(src, OutputBuffer::DisplayLinear(dst));
@@ -198,11 +218,19 @@ impl Kernel for Auto {
         let m = space.to_xyz();
         let reference: Vec<[f64; 3]> = px
             .iter()
-            .map(|p| linear_rgb_to_lab(reference_display_linear(fp, mat3_vec(&m, p.map(f64::from)))))
+            .map(|p| {
+                linear_rgb_to_lab(reference_display_linear(fp, mat3_vec(&m, p.map(f64::from))))
+            })
             .collect();
         let limit = 0.5 * self.max_delta_e as f64;
         let mut last: Option<(Box<dyn PreparedKernel>, f64)> = None;
+        // 1-D tables ignore the pixel's rod/cone ratio: only worth trying
+        // when the scene rods are dropped (see `fast::ROD_EPS`).
+        let rods = fast::Consts::new(fp, space).rods;
         for shape in LUT_SHAPES {
+            if rods && shape.ratio_bits.is_none() {
+                continue;
+            }
             let k = PreparedLut::new(fp, space, shape);
             let err = max_delta_e(&k, &px, &reference);
             let pass = err <= limit;

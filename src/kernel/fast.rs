@@ -17,6 +17,9 @@
 //! Every per-pixel result depends only on that pixel (block-level shortcuts
 //! are exact per lane), so output never depends on how a frame is split.
 
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
 use super::approx::{exp2, log2, pow};
 use super::oetf::{Oetf8, OetfF};
 use super::{KernelDecisions, OutputBuffer};
@@ -127,7 +130,11 @@ impl Consts {
         let m = &self.to_xyz;
         let v: [f32; 3] = std::array::from_fn(|i| {
             let c = m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2];
-            let c = if c == f32::INFINITY { self.l_ceil } else { c.max(0.0) };
+            let c = if c == f32::INFINITY {
+                self.l_ceil
+            } else {
+                c.max(0.0)
+            };
             if c.is_nan() { 0.0 } else { c }
         });
         v
@@ -137,7 +144,11 @@ impl Consts {
     #[inline(always)]
     pub fn ceil_scaled(&self, v: [f32; 3]) -> [f32; 3] {
         let mx = v[0].max(v[1]).max(v[2]);
-        let s = if mx > self.l_ceil { self.l_ceil / mx } else { 1.0 };
+        let s = if mx > self.l_ceil {
+            self.l_ceil / mx
+        } else {
+            1.0
+        };
         v.map(|c| (c * s).min(self.l_ceil))
     }
 }
@@ -145,7 +156,9 @@ impl Consts {
 /// S2: rod luminance `Y′ = max(0, −0.702X + 1.039Y + 0.433Z)` (seed eq. 4).
 #[inline(always)]
 pub fn rod(x: f32, y: f32, z: f32) -> f32 {
-    (-0.702f32).mul_add(x, 1.039f32.mul_add(y, 0.433 * z)).max(0.0)
+    (-0.702f32)
+        .mul_add(x, 1.039f32.mul_add(y, 0.433 * z))
+        .max(0.0)
 }
 
 /// The per-pixel quantities a strategy computes from (Y, Y′), for a block.
@@ -211,7 +224,11 @@ pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, 
     let num = if pos { 2.0 * c } else { sd - b };
     let den = if pos { b + sd } else { 2.0 * a };
     let v = num / den;
-    let v = if rp > 0.0 && v > 0.0 { v.min(k.v_clip) } else { 0.0 };
+    let v = if rp > 0.0 && v > 0.0 {
+        v.min(k.v_clip)
+    } else {
+        0.0
+    };
     let ld = exp2(log2(v).mul_add(k.inv_n, k.log2_sigma_cd));
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
     // r_d = v/(1+v), 1 − r_d = 1/(1+v) and S_d = n·B_cd·v/(1+v)².
@@ -232,7 +249,11 @@ pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, 
     } else {
         0.0
     };
-    if ld > 0.0 { (ld, e, f) } else { (0.0, 1.0, 0.0) }
+    if ld > 0.0 {
+        (ld, e, f)
+    } else {
+        (0.0, 1.0, 0.0)
+    }
 }
 
 /// Which encoders a prepared fast kernel carries (built once per process).
@@ -382,7 +403,11 @@ pub fn gamut(rgb: [f32; 3]) -> [f32; 3] {
 /// The generic frame loop: blocks of [`LANES`] pixels into `out`; `block`
 /// computes one block's display-linear RGB.
 #[inline(always)]
-fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(block: F, input: &[[f32; 3]], out: OutputBuffer<'_>) {
+fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
+    block: F,
+    input: &[[f32; 3]],
+    out: OutputBuffer<'_>,
+) {
     let enc = Encoders::get();
     match out {
         OutputBuffer::Encoded8(dst, e) => {
@@ -447,7 +472,9 @@ pub fn isa() -> Isa {
         let mut best = Isa::Baseline;
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
                 best = Isa::Avx2;
                 if std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512bw")
@@ -490,7 +517,11 @@ macro_rules! isa_variant {
 }
 
 isa_variant!(block_avx2, map_avx2, "avx2,fma");
-isa_variant!(block_avx512, map_avx512, "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma");
+isa_variant!(
+    block_avx512,
+    map_avx512,
+    "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
+);
 
 #[inline(never)]
 fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {

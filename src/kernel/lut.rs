@@ -23,6 +23,9 @@
 //! per frame against the reference on probe colours, and the tests bound it
 //! on real images; `docs/PERFORMANCE.md` lists the sizes.
 
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
 use super::fast::{Consts, LANES, Tone, base_decisions, dispatch_map};
 use super::{KernelDecisions, OutputBuffer, PreparedKernel};
 use crate::model::FrameParams;
@@ -129,7 +132,10 @@ impl Lut {
         let qs: Vec<f64> = match shape.ratio_bits {
             None => vec![T_GREY / (1.0 - T_GREY)],
             Some(_) => std::iter::once(0.0)
-                .chain((0..nt - 1).map(|j| f32::from_bits(Q_LO.to_bits() + ((j as u32) << q_shift)) as f64))
+                .chain(
+                    (0..nt - 1)
+                        .map(|j| f32::from_bits(Q_LO.to_bits() + ((j as u32) << q_shift)) as f64),
+                )
                 .collect(),
         };
         let n = nu * nt;
@@ -171,9 +177,14 @@ impl Lut {
     /// are `i00`, `i00 + 1` (next ratio), `i00 + nt`, `i00 + nt + 1`.
     #[inline(always)]
     fn locate(&self, y: f32, yr: f32) -> (usize, f32, f32) {
-        let d = if y >= Y_LO { y.to_bits() - self.base_bits } else { 0 };
+        let d = if y >= Y_LO {
+            y.to_bits() - self.base_bits
+        } else {
+            0
+        };
         let iu = ((d >> self.shift) as usize).min(self.nu - 2);
-        let wu = ((d & ((1 << self.shift) - 1)) as f32 * f32::from_bits((127 - self.shift) << 23)).min(1.0);
+        let wu = ((d & ((1 << self.shift) - 1)) as f32 * f32::from_bits((127 - self.shift) << 23))
+            .min(1.0);
         if self.nt == 1 {
             return (iu, wu, 0.0);
         }
@@ -181,7 +192,8 @@ impl Lut {
         let lo = q < Q_LO;
         let dq = if lo { 0 } else { q.to_bits() - Q_LO.to_bits() };
         let jq = 1 + (dq >> self.q_shift) as usize;
-        let wq = (dq & ((1 << self.q_shift) - 1)) as f32 * f32::from_bits((127 - self.q_shift) << 23);
+        let wq =
+            (dq & ((1 << self.q_shift) - 1)) as f32 * f32::from_bits((127 - self.q_shift) << 23);
         let (it, wt) = if lo { (0, q * (1.0 / Q_LO)) } else { (jq, wq) };
         let top = it >= self.nt - 1;
         let (it, wt) = if top { (self.nt - 2, 1.0) } else { (it, wt) };

@@ -14,6 +14,9 @@
 //!   edges; relative error ≤ 10⁻⁶ of the signal (second-order term of a
 //!   0.54% step; measured in the unit test), used for 16-bit and Y'CbCr output.
 
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::Encoding;
 use crate::model::output::quantize;
 
@@ -34,7 +37,10 @@ fn lowest_octave(enc: Encoding) -> i32 {
 #[inline(always)]
 fn index(x: f32, base_bits: u32) -> (usize, f32) {
     let d = x.to_bits().wrapping_sub(base_bits);
-    ((d >> SHIFT) as usize, (d & ((1 << SHIFT) - 1)) as f32 * (1.0 / (1 << SHIFT) as f32))
+    (
+        (d >> SHIFT) as usize,
+        (d & ((1 << SHIFT) - 1)) as f32 * (1.0 / (1 << SHIFT) as f32),
+    )
 }
 
 /// Exact 8-bit encoding table.
@@ -94,7 +100,11 @@ impl Oetf8 {
         let c = self.code[i] + (x >= self.step[i]) as u32;
         let c = if x >= 1.0 { 255 } else { c };
         // +∞ → 0, as the reference's final safety net (S22) does.
-        if x >= self.base && x < f32::INFINITY { c as u8 } else { 0 }
+        if x >= self.base && x < f32::INFINITY {
+            c as u8
+        } else {
+            0
+        }
     }
 
     /// [`Self::encode`] of a block: index arithmetic and compares vectorise;
@@ -115,7 +125,11 @@ impl Oetf8 {
         for i in 0..N {
             let c = code[i] + (x[i] >= step[i]) as u32;
             let c = if x[i] >= 1.0 { 255 } else { c };
-            out[i] = if x[i] >= self.base && x[i] < f32::INFINITY { c as u8 } else { 0 };
+            out[i] = if x[i] >= self.base && x[i] < f32::INFINITY {
+                c as u8
+            } else {
+                0
+            };
         }
         out
     }
@@ -158,8 +172,16 @@ impl OetfF {
         let (a, b) = (self.v[i], self.v[i + 1]);
         let r = (b - a).mul_add(w, a);
         let r = if x >= 1.0 { 1.0 } else { r };
-        let r = if x >= self.base { r } else { self.below * x.max(0.0) };
-        if x.is_nan() || x == f32::INFINITY { 0.0 } else { r }
+        let r = if x >= self.base {
+            r
+        } else {
+            self.below * x.max(0.0)
+        };
+        if x.is_nan() || x == f32::INFINITY {
+            0.0
+        } else {
+            r
+        }
     }
 
     /// [`Self::encode`] of a block (scalar table loads only).
@@ -181,8 +203,16 @@ impl OetfF {
         for i in 0..N {
             let r = (b[i] - a[i]).mul_add(w[i], a[i]);
             let r = if x[i] >= 1.0 { 1.0 } else { r };
-            let r = if x[i] >= self.base { r } else { self.below * x[i].max(0.0) };
-            out[i] = if x[i].is_nan() || x[i] == f32::INFINITY { 0.0 } else { r };
+            let r = if x[i] >= self.base {
+                r
+            } else {
+                self.below * x[i].max(0.0)
+            };
+            out[i] = if x[i].is_nan() || x[i] == f32::INFINITY {
+                0.0
+            } else {
+                r
+            };
         }
         out
     }

@@ -27,6 +27,9 @@
 //! codes differ by at most ±1 where the strategy's own output would
 //! (bound tested in `tests/kernels.rs`).
 
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
 use super::approx::log2;
 use super::fast::{Consts, Direct, Encoders, LANES, Tone, block_linear};
 use super::lut::{Lut, LutShape};
@@ -74,13 +77,21 @@ impl DecodeTable {
     #[inline(always)]
     pub fn decode(&self, s: f32) -> f32 {
         let s = s.min(1.0);
-        let d = if s >= self.base { s.to_bits() - self.base_bits } else { 0 };
+        let d = if s >= self.base {
+            s.to_bits() - self.base_bits
+        } else {
+            0
+        };
         let i = ((d >> (23 - DBITS)) as usize).min(self.v.len() - 2);
         let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
         let (a, b) = (self.v[i], self.v[i + 1]);
         let r = (b - a).mul_add(w, a);
         // Below the table: linear towards 0 (NaN and negative → 0).
-        if s >= self.base { r } else { self.v[0] * (s.max(0.0) / self.base) }
+        if s >= self.base {
+            r
+        } else {
+            self.v[0] * (s.max(0.0) / self.base)
+        }
     }
 }
 
@@ -133,7 +144,8 @@ impl Decoder {
     pub fn decode(&self, code: [u16; 3]) -> [f32; 3] {
         match &self.table {
             Some(t) => {
-                let n: [f32; 3] = std::array::from_fn(|i| (code[i] as f32).mul_add(self.scale[i], self.bias[i]));
+                let n: [f32; 3] =
+                    std::array::from_fn(|i| (code[i] as f32).mul_add(self.scale[i], self.bias[i]));
                 let r = self.cr_r.mul_add(n[2], n[0]);
                 let g = self.cb_g.mul_add(n[1], self.cr_g.mul_add(n[2], n[0]));
                 let b = self.cb_b.mul_add(n[1], n[0]);
@@ -151,7 +163,8 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic
     let to_xyz = planes.signal.primaries.rgb_to_xyz();
     let yrow = to_xyz[1].map(|v| v as f32);
     let rod = crate::model::input::ROD_FROM_XYZ;
-    let rrow: [f32; 3] = std::array::from_fn(|j| (0..3).map(|i| rod[i] * to_xyz[i][j]).sum::<f64>() as f32);
+    let rrow: [f32; 3] =
+        std::array::from_fn(|j| (0..3).map(|i| rod[i] * to_xyz[i][j]).sum::<f64>() as f32);
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
     let ln2 = std::f64::consts::LN_2;
     let rows = (0..planes.height).map(|y| {
@@ -254,14 +267,29 @@ impl FusedYuv {
 
     /// Maps chroma rows `cy0 ..` (block rows; as many as `u_out` holds) into
     /// the given slices of the output planes (luma rows `2·cy0 ..`).
-    pub fn map_block_rows(&self, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+    pub fn map_block_rows(
+        &self,
+        input: &YuvPlanes,
+        cy0: usize,
+        y_out: &mut [u16],
+        u_out: &mut [u16],
+        v_out: &mut [u16],
+    ) {
         match &self.tone {
             FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
             FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
         }
     }
 
-    fn rows_with<T: Tone>(&self, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+    fn rows_with<T: Tone>(
+        &self,
+        tone: &T,
+        input: &YuvPlanes,
+        cy0: usize,
+        y_out: &mut [u16],
+        u_out: &mut [u16],
+        v_out: &mut [u16],
+    ) {
         match super::fast::isa() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
@@ -275,7 +303,15 @@ impl FusedYuv {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn rows_avx2<T: Tone>(k: &FusedYuv, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+fn rows_avx2<T: Tone>(
+    k: &FusedYuv,
+    tone: &T,
+    input: &YuvPlanes,
+    cy0: usize,
+    y_out: &mut [u16],
+    u_out: &mut [u16],
+    v_out: &mut [u16],
+) {
     rows_generic(k, tone, input, cy0, y_out, u_out, v_out)
 }
 
@@ -290,7 +326,15 @@ fn q8(v: f32) -> u16 {
 }
 
 #[inline(always)]
-fn rows_generic<T: Tone>(k: &FusedYuv, tone: &T, input: &YuvPlanes, cy0: usize, y_out: &mut [u16], u_out: &mut [u16], v_out: &mut [u16]) {
+fn rows_generic<T: Tone>(
+    k: &FusedYuv,
+    tone: &T,
+    input: &YuvPlanes,
+    cy0: usize,
+    y_out: &mut [u16],
+    u_out: &mut [u16],
+    v_out: &mut [u16],
+) {
     let (w, h) = (input.width, input.height);
     let cw = w.div_ceil(2);
     let rows = u_out.len() / cw.max(1);
@@ -361,7 +405,10 @@ pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {
     let mut acc = vec![([0.0f64; 2], 0u32); cw * ch];
     for y in 0..h {
         for x in 0..w {
-            let lin = input.signal.decode(input.sample(x, y)).map(|v| v as f32 as f64);
+            let lin = input
+                .signal
+                .decode(input.sample(x, y))
+                .map(|v| v as f32 as f64);
             let rgb = reference_display_linear(fp, mat3_vec(&to_xyz, lin));
             let ycc = YuvMatrix::Bt709.from_rgb(output::encode_rgb(rgb, Encoding::Bt1886));
             out.y[y * w + x] = YuvRange::Limited.quantise(ycc, 8)[0];
@@ -389,14 +436,26 @@ pub fn reference_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStat
 
 /// Encodes linear RGB (cd/m², in `signal`'s primaries) as Y'CbCr planes with
 /// the reference encode (test and benchmark input: real images as HDR10).
-pub fn encode_planes(pixels: &[[f32; 3]], width: usize, height: usize, signal: Signal, chroma: Chroma) -> YuvPlanes {
+pub fn encode_planes(
+    pixels: &[[f32; 3]],
+    width: usize,
+    height: usize,
+    signal: Signal,
+    chroma: Chroma,
+) -> YuvPlanes {
     let (sx, sy) = chroma.shifts();
     let (cw, ch) = chroma.plane_size(width, height);
     let mut y = vec![0u16; width * height];
     let mut acc = vec![([0.0f64; 3], 0u32); cw * ch];
     for yy in 0..height {
         for xx in 0..width {
-            let p = pixels[yy * width + xx].map(|v| if v.is_finite() { v.max(0.0) as f64 } else { 0.0 });
+            let p = pixels[yy * width + xx].map(|v| {
+                if v.is_finite() {
+                    v.max(0.0) as f64
+                } else {
+                    0.0
+                }
+            });
             let c = signal.encode(p);
             y[yy * width + xx] = c[0];
             let a = &mut acc[(yy >> sy) * cw + (xx >> sx)];
@@ -405,9 +464,23 @@ pub fn encode_planes(pixels: &[[f32; 3]], width: usize, height: usize, signal: S
             a.1 += 1;
         }
     }
-    let u = acc.iter().map(|(c, n)| (c[1] / *n as f64).round() as u16).collect();
-    let v = acc.iter().map(|(c, n)| (c[2] / *n as f64).round() as u16).collect();
-    YuvPlanes { signal, chroma, width, height, y, u, v }
+    let u = acc
+        .iter()
+        .map(|(c, n)| (c[1] / *n as f64).round() as u16)
+        .collect();
+    let v = acc
+        .iter()
+        .map(|(c, n)| (c[2] / *n as f64).round() as u16)
+        .collect();
+    YuvPlanes {
+        signal,
+        chroma,
+        width,
+        height,
+        y,
+        u,
+        v,
+    }
 }
 
 /// The HDR10 signal: BT.2020 non-constant luminance, limited range, PQ, 10 bits.

@@ -93,7 +93,10 @@ pub fn synthetic_scenes(w: usize, h: usize) -> Vec<Scene> {
     let grey = |l: f32| [l, l, l];
     let mut out = Vec::new();
     let make = |f: &dyn Fn(usize, usize) -> [f32; 3]| -> Vec<[f32; 3]> {
-        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect()
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect()
     };
     let (cx, cy, r0) = (w as f32 * 0.55, h as f32 * 0.45, w.min(h) as f32 * 0.18);
     out.push(Scene {
@@ -132,7 +135,14 @@ pub fn synthetic_scenes(w: usize, h: usize) -> Vec<Scene> {
     });
     let bands: Vec<[f32; 3]> = {
         let mut v = Vec::new();
-        for rgb in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0], [0.0, 1.0, 1.0], [1.0, 0.0, 1.0]] {
+        for rgb in [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 1.0],
+            [1.0, 0.0, 1.0],
+        ] {
             v.push(rgb.map(|c: f64| c as f32));
             let x = mat3_vec(&m2020, rgb);
             v.push(mat3_vec(&to709, x).map(|c| c as f32));

@@ -1,0 +1,102 @@
+//! Developer benchmark (`cargo bench --bench kernels`): every strategy on a
+//! 1080p frame tiled from each real image (steady state), plus the fused
+//! HDR10 → BT.709 4:2:0 pass. The report with errors is `adaptone bench`.
+
+use adaptone::io::Chroma;
+use adaptone::kernel::lut::{LutKernel, LutShape};
+use adaptone::kernel::simd::Simd;
+use adaptone::kernel::yuv::{FusedYuv, encode_planes, hdr10_signal};
+use adaptone::kernel::{Auto, Kernel, OutputBuffer, reference::Reference};
+use adaptone::metrics::scenes::{self, StateKind};
+use adaptone::model::{Display, DisplayParams, Encoding, ModelParams};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::path::PathBuf;
+
+fn bench(c: &mut Criterion) {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let d = DisplayParams::new(&Display::default(), &ModelParams::default());
+    let real = scenes::real_scenes(&data);
+    let (w, h) = (1920, 1080);
+    let strategies: Vec<(&str, Box<dyn Kernel>)> = vec![
+        ("reference", Box::new(Reference)),
+        ("simd", Box::new(Simd)),
+        (
+            "lut1d-16",
+            Box::new(LutKernel(LutShape {
+                m: 4,
+                ratio_bits: None,
+            })),
+        ),
+        (
+            "lut2d-16x17",
+            Box::new(LutKernel(LutShape {
+                m: 4,
+                ratio_bits: Some(0),
+            })),
+        ),
+        (
+            "lut2d-32x32",
+            Box::new(LutKernel(LutShape {
+                m: 5,
+                ratio_bits: Some(1),
+            })),
+        ),
+        (
+            "auto-0.5",
+            Box::new(Auto {
+                max_delta_e: 0.5,
+                lut_only: false,
+            }),
+        ),
+    ];
+    let mut g = c.benchmark_group("map_1080p_srgb8");
+    g.throughput(Throughput::Elements((w * h) as u64));
+    g.sample_size(10);
+    for s in &real {
+        let px = scenes::tile(s, w, h);
+        let fp = scenes::frame_params(s, StateKind::Steady, &d);
+        let mut out = vec![[0u8; 3]; px.len()];
+        for (name, k) in &strategies {
+            let p = k.prepare(&fp, &s.space);
+            g.bench_function(format!("{name}/{}", s.name), |b| {
+                b.iter(|| p.map(&px, OutputBuffer::Encoded8(&mut out, Encoding::Srgb)))
+            });
+        }
+    }
+    g.finish();
+    if let Some(s) = real.first() {
+        let to2020 = adaptone::colour::mat3_mul(
+            &adaptone::colour::Primaries::BT2020.xyz_to_rgb(),
+            &s.space.to_xyz(),
+        );
+        let px: Vec<[f32; 3]> = scenes::tile(s, w, h)
+            .iter()
+            .map(|p| adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32))
+            .collect();
+        let planes = encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420);
+        let fp = scenes::frame_params(s, StateKind::Steady, &d);
+        let mut g = c.benchmark_group("fused_hdr10_to_bt709_420_1080p");
+        g.throughput(Throughput::Elements((w * h) as u64));
+        g.sample_size(10);
+        for (name, lut) in [
+            ("simd", None),
+            (
+                "lut2d-32x32",
+                Some(LutShape {
+                    m: 5,
+                    ratio_bits: Some(1),
+                }),
+            ),
+        ] {
+            let k = FusedYuv::new(&fp, planes.signal, lut);
+            g.bench_function(name, |b| b.iter(|| k.map(&planes, 1)));
+        }
+        g.bench_function("fast_statistic", |b| {
+            b.iter(|| adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default()))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
