@@ -4,8 +4,8 @@
 //! lanes vectorises inside a runtime-dispatched SIMD context.
 //!
 //! Accuracy (measured by the unit tests below over dense sweeps):
-//! - [`log2`]: Cephes `logf` polynomial on a mantissa in [√½, √2);
-//!   absolute error ≤ 3·10⁻⁷ for any positive finite input (subnormals
+//! - [`log2`]: Cephes `logf` polynomial on a mantissa in [√½, √2); error
+//!   ≤ 3·10⁻⁷·max(1, |log2 x|) for any positive finite input (subnormals
 //!   included), i.e. a few ulp of the result.
 //! - [`exp2`]: Cephes `exp2f` degree-6 polynomial on [−½, ½]; relative error
 //!   ≤ 2·10⁻⁷ on [−126, 127].
@@ -109,10 +109,11 @@ mod tests {
         while x < 3e38 {
             let got = log2(x) as f64;
             let want = (x as f64).log2();
-            worst = worst.max((got - want).abs());
-            x *= 1.000_37;
+            worst = worst.max((got - want).abs() / want.abs().max(1.0));
+            // Multiply, but always advance (subnormals round back otherwise).
+            x = (x * 1.000_37).max(f32::from_bits(x.to_bits() + 1));
         }
-        assert!(worst <= 3e-7, "log2 abs error {worst:e}");
+        assert!(worst <= 3e-7, "log2 error {worst:e}");
         assert_eq!(log2(0.0), f32::NEG_INFINITY);
         assert_eq!(log2(f32::INFINITY), f32::INFINITY);
         assert!(log2(-1.0).is_nan() && log2(f32::NAN).is_nan());

@@ -11,8 +11,10 @@
 //!   `quantize(encode(x), 8)` for every finite `f32` x (tested exhaustively
 //!   over the bucket edges and thresholds in `tests/kernels.rs`).
 //! - [`OetfF`]: the signal value by linear interpolation between bucket
-//!   edges; relative error ≤ 10⁻⁶ of the signal (second-order term of a
-//!   0.54% step; measured in the unit test), used for 16-bit and Y'CbCr output.
+//!   edges; relative error ≤ 3·10⁻⁵ of the signal (at the sRGB knee, where
+//!   the two pieces meet with a small kink; about 10⁻⁶ elsewhere; measured in
+//!   the unit test), i.e. < 0.06 of a 16-bit code; used for 16-bit and
+//!   Y'CbCr output.
 
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
@@ -234,7 +236,7 @@ mod tests {
                 worst = worst.max((got - want).abs() / want.max(1e-5));
                 x *= 1.000_71;
             }
-            assert!(worst <= 1e-6, "{enc:?}: {worst:e}");
+            assert!(worst <= 3e-5, "{enc:?}: {worst:e}");
             assert_eq!(t.encode(f32::NAN), 0.0);
             assert_eq!(t.encode(2.0), 1.0);
             assert_eq!(t.encode(f32::INFINITY), 0.0);

@@ -22,10 +22,9 @@
 //! `YuvRange::Limited.quantise(·, 8)`; Cb and Cr are the **mean of the
 //! (unquantised) Cb, Cr of the block's pixels inside the picture**, then
 //! quantised the same way. The fused kernel computes the same in `f32` with
-//! the fast strategy's error plus the decode table's (≤ 3·10⁻⁵ relative in
-//! linear light above 10⁻² cd/m², PQ) and the encode table's (10⁻⁶):
-//! codes differ by at most ±1 where the strategy's own output would
-//! (bound tested in `tests/kernels.rs`).
+//! the fast strategy's error plus the decode and encode tables': codes
+//! differ from the reference by at most ±1 with `simd` and ±3 with the
+//! 32 × 32 table (tested in `tests/kernels.rs` on real images as HDR10).
 
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
@@ -47,9 +46,9 @@ const DBITS: u32 = 8;
 /// A separable transfer's EOTF (signal in [0, 1] → cd/m²) as a table indexed
 /// by the bits of the `f32` signal (256 nodes per octave, 2⁻²⁴ … 1) with
 /// linear interpolation, so that the relative accuracy holds down to the
-/// darkest codes (PQ: ≤ 3·10⁻⁵ relative, measured in the tests through the
-/// statistic); `None` for HLG, whose OOTF mixes the channels (decoded with
-/// the `f64` reference instead).
+/// darkest codes (tested through the statistic and the fused pass); `None`
+/// for HLG, whose OOTF mixes the channels (decoded with the `f64` reference
+/// instead).
 #[derive(Clone, Debug)]
 pub struct DecodeTable {
     base: f32,
