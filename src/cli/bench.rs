@@ -489,7 +489,7 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
             .iter()
             .map(|r| {
                 let sp = r.s4k_n.as_ref().map_or(r.s1080.wall_mpx, |s| s.wall_mpx);
-                (sp.max(0.1), r.real.p99.max(1e-3), r.label)
+                (sp.max(0.1), r.real.mean.max(1e-4), r.label)
             })
             .collect();
         let xmax = pts.iter().map(|p| p.0).fold(1.0, f64::max) * 3.0;
@@ -506,11 +506,11 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d((0.5f64..xmax).log_scale(), (1e-3f64..10.0).log_scale())?;
+            .build_cartesian_2d((0.5f64..xmax).log_scale(), (1e-4f64..10.0).log_scale())?;
         chart
             .configure_mesh()
             .x_desc(xlabel)
-            .y_desc("ΔE₀₀ 99th percentile (log)")
+            .y_desc("mean ΔE₀₀ vs f64 reference (log; 10⁻⁴ = none)")
             .label_style(("sans-serif", 14))
             .draw()?;
         chart.draw_series(LineSeries::new(vec![(0.5, 1.0), (xmax, 1.0)], RED.mix(0.5)))?;

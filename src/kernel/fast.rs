@@ -381,7 +381,9 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
 #[inline(always)]
 pub fn gamut(rgb: [f32; 3]) -> [f32; 3] {
     let w = BT709_Y.map(|v| v as f32);
-    let inside = rgb.iter().all(|c| (0.0..=1.0).contains(c));
+    let inside = (rgb[0] >= 0.0 && rgb[0] <= 1.0)
+        & (rgb[1] >= 0.0 && rgb[1] <= 1.0)
+        & (rgb[2] >= 0.0 && rgb[2] <= 1.0);
     let y = w[0].mul_add(rgb[0], w[1].mul_add(rgb[1], w[2] * rgb[2]));
     let mut t = 1.0f32;
     for &c in &rgb {

@@ -114,6 +114,10 @@ pub struct Lut {
     ld: Vec<f32>,
     e: Vec<f32>,
     f: Vec<f32>,
+    /// The same, as cells for one-load interpolation: cell `iu·nt + it`
+    /// holds `[L_d, L_d′, e, e′, f, f′, 0, 0]` of nodes `it` and `it + 1`
+    /// (1-D tables: of nodes `iu` and `iu + 1`).
+    cells: Vec<[f32; 8]>,
 }
 
 impl Lut {
@@ -160,6 +164,12 @@ impl Lut {
                 fv[i] = above.1;
             }
         }
+        let cells = (0..n)
+            .map(|i| {
+                let j = (i + 1).min(n - 1);
+                [ld[i], ld[j], ev[i], ev[j], fv[i], fv[j], 0.0, 0.0]
+            })
+            .collect();
         Lut {
             shape,
             base_bits,
@@ -170,6 +180,7 @@ impl Lut {
             ld,
             e: ev,
             f: fv,
+            cells,
         }
     }
 
@@ -227,29 +238,27 @@ impl Tone for Lut {
         }
         let mut out = [[0f32; LANES]; 3];
         let nt = self.nt;
-        for (o, t) in out.iter_mut().zip([&self.ld, &self.e, &self.f]) {
-            if nt == 1 {
-                let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
-                for i in 0..LANES {
-                    a[i] = t[idx[i]];
-                    b[i] = t[idx[i] + 1];
+        let cells = &self.cells[..];
+        if nt == 1 {
+            // One 32-byte cell per pixel: [v(iu), v(iu+1)] for the three quantities.
+            for i in 0..LANES {
+                let c = cells[idx[i]];
+                for q in 0..3 {
+                    out[q][i] = (c[2 * q + 1] - c[2 * q]).mul_add(wu[i], c[2 * q]);
                 }
-                for i in 0..LANES {
-                    o[i] = (b[i] - a[i]).mul_add(wu[i], a[i]);
+            }
+        } else {
+            // Two cells per pixel (rows iu and iu + 1); lerp in u on all
+            // eight values at once, then in the ratio within each pair.
+            for i in 0..LANES {
+                let a = cells[idx[i]];
+                let b = cells[(idx[i] + nt).min(cells.len() - 1)];
+                let mut r = [0f32; 8];
+                for k in 0..8 {
+                    r[k] = (b[k] - a[k]).mul_add(wu[i], a[k]);
                 }
-            } else {
-                let mut c = [[0f32; LANES]; 4];
-                for i in 0..LANES {
-                    let j = idx[i];
-                    c[0][i] = t[j];
-                    c[1][i] = t[j + 1];
-                    c[2][i] = t[j + nt];
-                    c[3][i] = t[j + nt + 1];
-                }
-                for i in 0..LANES {
-                    let a = (c[1][i] - c[0][i]).mul_add(wt[i], c[0][i]);
-                    let b = (c[3][i] - c[2][i]).mul_add(wt[i], c[2][i]);
-                    o[i] = (b - a).mul_add(wu[i], a);
+                for q in 0..3 {
+                    out[q][i] = (r[2 * q + 1] - r[2 * q]).mul_add(wt[i], r[2 * q]);
                 }
             }
         }
