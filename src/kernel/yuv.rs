@@ -156,8 +156,26 @@ impl Decoder {
 }
 
 /// The frame statistic (S3) of decoded planes, fast (see the module docs for
-/// how it differs from the reference).
+/// how it differs from the reference). Each row is summed in blocks of
+/// [`LANES`] pixels (lanes added left to right, then the block in `f64`);
+/// rows are added in row order, so the result never depends on threads.
 pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+    match super::fast::isa() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
+        super::fast::Isa::Avx2 | super::fast::Isa::Avx512 => unsafe { statistic_avx2(planes, p) },
+        _ => statistic_generic(planes, p),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn statistic_avx2(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+    statistic_generic(planes, p)
+}
+
+#[inline(always)]
+fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let dec = Decoder::new(planes.signal);
     let to_xyz = planes.signal.primaries.rgb_to_xyz();
     let yrow = to_xyz[1].map(|v| v as f32);
@@ -166,21 +184,39 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic
         std::array::from_fn(|j| (0..3).map(|i| rod[i] * to_xyz[i][j]).sum::<f64>() as f32);
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
     let ln2 = std::f64::consts::LN_2;
-    let rows = (0..planes.height).map(|y| {
+    let (w, h) = (planes.width, planes.height);
+    let (sx, sy) = planes.chroma.shifts();
+    let (cw, _) = planes.chroma.plane_size(w, h);
+    let rows = (0..h).map(|y| {
         let mut s = RowSums::default();
         let (mut lc, mut lr) = (0.0f64, 0.0f64);
-        for x in 0..planes.width {
-            let c = dec.decode(planes.sample(x, y));
-            let yl = yrow[0] * c[0] + yrow[1] * c[1] + yrow[2] * c[2];
-            let yr = (rrow[0] * c[0] + rrow[1] * c[1] + rrow[2] * c[2]).max(0.0);
-            if yl >= floor {
-                lc += log2(yl.min(ceil)) as f64;
-                s.n_cone += 1;
+        let yrow_codes = &planes.y[y * w..(y + 1) * w];
+        let crow = (y >> sy) * cw;
+        for x0 in (0..w).step_by(LANES) {
+            let n = LANES.min(w - x0);
+            let mut c = [[0.0f32; 3]; LANES];
+            for i in 0..n {
+                let x = x0 + i;
+                let ci = crow + (x >> sx);
+                c[i] = dec.decode([yrow_codes[x], planes.u[ci], planes.v[ci]]);
             }
-            if yr >= floor {
-                lr += log2(yr.min(ceil)) as f64;
-                s.n_rod += 1;
+            let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
+            let (mut na, mut nb) = (0u64, 0u64);
+            for i in 0..LANES {
+                let live = i < n;
+                let yl = yrow[0] * c[i][0] + yrow[1] * c[i][1] + yrow[2] * c[i][2];
+                let yr = (rrow[0] * c[i][0] + rrow[1] * c[i][1] + rrow[2] * c[i][2]).max(0.0);
+                let va = live && yl >= floor;
+                let vb = live && yr >= floor;
+                a[i] = if va { log2(yl.min(ceil)) } else { 0.0 };
+                b[i] = if vb { log2(yr.min(ceil)) } else { 0.0 };
+                na += va as u64;
+                nb += vb as u64;
             }
+            lc += a.iter().map(|&v| v as f64).sum::<f64>();
+            lr += b.iter().map(|&v| v as f64).sum::<f64>();
+            s.n_cone += na;
+            s.n_rod += nb;
         }
         s.ln_cone = lc * ln2;
         s.ln_rod = lr * ln2;
