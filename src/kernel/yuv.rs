@@ -187,7 +187,10 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let (w, h) = (planes.width, planes.height);
     let (sx, sy) = planes.chroma.shifts();
     let (cw, _) = planes.chroma.plane_size(w, h);
-    let rows = (0..h).map(|y| {
+    // A plain loop (not an iterator consumed elsewhere), so that the body is
+    // compiled with the caller's target features.
+    let mut rows = Vec::with_capacity(h);
+    for y in 0..h {
         let mut s = RowSums::default();
         let (mut lc, mut lr) = (0.0f64, 0.0f64);
         let yrow_codes = &planes.y[y * w..(y + 1) * w];
@@ -220,8 +223,8 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
         }
         s.ln_cone = lc * ln2;
         s.ln_rod = lr * ln2;
-        s
-    });
+        rows.push(s);
+    }
     FrameStatistic::from_rows(rows, p)
 }
 
