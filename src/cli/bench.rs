@@ -492,7 +492,8 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
                 (sp.max(0.1), r.real.mean.max(1e-4), r.label)
             })
             .collect();
-        let xmax = pts.iter().map(|p| p.0).fold(1.0, f64::max) * 3.0;
+        // Up to the issue's target (500 Mpx/s) at least, so that it shows.
+        let xmax = pts.iter().map(|p| p.0).fold(1000.0, f64::max) * 1.5;
         let xlabel = if rows.iter().any(|r| r.s4k_n.is_some()) {
             format!("Mpx/s, 4K, {threads} threads (wall clock, log)")
         } else {
@@ -513,19 +514,21 @@ fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<
             .y_desc("mean ΔE₀₀ vs f64 reference (log; 10⁻⁴ = none)")
             .label_style(("sans-serif", 14))
             .draw()?;
-        chart.draw_series(LineSeries::new(vec![(0.5, 1.0), (xmax, 1.0)], RED.mix(0.5)))?;
+        chart.draw_series(LineSeries::new(vec![(0.5, 0.3), (xmax, 0.3)], RED.mix(0.5)))?;
         chart.draw_series(LineSeries::new(
-            vec![(500.0, 1e-3), (500.0, 10.0)],
+            vec![(500.0, 1e-4), (500.0, 10.0)],
             RED.mix(0.5),
         ))?;
-        chart.draw_series(pts.iter().map(|&(x, y, l)| {
+        chart.draw_series(pts.iter().enumerate().map(|(i, &(x, y, l))| {
+            // Alternate label offsets so that points close together stay legible.
+            let dy = if i % 2 == 0 { -14 } else { 4 };
             EmptyElement::at((x, y))
                 + Circle::new((0, 0), 5, BLUE.filled())
-                + Text::new(l.to_string(), (8, -6), ("sans-serif", 13))
+                + Text::new(l.to_string(), (8, dy), ("sans-serif", 13))
         }))?;
         root.draw(&Text::new(
-            "target: p99 ≤ 1 at ≥ 500 Mpx/s",
-            (w as i32 - 260, h as i32 - 80),
+            "issue 5 target: mean ΔE₀₀ ≤ 0.3 at ≥ 500 Mpx/s (red lines)",
+            (w as i32 - 420, 50),
             ("sans-serif", 13).into_font().color(&RED),
         ))?;
         root.present()?;
