@@ -482,3 +482,29 @@ fn kernel_config_from_yaml() {
         .is_err()
     );
 }
+
+/// The baseline build of the fast paths gives the same bits as the
+/// dispatched one (AVX2+FMA here).
+#[test]
+fn every_instruction_set_gives_the_same_bits() {
+    use adaptone::kernel::fast::Isa;
+    use adaptone::kernel::simd::PreparedSimd;
+    let d = display();
+    let all = all_scenes();
+    for s in [&all[0], &all[3], &all[6]] {
+        let fp = scenes::frame_params(s, StateKind::AfterCut, &d);
+        let p = PreparedSimd::new(&fp, &s.space);
+        let px = sample(s, 41);
+        let mut a = vec![[0f32; 3]; px.len()];
+        let mut b = vec![[0f32; 3]; px.len()];
+        p.map_isa(Isa::Baseline, &px, OutputBuffer::DisplayLinear(&mut a));
+        p.map_isa(Isa::Avx512, &px, OutputBuffer::DisplayLinear(&mut b));
+        assert!(
+            a.iter()
+                .zip(&b)
+                .all(|(x, y)| x.map(f32::to_bits) == y.map(f32::to_bits)),
+            "{}",
+            s.name
+        );
+    }
+}

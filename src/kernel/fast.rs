@@ -532,16 +532,34 @@ fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LAN
 
 /// Runs the frame loop under the best instruction set of this CPU (runtime
 /// dispatch: AVX-512 when present, else AVX2+FMA, else the baseline).
-/// Results are the same bits whichever set runs, except for `mul_add`
-/// (fused on FMA machines, two roundings on the baseline: ≤ 1 ulp per step).
 pub fn dispatch_map<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]], out: OutputBuffer<'_>) {
-    match isa() {
+    dispatch_map_isa(isa(), k, tone, input, out)
+}
+
+/// [`dispatch_map`] with a chosen instruction set (capped at what this CPU
+/// has). Every set gives the same bits: `mul_add` is a fused multiply-add
+/// everywhere (on the baseline through the C library's `fmaf`, correctly
+/// rounded but slow — a known cost of CPUs without FMA).
+pub fn dispatch_map_isa<T: Tone>(
+    want: Isa,
+    k: &Consts,
+    tone: &T,
+    input: &[[f32; 3]],
+    out: OutputBuffer<'_>,
+) {
+    let have = isa();
+    let use_isa = match (want, have) {
+        (Isa::Avx512, Isa::Avx512) => Isa::Avx512,
+        (Isa::Avx512 | Isa::Avx2, Isa::Avx512 | Isa::Avx2) => Isa::Avx2,
+        _ => Isa::Baseline,
+    };
+    match use_isa {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `isa()` returned Avx512 only after detecting every feature
+        // SAFETY: Avx512 is used only when `isa()` detected every feature
         // `map_avx512` is compiled for.
         Isa::Avx512 => unsafe { map_avx512(k, tone, input, out) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `isa()` returned Avx2 only after detecting AVX2 and FMA.
+        // SAFETY: Avx2 is used only when `isa()` detected AVX2 and FMA.
         Isa::Avx2 => unsafe { map_avx2(k, tone, input, out) },
         _ => map_frame(|src| block_baseline(k, tone, src), input, out),
     }

@@ -23,6 +23,11 @@ pub struct PreparedSimd {
 }
 
 impl PreparedSimd {
+    /// Maps with a chosen instruction set (tests: every set gives the same bits).
+    pub fn map_isa(&self, isa: super::fast::Isa, input: &[[f32; 3]], out: OutputBuffer<'_>) {
+        super::fast::dispatch_map_isa(isa, &self.consts, &Direct, input, out)
+    }
+
     pub fn new(fp: &FrameParams, space: &PixelSpace) -> Self {
         let consts = Consts::new(fp, space);
         let decisions = base_decisions(&consts, fp, "simd");
