@@ -505,7 +505,7 @@ macro_rules! isa_variant {
         #[cfg(target_arch = "x86_64")]
         #[inline(never)]
         #[target_feature(enable = $feat)]
-        fn $block<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
+        pub(crate) fn $block<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
             block_linear(k, tone, src)
         }
 
@@ -526,7 +526,7 @@ isa_variant!(
 );
 
 #[inline(never)]
-fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
+pub(crate) fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
     block_linear(k, tone, src)
 }
 

@@ -30,7 +30,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::approx::log2;
-use super::fast::{Consts, Direct, Encoders, LANES, Tone, block_linear};
+use super::fast::{Consts, Direct, Encoders, LANES, Tone};
 use super::lut::{Lut, LutShape};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
@@ -91,6 +91,39 @@ impl DecodeTable {
         } else {
             self.v[0] * (s.max(0.0) / self.base)
         }
+    }
+
+    /// [`Self::decode`] of a block (scalar table loads only).
+    #[inline(always)]
+    pub fn decode_block(&self, s: &[f32; LANES]) -> [f32; LANES] {
+        let last = self.v.len() - 2;
+        let (mut idx, mut w, mut sc) = ([0usize; LANES], [0f32; LANES], [0f32; LANES]);
+        for i in 0..LANES {
+            let x = s[i].min(1.0);
+            let d = if x >= self.base {
+                x.to_bits() - self.base_bits
+            } else {
+                0
+            };
+            idx[i] = ((d >> (23 - DBITS)) as usize).min(last);
+            w[i] = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
+            sc[i] = x;
+        }
+        let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
+        for i in 0..LANES {
+            a[i] = self.v[idx[i]];
+            b[i] = self.v[idx[i] + 1];
+        }
+        let mut out = [0f32; LANES];
+        for i in 0..LANES {
+            let r = (b[i] - a[i]).mul_add(w[i], a[i]);
+            out[i] = if sc[i] >= self.base {
+                r
+            } else {
+                self.v[0] * (sc[i].max(0.0) / self.base)
+            };
+        }
+        out
     }
 }
 
@@ -155,6 +188,42 @@ impl Decoder {
     }
 }
 
+impl Decoder {
+    /// [`Self::decode`] of a block of code triples (normalisation and matrix
+    /// vectorise; only the table loads are scalar).
+    #[inline(always)]
+    pub fn decode_block(
+        &self,
+        y: &[u16; LANES],
+        u: &[u16; LANES],
+        v: &[u16; LANES],
+    ) -> [[f32; 3]; LANES] {
+        let mut out = [[0.0f32; 3]; LANES];
+        let Some(t) = &self.table else {
+            for i in 0..LANES {
+                out[i] = self.signal.decode([y[i], u[i], v[i]]).map(|c| c as f32);
+            }
+            return out;
+        };
+        let mut sig = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            let ny = (y[i] as f32).mul_add(self.scale[0], self.bias[0]);
+            let nu = (u[i] as f32).mul_add(self.scale[1], self.bias[1]);
+            let nv = (v[i] as f32).mul_add(self.scale[2], self.bias[2]);
+            sig[0][i] = self.cr_r.mul_add(nv, ny);
+            sig[1][i] = self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny));
+            sig[2][i] = self.cb_b.mul_add(nu, ny);
+        }
+        for c in 0..3 {
+            let d = t.decode_block(&sig[c]);
+            for i in 0..LANES {
+                out[i][c] = d[i];
+            }
+        }
+        out
+    }
+}
+
 /// The frame statistic (S3) of decoded planes, fast (see the module docs for
 /// how it differs from the reference). Each row is summed in blocks of
 /// [`LANES`] pixels (lanes added left to right, then the block in `f64`);
@@ -197,12 +266,13 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
         let crow = (y >> sy) * cw;
         for x0 in (0..w).step_by(LANES) {
             let n = LANES.min(w - x0);
-            let mut c = [[0.0f32; 3]; LANES];
+            let (mut cy, mut cu, mut cv) = ([0u16; LANES], [0u16; LANES], [0u16; LANES]);
             for i in 0..n {
                 let x = x0 + i;
                 let ci = crow + (x >> sx);
-                c[i] = dec.decode([yrow_codes[x], planes.u[ci], planes.v[ci]]);
+                (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
             }
+            let c = dec.decode_block(&cy, &cu, &cv);
             let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
             let (mut na, mut nb) = (0u64, 0u64);
             for i in 0..LANES {
@@ -334,7 +404,15 @@ impl FusedYuv {
             super::fast::Isa::Avx2 | super::fast::Isa::Avx512 => unsafe {
                 rows_avx2(self, tone, input, cy0, y_out, u_out, v_out)
             },
-            _ => rows_generic(self, tone, input, cy0, y_out, u_out, v_out),
+            _ => rows_generic(
+                self,
+                |px: &[[f32; 3]]| super::fast::block_baseline(&self.consts, tone, px),
+                input,
+                cy0,
+                y_out,
+                u_out,
+                v_out,
+            ),
         }
     }
 }
@@ -350,7 +428,10 @@ fn rows_avx2<T: Tone>(
     u_out: &mut [u16],
     v_out: &mut [u16],
 ) {
-    rows_generic(k, tone, input, cy0, y_out, u_out, v_out)
+    // The block is a separate AVX2 function: inlined into this loop, LLVM
+    // does not vectorise it.
+    let block = |px: &[[f32; 3]]| super::fast::block_avx2(&k.consts, tone, px);
+    rows_generic(k, block, input, cy0, y_out, u_out, v_out)
 }
 
 /// Luma and chroma weights of the BT.709 output in `f32`.
@@ -364,9 +445,9 @@ fn q8(v: f32) -> u16 {
 }
 
 #[inline(always)]
-fn rows_generic<T: Tone>(
+fn rows_generic<B: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
     k: &FusedYuv,
-    tone: &T,
+    block: B,
     input: &YuvPlanes,
     cy0: usize,
     y_out: &mut [u16],
@@ -377,12 +458,14 @@ fn rows_generic<T: Tone>(
     let cw = w.div_ceil(2);
     let rows = u_out.len() / cw.max(1);
     let oetf = Encoders::get().table_f(Encoding::Bt1886);
+    let (sx, sy) = input.chroma.shifts();
+    let (icw, _) = input.chroma.plane_size(w, h);
     const BLOCKS: usize = LANES / 4;
     for r in 0..rows {
         let cy = cy0 + r;
         for bx0 in (0..cw).step_by(BLOCKS) {
             // Up to 8 blocks = 16 pixels: lane 4·b + (2·dy + dx).
-            let mut px = [[0.0f32; 3]; LANES];
+            let (mut cy_, mut cu, mut cv) = ([0u16; LANES], [0u16; LANES], [0u16; LANES]);
             let mut valid = [false; LANES];
             for b in 0..BLOCKS {
                 let bx = bx0 + b;
@@ -392,12 +475,21 @@ fn rows_generic<T: Tone>(
                 for d in 0..4 {
                     let (x, y) = (2 * bx + (d & 1), 2 * cy + (d >> 1));
                     if x < w && y < h {
-                        px[4 * b + d] = k.decoder.decode(input.sample(x, y));
+                        let ci = (y >> sy) * icw + (x >> sx);
+                        cy_[4 * b + d] = input.y[y * w + x];
+                        cu[4 * b + d] = input.u[ci];
+                        cv[4 * b + d] = input.v[ci];
                         valid[4 * b + d] = true;
                     }
                 }
             }
-            let rgb = block_linear(&k.consts, tone, &px);
+            let mut px = k.decoder.decode_block(&cy_, &cu, &cv);
+            for i in 0..LANES {
+                if !valid[i] {
+                    px[i] = [0.0; 3];
+                }
+            }
+            let rgb = block(&px);
             let e = rgb.map(|ch| oetf.encode_block(&ch));
             for b in 0..BLOCKS {
                 let bx = bx0 + b;
