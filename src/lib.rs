@@ -14,6 +14,7 @@
 pub mod colour;
 pub mod io;
 pub mod kernel;
+pub mod metrics;
 pub mod model;
 pub mod pipeline;
 pub mod synth;

@@ -1,5 +1,6 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
+mod bench;
 mod regress;
 mod run;
 mod sample;
@@ -41,6 +42,9 @@ pub enum Command {
     /// Write a built-in synthetic scene (tunnel, dark-room) as an OpenEXR
     /// sequence in absolute cd/m², with a timestamps CSV.
     Sample(sample::Args),
+    /// Speed against error of every tone-mapping strategy on the real test
+    /// images and synthetic hard cases; writes a markdown table and a PNG plot.
+    Bench(bench::Args),
 }
 
 /// An error that exits with a given status and no extra decoration.
@@ -108,6 +112,7 @@ pub fn main() -> ExitCode {
         Command::Regress(args) => regress::run(args),
         Command::Sheet(args) => trace::sheet(args),
         Command::Sample(args) => sample::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
