@@ -477,9 +477,7 @@ fn table(
 
 fn plot(rows: &[Row], threads: usize, path: &std::path::Path) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    use plotters::style::{FontStyle, register_font};
-    static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-    let _ = register_font("sans-serif", FontStyle::Normal, FONT);
+    adaptone::trace::plot::register_font();
     let (w, h) = (900u32, 560u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {

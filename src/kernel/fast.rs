@@ -239,13 +239,22 @@ pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, 
     let e = (s_s / s_d.max(1e-30)).min(k.e_max);
     // S18 (eq. 34, D11): display rod response r(L_d·Y′/Y; σ_rd) = v/(v + κ).
     let f = if RODS {
-        let f_s = if r_lum > 0.0 { r_rod / r_lum } else { 0.0 };
+        // f = (f_s − f_d)/(1 − f_d) in the 0/0-free form of
+        // model::pixel::colour_terms: 1 − (R_cone/R_lum)·(1 + r_rd/r_cd).
+        let cone_share = if r_lum > 0.0 {
+            1.0 - r_rod / r_lum
+        } else {
+            1.0
+        };
         let r_cd = k.b_cd * rd;
         let vs = v * s;
         let r_rd = k.b_rd * (vs / (vs + ks));
-        let f_d = r_rd / (r_cd + r_rd);
-        let f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
-        if f.is_nan() { 0.0 } else { f }
+        let f = if r_cd > 0.0 {
+            1.0 - cone_share * (1.0 + r_rd / r_cd)
+        } else {
+            1.0 - cone_share
+        };
+        if f.is_nan() { 0.0 } else { f.clamp(0.0, 1.0) }
     } else {
         0.0
     };

@@ -29,7 +29,7 @@
 use super::fast::{Consts, LANES, Tone, base_decisions, dispatch_map};
 use super::{KernelDecisions, OutputBuffer, PreparedKernel};
 use crate::model::FrameParams;
-use crate::model::hunt::{ln_lum, unit_response, unit_response_complement};
+use crate::model::hunt::{ln_lum, unit_response};
 use crate::model::inverse::display_luminance;
 
 /// The first u node, 2⁻²⁴ cd/m².
@@ -55,18 +55,8 @@ pub fn reference_tone(fp: &FrameParams, y: f64, y_rod: f64) -> (f64, f64, f64) {
     let l_d = display_luminance(r_mapped, y, y_rod, d, n);
     // At L_d = 0 evaluate e and f at a vanishing luminance instead.
     let l_e = if l_d > 0.0 { l_d } else { 1e-30 };
-    let s_scene = n * s.b_cone * rc_unit * unit_response_complement(ln_y, fp.ln_sigma_cone, n);
-    let ln_ld = l_e.ln();
-    let rd = unit_response(ln_ld, d.ln_sigma_cd, n);
-    let s_disp = n * d.b_cd * rd * unit_response_complement(ln_ld, d.ln_sigma_cd, n);
-    let e = (s_scene / s_disp.max(1e-30)).min(fp.e_max);
-    let f_s = if r_lum > 0.0 { r_rod / r_lum } else { 0.0 };
-    let l_rod_d = if y_rod > 0.0 { l_e * y_rod / y } else { 0.0 };
-    let r_cd = d.b_cd * rd;
-    let r_rd = d.b_rd * unit_response(ln_lum(l_rod_d), d.ln_sigma_rd, n);
-    let f_d = r_rd / (r_cd + r_rd);
-    let f = ((f_s - f_d) / (1.0 - f_d)).clamp(0.0, 1.0);
-    (l_d, e, if f.is_nan() { 0.0 } else { f })
+    let (e, f) = crate::model::pixel::colour_terms(fp, y, y_rod, rc_unit, r_cone, r_lum, l_e);
+    (l_d, e, f)
 }
 
 /// Table geometry.

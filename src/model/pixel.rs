@@ -30,6 +30,57 @@ pub struct PixelTrace {
     pub out: [f64; 3],
 }
 
+/// S17 and S18 for a pixel shown at display luminance `l_d` > 0: the colour
+/// exponent `e` and the achromatic (rod) share `f`. `rc_unit` is the scene
+/// cone unit response r(Y; σ_cone), `r_cone`/`r_lum` the scene responses.
+#[inline]
+pub fn colour_terms(
+    fp: &FrameParams,
+    y: f64,
+    y_rod: f64,
+    rc_unit: f64,
+    r_cone: f64,
+    r_lum: f64,
+    l_d: f64,
+) -> (f64, f64) {
+    let n = fp.n;
+    let s = &fp.state;
+    let d = &fp.display;
+    let ln_y = ln_lum(y);
+    // S17 (eqs. 6, 7): S = n·B·r·(1 − r) for scene and display.
+    let s_scene = n * s.b_cone * rc_unit * unit_response_complement(ln_y, fp.ln_sigma_cone, n);
+    let ln_ld = l_d.ln();
+    let rd = unit_response(ln_ld, d.ln_sigma_cd, n);
+    let s_disp = n * d.b_cd * rd * unit_response_complement(ln_ld, d.ln_sigma_cd, n);
+    let e = (s_scene / s_disp.max(1e-30)).min(fp.e_max);
+
+    // S18 (eq. 34, D11): the excess rod share is shown achromatic,
+    // f = (f_s − f_d)/(1 − f_d) with f_s = R_rod/R_lum and f_d the display
+    // observer's rod share at (L_d, L_d/ρ_L). Written as
+    // f = 1 − (1 − f_s)/(1 − f_d) = 1 − (R_cone/R_lum)·(1 + r_rd/r_cd), which
+    // is the same number without the 0/0 of f_d → 1 (pixels whose rod signal
+    // dwarfs their cone signal; MODEL_NOTES' "f_d ≪ 1" holds only near
+    // neutral ratios).
+    let l_rod_d = if y_rod > 0.0 { l_d * y_rod / y } else { 0.0 };
+    let r_cd = d.b_cd * rd;
+    let r_rd = d.b_rd * unit_response(ln_lum(l_rod_d), d.ln_sigma_rd, n);
+    let cone_share = if r_lum > 0.0 { r_cone / r_lum } else { 1.0 };
+    let f = if cone_share <= 0.0 {
+        1.0
+    } else if r_cd > 0.0 {
+        let excess = 1.0 - cone_share * (1.0 + r_rd / r_cd);
+        if excess.is_nan() {
+            0.0
+        } else {
+            excess.clamp(0.0, 1.0)
+        }
+    } else {
+        // No cone response on the display at all: everything left is rod.
+        1.0 - cone_share
+    };
+    (e, f)
+}
+
 /// Evaluates one pixel and returns its display XYZ (cd/m², before von Kries).
 #[inline]
 pub fn evaluate(fp: &FrameParams, xyz: [f64; 3]) -> [f64; 3] {
@@ -78,37 +129,9 @@ pub fn trace(fp: &FrameParams, xyz_in: [f64; 3]) -> PixelTrace {
         return t;
     }
 
-    // S17 (eqs. 6, 7): S = n·B·r·(1 − r) for scene and display.
-    let s_scene = n * s.b_cone * rc_unit * unit_response_complement(ln_y, fp.ln_sigma_cone, n);
-    let ln_ld = t.l_d.ln();
-    let rd = unit_response(ln_ld, d.ln_sigma_cd, n);
-    let s_disp = n * d.b_cd * rd * unit_response_complement(ln_ld, d.ln_sigma_cd, n);
-    t.e = (s_scene / s_disp.max(1e-30)).min(fp.e_max);
-
-    // S18 (eq. 34, D11): the excess rod share is shown achromatic,
-    // f = (f_s − f_d)/(1 − f_d) with f_s = R_rod/R_lum and f_d the display
-    // observer's rod share at (L_d, L_d/ρ_L). Written as
-    // f = 1 − (1 − f_s)/(1 − f_d) = 1 − (R_cone/R_lum)·(1 + r_rd/r_cd), which
-    // is the same number without the 0/0 of f_d → 1 (pixels whose rod signal
-    // dwarfs their cone signal; MODEL_NOTES' "f_d ≪ 1" holds only near
-    // neutral ratios).
-    let l_rod_d = if y_rod > 0.0 { t.l_d * y_rod / y } else { 0.0 };
-    let r_cd = d.b_cd * rd;
-    let r_rd = d.b_rd * unit_response(ln_lum(l_rod_d), d.ln_sigma_rd, n);
-    let cone_share = if r_lum > 0.0 { t.r_cone / r_lum } else { 1.0 };
-    t.f = if cone_share <= 0.0 {
-        1.0
-    } else if r_cd > 0.0 {
-        let excess = 1.0 - cone_share * (1.0 + r_rd / r_cd);
-        if excess.is_nan() {
-            0.0
-        } else {
-            excess.clamp(0.0, 1.0)
-        }
-    } else {
-        // No cone response on the display at all: everything left is rod.
-        1.0 - cone_share
-    };
+    let (e, f) = colour_terms(fp, y, y_rod, rc_unit, t.r_cone, r_lum, t.l_d);
+    t.e = e;
+    t.f = f;
 
     // White-relative chroma ratios c = (X/(Y·w_x), 1, Z/(Y·w_z)) raised to e.
     let w = fp.scene_white;
