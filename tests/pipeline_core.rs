@@ -118,6 +118,10 @@ fn settings(workers: usize, trace: Option<PathBuf>, init: Init) -> RunSettings {
         queue: 2,
         progress: Progress::Quiet,
         handle_signals: false,
+        kernel: adaptone::kernel::auto::KernelConfig {
+            mode: adaptone::kernel::auto::KernelMode::Reference,
+            ..Default::default()
+        },
     }
 }
 

@@ -30,7 +30,7 @@ fn write_trace(path: &Path, fps: f64, secs: f64, p: ModelParams) {
             stat,
             adapted,
             params,
-            kernel: "reference".into(),
+            decisions: None,
         })
         .unwrap();
     }

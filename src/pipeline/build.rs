@@ -88,9 +88,9 @@ pub fn create_sink(spec: &PipelineSpec, src: &OpenedSource) -> Result<Box<dyn Fr
     }
 }
 
-/// The kernel of a pipeline.
-pub fn kernel(_spec: &PipelineSpec) -> Arc<dyn Kernel> {
-    Arc::new(crate::kernel::reference::Reference)
+/// The kernel of a pipeline (`kernel:` section; default `auto`).
+pub fn kernel(spec: &PipelineSpec) -> Arc<dyn Kernel> {
+    Arc::from(crate::kernel::auto::kernel_for(spec.kernel))
 }
 
 /// Discards every frame (benchmarks: the pipeline without an encoder).

@@ -20,6 +20,7 @@ use crate::io::timestamps::{ExactSeconds, FrameRate};
 use crate::io::video::{
     ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
 };
+use crate::kernel::auto::KernelConfig;
 use crate::model::{AdaptationState, Display, Encoding, Init, ModelParams};
 use crate::synth::{DarkRoomParams, SyntheticScene, TunnelParams};
 use crate::units::Seconds;
@@ -357,6 +358,8 @@ struct PipelineFile<I, O> {
     plot: Option<Spanned<PathBuf>>,
     workers: Option<Spanned<Workers>>,
     queue: Option<Spanned<u64>>,
+    /// Tone-mapping strategy: `{ mode: auto | reference | simd | lut, max_delta_e: 0.5 }`.
+    kernel: Option<Spanned<KernelConfig>>,
 }
 
 // ---------------------------------------------------------------------------
@@ -453,6 +456,8 @@ pub struct PipelineSpec {
     pub workers: usize,
     /// Capacity of every channel between stages, in frames.
     pub queue: usize,
+    /// Tone-mapping strategy.
+    pub kernel: KernelConfig,
 }
 
 /// Default channel capacity between stages, in frames.
@@ -680,6 +685,15 @@ fn build<I, O>(
     {
         return Err(ConfigError::at(name, p, "plot: expected a .png file"));
     }
+    let kernel = match &f.kernel {
+        None => KernelConfig::default(),
+        Some(k) => {
+            k.value
+                .validate()
+                .map_err(|m| ConfigError::at(name, k, m))?;
+            k.value
+        }
+    };
     let trace = f.trace.map(|t| resolve(base, &t.value));
     let plot = f.plot.map(|p| resolve(base, &p.value));
     Ok(PipelineSpec {
@@ -692,6 +706,7 @@ fn build<I, O>(
         plot,
         workers,
         queue,
+        kernel,
     })
 }
 

@@ -43,6 +43,7 @@ pub fn run_spec(
         queue: spec.queue,
         progress,
         handle_signals,
+        kernel: spec.kernel,
     };
     Ok(run(
         opened.source,

@@ -15,13 +15,16 @@ use super::control::{Control, Stage, StageError};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
 use crate::colour::{Primaries, Xy};
 use crate::io::{
-    Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
+    Chroma, Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
     SinkSummary, YuvPlanes,
 };
-use crate::kernel::{Kernel, OutputBuffer};
+use crate::kernel::auto::{KernelConfig, KernelMode};
+use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
+use crate::model::Encoding;
 use crate::model::statistic::frame_statistic;
 use crate::model::{Display, DisplayParams, FrameParams};
 use crate::pipeline::config::ModelSpec;
+use crate::trace::{TraceFile, TraceRow};
 use anyhow::anyhow;
 use crossbeam_channel as cb;
 use std::collections::BTreeMap;
@@ -53,6 +56,10 @@ pub struct RunSettings {
     pub progress: Progress,
     /// Install Ctrl-C / SIGTERM handlers for the run.
     pub handle_signals: bool,
+    /// Which strategy maps the pixels (`reference` also keeps the reference
+    /// decode and statistic of video frames; the others take the fast
+    /// Y'CbCr paths where the input and output allow).
+    pub kernel: KernelConfig,
 }
 
 /// What a run did.
@@ -116,7 +123,26 @@ pub fn run(
     let (frame_tx, frame_rx) = cb::bounded::<StatMsg>(queue);
     let (stat_tx, stat_rx) = tokio::sync::mpsc::channel::<Stated<Frame>>(queue);
     let (job_tx, job_rx) = cb::bounded::<actor::Adapted<Frame>>(queue);
-    let (out_tx, out_rx) = cb::bounded::<OutputFrame>(queue);
+    let (out_tx, out_rx) = cb::bounded::<Written>(queue);
+    let fast = settings.kernel.mode != KernelMode::Reference;
+    let trace_file = match &settings.trace {
+        None => None,
+        Some(path) => match TraceFile::create(path) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                let error = anyhow!("{}: cannot create the trace: {e}", path.display());
+                return Err(RunError::Failed {
+                    error: StageError {
+                        stage: Stage::Trace,
+                        frame: None,
+                        pts_s: None,
+                        error,
+                    },
+                    report: Box::default(),
+                });
+            }
+        },
+    };
 
     let progress = ProgressSink::new(settings.progress, frame_count);
 
@@ -134,7 +160,7 @@ pub fn run(
             let (rx, tx, c) = (frame_rx.clone(), stat_tx.clone(), control.clone());
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
-                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride))
+                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride, fast))
                 .expect("spawning a statistics thread");
         }
         drop(frame_rx);
@@ -152,7 +178,7 @@ pub fn run(
             std::thread::Builder::new()
                 .name(format!("tonemap-{i}"))
                 .spawn_scoped(scope, move || {
-                    tonemap_stage(rx, tx, &c, k.as_ref(), format, peak)
+                    tonemap_stage(rx, tx, &c, k.as_ref(), format, peak, fast)
                 })
                 .expect("spawning a tone-mapping thread");
         }
@@ -164,15 +190,16 @@ pub fn run(
         let prog = &progress;
         let sink_handle = std::thread::Builder::new()
             .name("sink".into())
-            .spawn_scoped(scope, move || sink_stage(sink, out_rx, &c, prog))
+            .spawn_scoped(scope, move || {
+                sink_stage(sink, trace_file, out_rx, &c, prog)
+            })
             .expect("spawning the sink thread");
 
         // 3. The adaptation actor, on a small tokio runtime, with the signal handlers.
         let actor_settings = ActorSettings {
             model: settings.model.clone(),
             display: dp,
-            trace: settings.trace.clone(),
-            kernel_name: kernel.name().to_string(),
+            trace: settings.trace.is_some(),
         };
         let trace_result = tokio_runtime().and_then(|rt| {
             rt.block_on(async {
@@ -188,10 +215,10 @@ pub fn run(
         });
 
         let frames_read = source_handle.join().unwrap_or(0);
-        let (summary, frames_written) = sink_handle.join().unwrap_or((None, 0));
+        let (summary, frames_written, trace) = sink_handle.join().unwrap_or((None, 0, None));
         progress.finish();
-        let (trace, nonfinite) = match trace_result {
-            Ok(t) => (t.trace_path, t.nonfinite),
+        let nonfinite = match trace_result {
+            Ok(t) => t.nonfinite,
             Err(e) => {
                 control.fail(StageError {
                     stage: Stage::Adaptation,
@@ -199,7 +226,7 @@ pub fn run(
                     pts_s: None,
                     error: e,
                 });
-                (None, 0)
+                0
             }
         };
         let report = RunReport {
@@ -302,24 +329,35 @@ fn stats_stage(
     c: &Control,
     p: &crate::model::ModelParams,
     stride: usize,
+    fast: bool,
 ) {
     for StatMsg { mut frame } in rx {
         if c.aborted() {
             break;
         }
-        // Until a kernel reads Y'CbCr directly, decode once here and hand the
-        // linear frame on (the tone-mapping stage would decode it again).
-        if let FramePixels::Yuv(_) = &frame.pixels {
-            let (space, data) = frame.linear();
-            let data = data.into_owned();
-            frame.pixels = FramePixels::Linear { space, data };
-        }
-        let FramePixels::Linear { space, data } = &frame.pixels else {
-            unreachable!("decoded above")
+        let stat = match &frame.pixels {
+            // Fast path: the statistic straight from the planes (within
+            // 5·10⁻⁴ of the reference, `kernel::yuv`), and the frame stays
+            // Y'CbCr for the fused tone-mapping pass.
+            FramePixels::Yuv(planes) if fast && stride == 1 && fused_input(planes) => {
+                crate::kernel::yuv::fast_statistic_yuv(planes, p)
+            }
+            _ => {
+                // Reference path: decode once here and hand the linear frame
+                // on (the tone-mapping stage would decode it again).
+                if let FramePixels::Yuv(_) = &frame.pixels {
+                    let (space, data) = frame.linear();
+                    let data = data.into_owned();
+                    frame.pixels = FramePixels::Linear { space, data };
+                }
+                let FramePixels::Linear { space, data } = &frame.pixels else {
+                    unreachable!("decoded above")
+                };
+                let m = space.to_xyz();
+                let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
+                frame_statistic(data, frame.width, to_xyz, stride, p)
+            }
         };
-        let m = space.to_xyz();
-        let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
-        let stat = frame_statistic(data, frame.width, to_xyz, stride, p);
         let msg = Stated {
             index: frame.index,
             pts: frame.pts,
@@ -333,13 +371,22 @@ fn stats_stage(
     }
 }
 
+/// Y'CbCr input the fused passes take: 4:2:0, a separable transfer (not HLG).
+fn fused_input(p: &YuvPlanes) -> bool {
+    p.chroma == Chroma::Cs420 && !matches!(p.signal.transfer, Transfer::Hlg { .. })
+}
+
+/// A tone-mapped frame and its trace row, on their way to the sink.
+type Written = (OutputFrame, Option<TraceRow>);
+
 fn tonemap_stage(
     rx: cb::Receiver<actor::Adapted<Frame>>,
-    tx: cb::Sender<OutputFrame>,
+    tx: cb::Sender<Written>,
     c: &Control,
     kernel: &dyn Kernel,
     format: OutputFormat,
     peak: f64,
+    fast: bool,
 ) {
     for job in rx {
         if c.aborted() {
@@ -347,14 +394,23 @@ fn tonemap_stage(
         }
         let frame = job.payload;
         let (index, pts) = (frame.index, frame.pts);
-        let out = match tonemap_frame(kernel, &job.params, &frame, format, peak) {
-            Ok(pixels) => OutputFrame {
-                index,
-                pts,
-                width: frame.width,
-                height: frame.height,
-                pixels,
-            },
+        let out = match tonemap_frame(kernel, &job.params, &frame, format, peak, fast) {
+            Ok((pixels, decisions)) => {
+                let trace = job.trace.map(|mut r| {
+                    r.decisions = Some(decisions);
+                    r
+                });
+                (
+                    OutputFrame {
+                        index,
+                        pts,
+                        width: frame.width,
+                        height: frame.height,
+                        pixels,
+                    },
+                    trace,
+                )
+            }
             Err(e) => {
                 c.fail(StageError {
                     stage: Stage::ToneMap,
@@ -372,14 +428,37 @@ fn tonemap_stage(
     }
 }
 
-/// Tone-maps one frame into the sink's format.
+/// Tone-maps one frame into the sink's format; also returns what the kernel
+/// decided. With `fast`, Y'CbCr input going to 8-bit 4:2:0 BT.1886 video
+/// takes the fused pass (`kernel::yuv::FusedYuv`: one pass, no linear frame).
 pub fn tonemap_frame(
     kernel: &dyn Kernel,
     params: &FrameParams,
     frame: &Frame,
     format: OutputFormat,
     peak: f64,
-) -> anyhow::Result<OutputPixels> {
+    fast: bool,
+) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
+    if let FramePixels::Yuv(planes) = &frame.pixels
+        && fast
+        && fused_input(planes)
+        && format
+            == (OutputFormat::Yuv {
+                bits: 8,
+                chroma: Chroma::Cs420,
+                encoding: Encoding::Bt1886,
+            })
+    {
+        let fused = crate::kernel::yuv::FusedYuv::new(params, planes.signal, None);
+        let mut out = fused.map(planes, 1);
+        // The sink tags BT.1886 with the display's white.
+        out.signal.transfer = Transfer::Bt1886 { white: peak };
+        let decisions = KernelDecisions {
+            strategy: "fused-simd",
+            ..fused_decisions(params)
+        };
+        return Ok((OutputPixels::Yuv(out), decisions));
+    }
     let (space, input) = frame.linear();
     let n = frame.width * frame.height;
     if input.len() != n {
@@ -391,7 +470,8 @@ pub fn tonemap_frame(
         ));
     }
     let prepared = kernel.prepare(params, &space);
-    Ok(match format {
+    let decisions = prepared.decisions();
+    let pixels = match format {
         OutputFormat::Rgb8(enc) => {
             let mut out = vec![[0u8; 3]; n];
             prepared.map(&input, OutputBuffer::Encoded8(&mut out, enc));
@@ -425,8 +505,8 @@ pub fn tonemap_frame(
                 chroma.shifts(),
             );
             let transfer = match encoding {
-                crate::model::Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
-                crate::model::Encoding::Srgb => Transfer::Srgb { white: peak },
+                Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
+                Encoding::Srgb => Transfer::Srgb { white: peak },
             };
             OutputPixels::Yuv(YuvPlanes {
                 signal: Signal {
@@ -444,25 +524,35 @@ pub fn tonemap_frame(
                 v,
             })
         }
-    })
+    };
+    Ok((pixels, decisions))
+}
+
+/// The decisions of the fused pass: the simd strategy's shortcuts.
+fn fused_decisions(params: &FrameParams) -> KernelDecisions {
+    let space = crate::io::PixelSpace::LinearRgb(Primaries::BT2020);
+    crate::kernel::simd::Simd
+        .prepare(params, &space)
+        .decisions()
 }
 
 fn sink_stage(
     mut sink: Box<dyn FrameSink>,
-    rx: cb::Receiver<OutputFrame>,
+    mut trace: Option<TraceFile>,
+    rx: cb::Receiver<Written>,
     c: &Control,
     progress: &ProgressSink,
-) -> (Option<SinkSummary>, u64) {
-    let mut pending: BTreeMap<u64, OutputFrame> = BTreeMap::new();
+) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>) {
+    let mut pending: BTreeMap<u64, Written> = BTreeMap::new();
     let mut next = 0u64;
     let mut written = 0u64;
     let mut failed = false;
-    'recv: for f in rx {
+    'recv: for w in rx {
         if c.aborted() {
             break;
         }
-        pending.insert(f.index, f);
-        while let Some(f) = pending.remove(&next) {
+        pending.insert(w.0.index, w);
+        while let Some((f, row)) = pending.remove(&next) {
             let (index, pts) = (f.index, f.pts);
             if let Err(e) = sink.write(f) {
                 c.fail(StageError {
@@ -470,6 +560,20 @@ fn sink_stage(
                     frame: Some(index),
                     pts_s: Some(pts.seconds()),
                     error: e.into(),
+                });
+                failed = true;
+                break 'recv;
+            }
+            // The row goes in after its frame: the trace matches the output.
+            if let (Some(t), Some(row)) = (trace.as_mut(), row)
+                && let Err(e) = t.row(&row)
+            {
+                let error = anyhow!("{}: cannot write the trace: {e}", t.path().display());
+                c.fail(StageError {
+                    stage: Stage::Trace,
+                    frame: Some(index),
+                    pts_s: Some(pts.seconds()),
+                    error,
                 });
                 failed = true;
                 break 'recv;
@@ -485,8 +589,8 @@ fn sink_stage(
     } else {
         sink.abort()
     };
-    match result {
-        Ok(s) => (Some(s), written),
+    let summary = match result {
+        Ok(s) => Some(s),
         Err(e) => {
             c.fail(StageError {
                 stage: Stage::Sink,
@@ -494,9 +598,26 @@ fn sink_stage(
                 pts_s: None,
                 error: e.into(),
             });
-            (None, written)
+            None
         }
-    }
+    };
+    let trace_path = trace.and_then(|t| {
+        let path = t.path().to_path_buf();
+        match t.finish(complete && summary.is_some()) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                let error = anyhow!("{}: cannot finish the trace: {e}", path.display());
+                c.fail(StageError {
+                    stage: Stage::Trace,
+                    frame: None,
+                    pts_s: None,
+                    error,
+                });
+                None
+            }
+        }
+    });
+    (summary, written, trace_path)
 }
 
 /// Peak resident set size of this process in KiB (Linux), if known.

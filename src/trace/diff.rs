@@ -69,8 +69,10 @@ impl Tolerance {
 
 /// Columns compared only where both traces have a frame at the same time.
 const MATCHED_ONLY: &[&str] = &["dt_s", "case", "w_s", "k_s", "nonfinite", "black"];
-/// Columns never compared as values.
-const NOT_COMPARED: &[&str] = &["frame", "pts_s"];
+/// Columns never compared as values: the alignment keys, and the kernel's
+/// per-frame decisions (they may differ between machines with different
+/// instruction sets without the trajectory changing).
+const NOT_COMPARED: &[&str] = &["frame", "pts_s", "rods", "von_kries", "lut_dims"];
 /// Columns compared exactly by default.
 const DISCRETE: &[&str] = &["case", "nonfinite", "black"];
 

@@ -7,7 +7,7 @@ pub mod regress;
 pub mod sheet;
 mod write;
 
-pub use write::{COLUMNS, TraceRow, TraceWriter};
+pub use write::{COLUMNS, TraceFile, TraceRow, TraceWriter};
 
 use std::path::{Path, PathBuf};
 

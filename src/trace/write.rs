@@ -26,6 +26,9 @@ pub const COLUMNS: &[&str] = &[
     "w_s",
     "k_s",
     "kernel",
+    "rods",
+    "von_kries",
+    "lut_dims",
 ];
 
 /// One row of the trace.
@@ -37,8 +40,9 @@ pub struct TraceRow {
     pub stat: FrameStatistic,
     pub adapted: AdaptedFrame,
     pub params: FrameParams,
-    /// The kernel strategy and decisions for this frame.
-    pub kernel: String,
+    /// What the kernel decided for this frame (strategy, shortcuts); `None`
+    /// prints as the reference.
+    pub decisions: Option<crate::kernel::KernelDecisions>,
 }
 
 impl TraceRow {
@@ -46,8 +50,11 @@ impl TraceRow {
     pub fn to_csv(&self) -> String {
         let s = &self.adapted.state;
         let p = &self.params;
+        let d = self
+            .decisions
+            .unwrap_or_else(crate::kernel::KernelDecisions::reference);
         format!(
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{},{:e},{:e},{}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{},{:e},{:e},{},{},{},{}",
             self.frame,
             self.pts_s,
             self.dt_s,
@@ -65,7 +72,10 @@ impl TraceRow {
             u8::from(self.adapted.black),
             p.w_s,
             p.k_s,
-            self.kernel,
+            d.strategy,
+            u8::from(d.rods),
+            u8::from(d.von_kries),
+            d.lut_dims,
         )
     }
 }
@@ -88,5 +98,64 @@ impl<W: Write> TraceWriter<W> {
     pub fn finish(mut self) -> std::io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
+    }
+}
+
+/// A trace being written: a temporary file beside the final one, moved to
+/// the final name when the run completes, or to `NAME.partial.csv` when it
+/// does not (so a trace at the final path is always a complete run's).
+pub struct TraceFile {
+    path: std::path::PathBuf,
+    writer: TraceWriter<std::io::BufWriter<std::fs::File>>,
+    rows: u64,
+}
+
+impl TraceFile {
+    /// Creates the folder if needed and the temporary file, with the header.
+    pub fn create(path: &std::path::Path) -> std::io::Result<Self> {
+        if let Some(dir) = path.parent()
+            && !dir.as_os_str().is_empty()
+        {
+            std::fs::create_dir_all(dir)?;
+        }
+        let f = std::fs::File::create(crate::io::atomic::temp_path(path))?;
+        Ok(TraceFile {
+            path: path.to_path_buf(),
+            writer: TraceWriter::new(std::io::BufWriter::new(f))?,
+            rows: 0,
+        })
+    }
+
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    pub fn row(&mut self, r: &TraceRow) -> std::io::Result<()> {
+        self.rows += 1;
+        self.writer.row(r)
+    }
+
+    /// Flushes and moves the file to its final name (`complete`) or its
+    /// partial name; returns where it is.
+    pub fn finish(self, complete: bool) -> std::io::Result<std::path::PathBuf> {
+        let tmp = crate::io::atomic::temp_path(&self.path);
+        let target = if complete {
+            self.path.clone()
+        } else {
+            crate::io::atomic::partial_path(&self.path)
+        };
+        let done = self
+            .writer
+            .finish()
+            .and_then(|b| b.into_inner().map_err(|e| e.into_error()))
+            .and_then(|f| f.sync_all())
+            .and_then(|_| std::fs::rename(&tmp, &target));
+        match done {
+            Ok(()) => Ok(target),
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                Err(e)
+            }
+        }
     }
 }
