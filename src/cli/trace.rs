@@ -24,6 +24,33 @@ pub struct DiffArgs {
     /// A YAML file mapping column names to `{abs: …, rel: …}`.
     #[arg(long, value_name = "FILE")]
     pub tolerances: Option<PathBuf>,
+    /// The golden run's output frames (a video, or a folder of PNG files);
+    /// with --new-frames, frames are compared by ΔE₀₀ too.
+    #[arg(long, value_name = "PATH", requires = "new_frames")]
+    pub golden_frames: Option<PathBuf>,
+    /// The new run's output frames.
+    #[arg(long, value_name = "PATH", requires = "golden_frames")]
+    pub new_frames: Option<PathBuf>,
+    /// Per-frame ΔE₀₀ limits for the frame comparison.
+    #[arg(long, default_value_t = 0.3)]
+    pub frames_mean: f64,
+    #[arg(long, default_value_t = 1.0)]
+    pub frames_p99: f64,
+    #[arg(long, default_value_t = 2.0)]
+    pub frames_max: f64,
+    /// Align the frames by index instead of presentation time (the same
+    /// source frames rendered by two runs with different timing).
+    #[arg(long)]
+    pub frames_by_index: bool,
+    /// Encoding of the frames' code values (PNG frames are sRGB, video BT.1886).
+    #[arg(long, value_enum)]
+    pub encoding: Option<EncodingArg>,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum EncodingArg {
+    Srgb,
+    Bt1886,
 }
 
 pub fn run(cmd: TraceCommand) -> CliResult {
@@ -71,12 +98,32 @@ fn run_diff(a: DiffArgs) -> CliResult {
             &a.new.display().to_string()
         )
     );
-    if report.passed() {
+    let mut passed = report.passed();
+    if let (Some(gf), Some(nf)) = (&a.golden_frames, &a.new_frames) {
+        use adaptone::model::Encoding;
+        use adaptone::trace::frames::{FrameTolerance, compare_frames};
+        let enc = match a.encoding {
+            Some(EncodingArg::Srgb) => Encoding::Srgb,
+            Some(EncodingArg::Bt1886) => Encoding::Bt1886,
+            None if gf.is_dir() => Encoding::Srgb,
+            None => Encoding::Bt1886,
+        };
+        let tol = FrameTolerance {
+            mean: a.frames_mean,
+            p99: a.frames_p99,
+            max: a.frames_max,
+        };
+        let fr = compare_frames(gf, &golden, nf, &new, enc, tol, a.frames_by_index)
+            .map_err(|e| Failure::usage(anyhow::anyhow!(e)))?;
+        print!("\n{}", fr.render());
+        passed &= fr.passed();
+    }
+    if passed {
         Ok(())
     } else {
         Err(Failure {
             code: 1,
-            error: anyhow::anyhow!("traces differ beyond tolerance"),
+            error: anyhow::anyhow!("runs differ beyond tolerance"),
         })
     }
 }

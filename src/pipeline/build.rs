@@ -93,7 +93,9 @@ pub fn kernel(spec: &PipelineSpec) -> Arc<dyn Kernel> {
     Arc::from(crate::kernel::auto::kernel_for(spec.kernel))
 }
 
-/// Discards every frame (benchmarks: the pipeline without an encoder).
+/// Discards every frame (benchmarks: the pipeline without an encoder). It
+/// asks for what the video sink takes (8-bit BT.709 4:2:0 Y'CbCr), so a run
+/// to null does the same work as a run to video, minus the encoder.
 #[derive(Debug, Default)]
 pub struct NullSink {
     frames: u64,
@@ -101,7 +103,11 @@ pub struct NullSink {
 
 impl FrameSink for NullSink {
     fn format(&self) -> OutputFormat {
-        OutputFormat::Rgb8(crate::model::Encoding::Srgb)
+        OutputFormat::Yuv {
+            bits: 8,
+            chroma: crate::io::Chroma::Cs420,
+            encoding: crate::model::Encoding::Bt1886,
+        }
     }
     fn write(&mut self, _frame: OutputFrame) -> Result<(), IoError> {
         self.frames += 1;

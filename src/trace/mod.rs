@@ -2,6 +2,7 @@
 //! frame), read back for regression runs (`diff`) and plots.
 
 pub mod diff;
+pub mod frames;
 pub mod plot;
 pub mod regress;
 pub mod sheet;
