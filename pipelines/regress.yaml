@@ -16,8 +16,9 @@ runs:
     golden: ../tests/golden/tunnel-24fps.trace.csv
   - name: dark-room
     pipeline: dark-room.yaml
-    set: ["input.width=96", "input.height=54", "output={kind: null}"]
+    set: ["input.width=96", "input.height=54"]
     golden: ../tests/golden/dark-room.trace.csv
+    frames: ../tests/golden/dark-room-frames   # and its output frames, by ΔE₀₀
   - name: dark-room-reverse
     pipeline: dark-room-reverse.yaml
     set: ["input.width=96", "input.height=54", "output={kind: null}"]

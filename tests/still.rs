@@ -5,11 +5,17 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(name)
 }
 
 fn still(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_adaptone")).arg("still").args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_adaptone"))
+        .arg("still")
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn ok(input: &Path, out: &Path, extra: &[&str]) -> (image::RgbImage, String) {
@@ -27,13 +33,23 @@ fn tree_is_read_at_its_absolute_scale() {
     let dir = tempfile::tempdir().unwrap();
     let (img, log) = ok(&data("Tree.exr"), &dir.path().join("tree.png"), &[]);
     assert_eq!(img.dimensions(), (928, 906));
-    assert!(log.contains("621 cd/m² per unit: whiteLuminance attribute"), "{log}");
+    assert!(
+        log.contains("621 cd/m² per unit: whiteLuminance attribute"),
+        "{log}"
+    );
     // A sunlit scene at its own scale is not black and not white.
-    let mean: f64 = img.pixels().map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>() / 3.0).sum::<f64>()
+    let mean: f64 = img
+        .pixels()
+        .map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>() / 3.0)
+        .sum::<f64>()
         / img.pixels().len() as f64;
     assert!((40.0..220.0).contains(&mean), "mean code {mean}");
     // The luminance scale changes the picture (the flag wins over the attribute).
-    let (dim, log) = ok(&data("Tree.exr"), &dir.path().join("dim.png"), &["--luminance-scale", "0.621"]);
+    let (dim, log) = ok(
+        &data("Tree.exr"),
+        &dir.path().join("dim.png"),
+        &["--luminance-scale", "0.621"],
+    );
     assert!(log.contains("overrides"), "{log}");
     assert_ne!(img.as_raw(), dim.as_raw());
 }
@@ -41,22 +57,43 @@ fn tree_is_read_at_its_absolute_scale() {
 #[test]
 fn negative_pixels_and_every_half_value_give_valid_images() {
     let dir = tempfile::tempdir().unwrap();
-    for (name, w, h) in [("Desk.exr", 644, 874), ("badvalues/AllHalfValues.exr", 256, 256), ("badvalues/BrightRingsNanInf.exr", 800, 800)] {
+    for (name, w, h) in [
+        ("Desk.exr", 644, 874),
+        ("badvalues/AllHalfValues.exr", 256, 256),
+        ("badvalues/BrightRingsNanInf.exr", 800, 800),
+    ] {
         for kernel in ["reference", "auto"] {
-            let out = dir.path().join(format!("{}-{kernel}.png", name.replace('/', "_")));
+            let out = dir
+                .path()
+                .join(format!("{}-{kernel}.png", name.replace('/', "_")));
             let (img, _) = ok(&data(name), &out, &["--kernel", kernel]);
             assert_eq!(img.dimensions(), (w, h), "{name}");
         }
         // The fast kernel stays close to the reference on these inputs too.
-        let a = image::open(dir.path().join(format!("{}-reference.png", name.replace('/', "_")))).unwrap().into_rgb8();
-        let b = image::open(dir.path().join(format!("{}-auto.png", name.replace('/', "_")))).unwrap().into_rgb8();
+        let a = image::open(
+            dir.path()
+                .join(format!("{}-reference.png", name.replace('/', "_"))),
+        )
+        .unwrap()
+        .into_rgb8();
+        let b = image::open(
+            dir.path()
+                .join(format!("{}-auto.png", name.replace('/', "_"))),
+        )
+        .unwrap()
+        .into_rgb8();
         let mut de: Vec<f64> = adaptone::metrics::delta_e_values8(
             &a.pixels().map(|p| p.0).collect::<Vec<_>>(),
             &b.pixels().map(|p| p.0).collect::<Vec<_>>(),
             adaptone::model::Encoding::Srgb,
         );
         let s = adaptone::metrics::DeltaEStats::from_values(&mut de);
-        assert!(s.mean <= 0.3 && s.max <= 2.5, "{name}: auto vs reference ΔE mean {} max {}", s.mean, s.max);
+        assert!(
+            s.mean <= 0.3 && s.max <= 2.5,
+            "{name}: auto vs reference ΔE mean {} max {}",
+            s.mean,
+            s.max
+        );
     }
 }
 
@@ -73,15 +110,26 @@ fn missing_truncated_and_wrong_inputs_fail_clearly() {
     let truncated = still(&[cut.as_os_str(), out.as_os_str()]);
     assert_eq!(truncated.status.code(), Some(1));
     let err = String::from_utf8_lossy(&truncated.stderr);
-    assert!(err.contains("cut.exr") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("cut.exr") && !err.contains("panicked"),
+        "{err}"
+    );
     assert!(!out.exists(), "nothing written for a failed input");
     let txt = dir.path().join("notes.txt");
     std::fs::write(&txt, "hello").unwrap();
     let wrong = still(&[txt.as_os_str(), out.as_os_str()]);
     assert_eq!(wrong.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&wrong.stderr).contains(".txt"));
-    let bad_scale = still(&[data("Tree.exr").as_os_str(), out.as_os_str(), "--luminance-scale".as_ref(), "-1".as_ref()]);
+    let bad_scale = still(&[
+        data("Tree.exr").as_os_str(),
+        out.as_os_str(),
+        "--luminance-scale".as_ref(),
+        "-1".as_ref(),
+    ]);
     assert_eq!(bad_scale.status.code(), Some(2));
-    let not_png = still(&[data("Tree.exr").as_os_str(), dir.path().join("x.jpg").as_os_str()]);
+    let not_png = still(&[
+        data("Tree.exr").as_os_str(),
+        dir.path().join("x.jpg").as_os_str(),
+    ]);
     assert_eq!(not_png.status.code(), Some(2));
 }

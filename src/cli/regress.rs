@@ -24,14 +24,28 @@ pub fn run(a: Args) -> CliResult {
     let mut failed = 0;
     for (name, outcome) in &results {
         match outcome {
-            RunOutcome::Compared(r) => {
-                let verdict = if r.passed() { "ok" } else { "DIFFERENT" };
+            RunOutcome::Compared(r, frames) => {
+                let verdict = if outcome.passed() { "ok" } else { "DIFFERENT" };
+                let pixels = frames
+                    .as_ref()
+                    .map(|f| {
+                        format!(
+                            ", frames ΔE₀₀ worst max {:.3}",
+                            f.worst.as_ref().map_or(0.0, |w| w.delta_e.max)
+                        )
+                    })
+                    .unwrap_or_default();
                 println!(
-                    "{name}: {verdict} ({} frames, {} matched, {} interpolated)",
+                    "{name}: {verdict} ({} frames, {} matched, {} interpolated{pixels})",
                     r.golden_frames, r.matched, r.interpolated
                 );
                 if !r.passed() || a.verbose {
                     println!("{}", r.render("golden", "new"));
+                }
+                if let Some(f) = frames
+                    && (!f.passed() || a.verbose)
+                {
+                    println!("{}", f.render());
                 }
             }
             RunOutcome::Blessed { frames } => {

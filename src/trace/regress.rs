@@ -13,6 +13,7 @@
 
 use super::Trace;
 use super::diff::{DiffOptions, DiffReport, Tolerance, diff};
+use super::frames::{FrameTolerance, FramesReport, compare_frames};
 use crate::pipeline::config;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -36,13 +37,17 @@ pub struct RegressRun {
     pub golden: PathBuf,
     #[serde(default)]
     pub tolerances: BTreeMap<String, Tolerance>,
+    /// Golden output frames (a folder of PNG files): the run's output is
+    /// redirected to a PNG sequence and compared frame by frame (ΔE₀₀,
+    /// default limits mean 0.3 / p99 1 / max 2).
+    pub frames: Option<PathBuf>,
 }
 
 /// The outcome of one run.
 #[derive(Debug)]
 pub enum RunOutcome {
-    /// Compared with the golden trace.
-    Compared(Box<DiffReport>),
+    /// Compared with the golden trace (and frames, when the run has them).
+    Compared(Box<DiffReport>, Option<Box<FramesReport>>),
     /// `--bless`: the golden trace was (re)written.
     Blessed { frames: usize },
     /// The pipeline could not run, or a trace could not be read.
@@ -52,7 +57,7 @@ pub enum RunOutcome {
 impl RunOutcome {
     pub fn passed(&self) -> bool {
         match self {
-            RunOutcome::Compared(r) => r.passed(),
+            RunOutcome::Compared(r, f) => r.passed() && f.as_ref().is_none_or(|f| f.passed()),
             RunOutcome::Blessed { .. } => true,
             RunOutcome::Error(_) => false,
         }
@@ -95,6 +100,13 @@ fn run_one(
     let mut sets = r.set.clone();
     sets.push(format!("trace={}", trace.display()));
     sets.push("plot=null".into());
+    let frames_dir = scratch.join(format!("{}-frames", sanitize(&r.name)));
+    if r.frames.is_some() {
+        sets.push(format!(
+            "output={{kind: png-sequence, path: '{}'}}",
+            frames_dir.join("frame_%04d.png").display()
+        ));
+    }
     let pipeline = base.join(&r.pipeline);
     let spec = match config::load(&pipeline, &sets) {
         Ok(s) => s,
@@ -114,10 +126,17 @@ fn run_one(
         if let Some(dir) = golden_path.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        return match std::fs::copy(&trace, &golden_path) {
-            Ok(_) => RunOutcome::Blessed { frames: new.len() },
-            Err(e) => RunOutcome::Error(format!("{}: cannot write: {e}", golden_path.display())),
-        };
+        if let Err(e) = std::fs::copy(&trace, &golden_path) {
+            return RunOutcome::Error(format!("{}: cannot write: {e}", golden_path.display()));
+        }
+        if let Some(gf) = &r.frames {
+            let gf = base.join(gf);
+            let _ = std::fs::remove_dir_all(&gf);
+            if let Err(e) = copy_dir(&frames_dir, &gf) {
+                return RunOutcome::Error(format!("{}: cannot write: {e}", gf.display()));
+            }
+        }
+        return RunOutcome::Blessed { frames: new.len() };
     }
     let golden = match Trace::read(&golden_path) {
         Ok(t) => t,
@@ -125,14 +144,43 @@ fn run_one(
     };
     let mut tolerances = file.tolerances.clone();
     tolerances.extend(r.tolerances.clone());
-    RunOutcome::Compared(Box::new(diff(
+    let report = diff(
         &golden,
         &new,
         &DiffOptions {
             tolerances,
             params: None,
         },
-    )))
+    );
+    let frames = match &r.frames {
+        None => None,
+        Some(gf) => match compare_frames(
+            &base.join(gf),
+            &golden,
+            &frames_dir,
+            &new,
+            crate::model::Encoding::Srgb,
+            FrameTolerance::default(),
+            false,
+        ) {
+            Ok(f) => Some(Box::new(f)),
+            Err(e) => return RunOutcome::Error(format!("frames: {e}")),
+        },
+    };
+    RunOutcome::Compared(Box::new(report), frames)
+}
+
+fn copy_dir(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for e in std::fs::read_dir(from)? {
+        let p = e?.path();
+        if p.is_file()
+            && let Some(name) = p.file_name()
+        {
+            std::fs::copy(&p, to.join(name))?;
+        }
+    }
+    Ok(())
 }
 
 fn sanitize(name: &str) -> String {
