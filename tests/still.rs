@@ -20,7 +20,7 @@ fn still(args: &[&std::ffi::OsStr]) -> Output {
 
 fn ok(input: &Path, out: &Path, extra: &[&str]) -> (image::RgbImage, String) {
     let mut args: Vec<&std::ffi::OsStr> = vec![input.as_os_str(), out.as_os_str()];
-    args.extend(extra.iter().map(|s| std::ffi::OsStr::new(s)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     let o = still(&args);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(o.status.success(), "{}: {err}", input.display());
