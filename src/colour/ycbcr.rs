@@ -202,13 +202,7 @@ impl Signal {
 }
 
 /// Encoded R'G'B' (full-range 16-bit codes, already through the transfer
-/// function) → planar Y'CbCr of `bits` bits with `matrix`, `range` and
-/// chroma subsampling `(sx, sy)` shifts.
-///
-/// Luma comes from each pixel's own R'G'B'. Chroma comes from the mean
-/// R'G'B' of the pixels of its subsampling block (equivalently the mean of
-/// their Cb, Cr, which are linear in R'G'B'), so the result never depends on
-/// how a frame is split. Returns the (Y, Cb, Cr) planes, tightly packed.
+/// function) → planar Y'CbCr; see [`rgb_to_planes`].
 pub fn rgb16_to_planes(
     rgb: &[[u16; 3]],
     width: usize,
@@ -216,32 +210,59 @@ pub fn rgb16_to_planes(
     matrix: YuvMatrix,
     range: YuvRange,
     bits: u32,
-    (sx, sy): (u32, u32),
+    shifts: (u32, u32),
 ) -> (Vec<u16>, Vec<u16>, Vec<u16>) {
-    let norm = |c: [u16; 3]| c.map(|v| v as f64 / 65535.0);
-    let mut y = Vec::with_capacity(width * height);
-    for px in rgb {
-        y.push(range.quantise(matrix.from_rgb(norm(*px)), bits)[0]);
-    }
+    rgb_to_planes(width, height, matrix, range, bits, shifts, |i| {
+        rgb[i].map(|v| v as f64 / 65535.0)
+    })
+}
+
+/// Encoded R'G'B' in [0, 1] (pixel `i` of a `width × height` picture, row
+/// major; non-finite → 0, clamped) → planar Y'CbCr of `bits` bits with
+/// `matrix`, `range` and chroma subsampling `(sx, sy)` shifts.
+///
+/// Luma comes from each pixel's own R'G'B'. Chroma is the mean Cb, Cr of the
+/// pixels of its subsampling block inside the picture (Cb, Cr are linear in
+/// R'G'B', so this is also the chroma of the mean R'G'B'), so the result
+/// never depends on how a frame is split. Returns the (Y, Cb, Cr) planes,
+/// tightly packed.
+pub fn rgb_to_planes(
+    width: usize,
+    height: usize,
+    matrix: YuvMatrix,
+    range: YuvRange,
+    bits: u32,
+    (sx, sy): (u32, u32),
+    rgb: impl Fn(usize) -> [f64; 3],
+) -> (Vec<u16>, Vec<u16>, Vec<u16>) {
+    let clean = |c: [f64; 3]| {
+        c.map(|v| {
+            if v.is_finite() {
+                v.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        })
+    };
+    let mut y = vec![0u16; width * height];
     let (bw, bh) = (1usize << sx, 1usize << sy);
     let (cw, ch) = (width.div_ceil(bw), height.div_ceil(bh));
     let mut u = Vec::with_capacity(cw * ch);
     let mut v = Vec::with_capacity(cw * ch);
     for cy in 0..ch {
         for cx in 0..cw {
-            let mut sum = [0.0f64; 3];
-            let mut n = 0.0;
+            let (mut cb, mut cr, mut n) = (0.0, 0.0, 0.0);
             for yy in cy * bh..((cy + 1) * bh).min(height) {
                 for xx in cx * bw..((cx + 1) * bw).min(width) {
-                    let p = norm(rgb[yy * width + xx]);
-                    for k in 0..3 {
-                        sum[k] += p[k];
-                    }
+                    let i = yy * width + xx;
+                    let ycc = matrix.from_rgb(clean(rgb(i)));
+                    y[i] = range.quantise(ycc, bits)[0];
+                    cb += ycc[1];
+                    cr += ycc[2];
                     n += 1.0;
                 }
             }
-            let mean = sum.map(|s| s / n);
-            let q = range.quantise(matrix.from_rgb(mean), bits);
+            let q = range.quantise([0.0, cb / n, cr / n], bits);
             u.push(q[1]);
             v.push(q[2]);
         }

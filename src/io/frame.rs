@@ -166,6 +166,28 @@ impl YuvPlanes {
         [self.y[y * self.width + x], self.u[ci], self.v[ci]]
     }
 
+    /// The picture as 8-bit display code values for looking at: Y'CbCr →
+    /// R'G'B' with the signal's matrix and range, no transfer (the codes are
+    /// already display-encoded), row-major.
+    pub fn to_display_rgb8(&self) -> Vec<[u8; 3]> {
+        let mut out = Vec::with_capacity(self.width * self.height);
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let ycc = self
+                    .signal
+                    .range
+                    .normalise(self.sample(x, y).map(f64::from), self.signal.bits);
+                out.push(
+                    self.signal
+                        .matrix
+                        .to_rgb(ycc)
+                        .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8),
+                );
+            }
+        }
+        out
+    }
+
     /// The reference decode of the whole picture to linear RGB (absolute
     /// cd/m², in the signal's primaries), row-major.
     pub fn to_linear(&self) -> Vec<[f32; 3]> {

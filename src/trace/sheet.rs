@@ -48,17 +48,7 @@ pub fn video_tiles(path: &Path, explicit: &[usize], count: usize) -> Result<Vec<
     while let Some(f) = src.next_frame()? {
         if want.contains(&k) {
             let rgb = match &f.pixels {
-                FramePixels::Yuv(p) => (0..p.height)
-                    .flat_map(|y| (0..p.width).map(move |x| (x, y)))
-                    .map(|(x, y)| {
-                        let code = p.sample(x, y).map(f64::from);
-                        let ycc = p.signal.range.normalise(code, p.signal.bits);
-                        p.signal
-                            .matrix
-                            .to_rgb(ycc)
-                            .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
-                    })
-                    .collect(),
+                FramePixels::Yuv(p) => p.to_display_rgb8(),
                 FramePixels::Linear { data, .. } => data
                     .iter()
                     .map(|px| {

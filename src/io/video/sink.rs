@@ -962,34 +962,15 @@ fn reduce(a: i64, b: i64) -> (i64, i64) {
 /// Encoded R'G'B' in [0, 1] → 4:2:0 planes: the exact reference matrix per
 /// pixel, chroma averaged over each 2×2 block, then quantised.
 fn rgb_to_planes(signal: Signal, w: usize, h: usize, rgb: impl Fn(usize) -> [f64; 3]) -> YuvPlanes {
-    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
-    let mut y = vec![0u16; w * h];
-    let mut u = vec![0u16; cw * ch];
-    let mut v = vec![0u16; cw * ch];
-    for by in 0..ch {
-        for bx in 0..cw {
-            let (mut cb, mut cr, mut n) = (0.0, 0.0, 0.0);
-            for yy in 2 * by..(2 * by + 2).min(h) {
-                for xx in 2 * bx..(2 * bx + 2).min(w) {
-                    let i = yy * w + xx;
-                    let ycc = signal.matrix.from_rgb(rgb(i).map(|c| {
-                        if c.is_finite() {
-                            c.clamp(0.0, 1.0)
-                        } else {
-                            0.0
-                        }
-                    }));
-                    y[i] = signal.range.quantise(ycc, signal.bits)[0];
-                    cb += ycc[1];
-                    cr += ycc[2];
-                    n += 1.0;
-                }
-            }
-            let q = signal.range.quantise([0.0, cb / n, cr / n], signal.bits);
-            u[by * cw + bx] = q[1];
-            v[by * cw + bx] = q[2];
-        }
-    }
+    let (y, u, v) = crate::colour::ycbcr::rgb_to_planes(
+        w,
+        h,
+        signal.matrix,
+        signal.range,
+        signal.bits,
+        Chroma::Cs420.shifts(),
+        rgb,
+    );
     YuvPlanes {
         signal,
         chroma: Chroma::Cs420,
