@@ -350,12 +350,10 @@ fn stats_stage(
                     let data = data.into_owned();
                     frame.pixels = FramePixels::Linear { space, data };
                 }
-                let FramePixels::Linear { space, data } = &frame.pixels else {
-                    unreachable!("decoded above")
-                };
+                let (space, data) = frame.linear();
                 let m = space.to_xyz();
                 let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
-                frame_statistic(data, frame.width, to_xyz, stride, p)
+                frame_statistic(&data, frame.width, to_xyz, stride, p)
             }
         };
         let msg = Stated {
