@@ -10,6 +10,7 @@ pub mod approx;
 pub mod auto;
 pub mod fast;
 pub mod lut;
+pub mod lut3d;
 pub mod oetf;
 pub mod reference;
 pub mod simd;

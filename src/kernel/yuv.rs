@@ -32,6 +32,7 @@
 use super::approx::log2;
 use super::fast::{Consts, Direct, Encoders, LANES, Tone};
 use super::lut::{Lut, LutShape};
+use super::lut3d::{Interp, Lut3dShape, NodeEval, YuvLut3d};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
@@ -303,7 +304,43 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
 pub enum FusedTone {
     Direct,
     Lut(Lut),
+    /// The whole chain as one 3-D table over the input codes ([`super::lut3d`]).
+    Lut3d(YuvLut3d),
 }
+
+/// How the fused pass maps a frame ([`FusedYuv::with_strategy`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FusedStrategy {
+    /// Every pixel in `f32` (`simd`): codes within ±1 of the reference.
+    Simd,
+    /// Per-frame 2-D tables of the tone (`lut`).
+    Lut2d(LutShape),
+    /// One per-frame 3-D table of the whole chain (`lut3d`), its nodes
+    /// evaluated with `eval`.
+    Lut3d(Lut3dShape, NodeEval),
+}
+
+impl FusedStrategy {
+    /// The fastest strategy whose error on the real images (as HDR10,
+    /// measured in `docs/PERFORMANCE.md`, tested in `tests/kernels.rs`) is
+    /// within `max_delta_e` (ΔE₀₀ of the decoded output against
+    /// [`reference_yuv420`], largest value): the 3-D table
+    /// [`LUT3D_DEFAULT`] when `max_delta_e ≥ LUT3D_MAX_DELTA_E`, else `simd`.
+    pub fn for_budget(max_delta_e: f32) -> Self {
+        if max_delta_e >= LUT3D_MAX_DELTA_E {
+            FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd)
+        } else {
+            FusedStrategy::Simd
+        }
+    }
+}
+
+/// The default table of the fused 3-D strategy.
+pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(33, Interp::Tetrahedral);
+
+/// The largest ΔE₀₀ (decoded output against [`reference_yuv420`]) that
+/// [`LUT3D_DEFAULT`] is tested to stay within on the real images.
+pub const LUT3D_MAX_DELTA_E: f32 = 2.0;
 
 /// Output signal of the fused pass: BT.709 matrix and primaries, limited
 /// range, 8 bits, BT.1886 at the display's peak.
@@ -328,15 +365,40 @@ pub struct FusedYuv {
 impl FusedYuv {
     /// `lut: None` evaluates every pixel (`simd`), `Some(shape)` uses a table.
     pub fn new(fp: &FrameParams, signal: Signal, lut: Option<LutShape>) -> Self {
+        match lut {
+            None => Self::with_strategy(fp, signal, FusedStrategy::Simd, 1),
+            Some(s) => Self::with_strategy(fp, signal, FusedStrategy::Lut2d(s), 1),
+        }
+    }
+
+    /// The fused pass with a chosen strategy; a table is built on
+    /// `build_threads` threads (the result does not depend on it).
+    pub fn with_strategy(
+        fp: &FrameParams,
+        signal: Signal,
+        strategy: FusedStrategy,
+        build_threads: usize,
+    ) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
             consts: Consts::new(fp, &space),
-            tone: match lut {
-                None => FusedTone::Direct,
-                Some(s) => FusedTone::Lut(Lut::build(fp, s)),
+            tone: match strategy {
+                FusedStrategy::Simd => FusedTone::Direct,
+                FusedStrategy::Lut2d(s) => FusedTone::Lut(Lut::build(fp, s)),
+                FusedStrategy::Lut3d(s, e) => {
+                    FusedTone::Lut3d(YuvLut3d::build(fp, signal, s, e, build_threads))
+                }
             },
             decoder: Decoder::new(signal),
             peak: fp.display.peak,
+        }
+    }
+
+    /// The 3-D table, if this pass uses one (for its build time and shape).
+    pub fn lut3d(&self) -> Option<&YuvLut3d> {
+        match &self.tone {
+            FusedTone::Lut3d(l) => Some(l),
+            _ => None,
         }
     }
 
@@ -358,8 +420,23 @@ impl FusedYuv {
     /// block rows; the result does not depend on `threads`).
     pub fn map(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes {
         let mut out = self.output_for(input);
+        self.map_into(input, &mut out, threads);
+        out
+    }
+
+    /// [`Self::map`] into an existing output frame (resized if its size
+    /// differs), so that a pipeline can recycle output buffers instead of
+    /// allocating (and page-faulting) 1.5 bytes × 2 per pixel every frame.
+    pub fn map_into(&self, input: &YuvPlanes, out: &mut YuvPlanes, threads: usize) {
         let (w, h) = (input.width, input.height);
         let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        out.signal = bt709_out_signal(self.peak);
+        out.chroma = Chroma::Cs420;
+        out.width = w;
+        out.height = h;
+        out.y.resize(w * h, 0);
+        out.u.resize(cw * ch, 0);
+        out.v.resize(cw * ch, 0);
         let threads = threads.clamp(1, ch.max(1));
         let band = ch.div_ceil(threads).max(1);
         std::thread::scope(|s| {
@@ -370,7 +447,6 @@ impl FusedYuv {
                 s.spawn(move || self.map_block_rows(input, b * band, yo, uo, vo));
             }
         });
-        out
     }
 
     /// Maps chroma rows `cy0 ..` (block rows; as many as `u_out` holds) into
@@ -386,6 +462,7 @@ impl FusedYuv {
         match &self.tone {
             FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
             FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
+            FusedTone::Lut3d(l) => super::lut3d::rows_420(l, input, cy0, y_out, u_out, v_out),
         }
     }
 
@@ -554,6 +631,34 @@ pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {
         out.v[i] = q[2];
     }
     out
+}
+
+/// ΔE₀₀ per pixel between two BT.709 8-bit limited-range Y'CbCr frames
+/// (the fused path's output): each decoded with nearest chroma, the BT.709
+/// matrix and BT.1886, clipped to [0, 1], as CIELAB (D65) — the error a
+/// viewer sees, quantisation included. Also returns the largest code
+/// difference over the three planes.
+pub fn delta_e_yuv(a: &YuvPlanes, b: &YuvPlanes) -> (Vec<f64>, u16) {
+    let lab = |p: &YuvPlanes, x: usize, y: usize| {
+        let c = p.sample(x, y).map(f64::from);
+        let n = p.signal.range.normalise(c, p.signal.bits);
+        let rgb = YuvMatrix::Bt709
+            .to_rgb(n)
+            .map(|v| crate::colour::transfer::bt1886_decode(v.clamp(0.0, 1.0)));
+        crate::metrics::linear_rgb_to_lab(rgb)
+    };
+    let mut de = Vec::with_capacity(a.width * a.height);
+    for y in 0..a.height.min(b.height) {
+        for x in 0..a.width.min(b.width) {
+            de.push(crate::metrics::ciede2000(lab(a, x, y), lab(b, x, y)));
+        }
+    }
+    let worst = [(&a.y, &b.y), (&a.u, &b.u), (&a.v, &b.v)]
+        .iter()
+        .flat_map(|(p, q)| p.iter().zip(q.iter()).map(|(x, y)| x.abs_diff(*y)))
+        .max()
+        .unwrap_or(0);
+    (de, worst)
 }
 
 /// The reference frame statistic of decoded planes: `frame_statistic` of
