@@ -14,10 +14,14 @@
 //! (`/proc/thread-self/schedstat`; the machine is shared, so the two differ).
 
 use super::CliResult;
-use adaptone::io::{Chroma, PixelSpace};
+use adaptone::io::Chroma;
 use adaptone::kernel::lut::{LutKernel, LutShape};
+use adaptone::kernel::lut3d::{Interp, Lut3dShape, NodeEval};
 use adaptone::kernel::simd::Simd;
-use adaptone::kernel::yuv::{FusedYuv, encode_planes, hdr10_signal};
+use adaptone::kernel::yuv::{
+    FusedStrategy, FusedYuv, LUT3D_DEFAULT, delta_e_yuv, encode_planes, hdr10_signal,
+    reference_yuv420,
+};
 use adaptone::kernel::{Auto, Kernel, OutputBuffer, PreparedKernel, fast, reference::Reference};
 use adaptone::metrics::scenes::{self, Scene, StateKind};
 use adaptone::metrics::{DeltaEStats, DisplayLight, compare8, delta_e_values8};
@@ -345,67 +349,187 @@ pub fn run(args: Args) -> CliResult {
     Ok(())
 }
 
-/// The fused HDR10 → BT.709 4:2:0 pass on Tree.exr encoded as 10-bit PQ.
+/// Process CPU time (user + system, all threads including finished ones),
+/// seconds, from `/proc/self/stat` (clock ticks of 10 ms; 0 where unavailable).
+fn process_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            let u: f64 = f.get(11)?.parse().ok()?;
+            let k: f64 = f.get(12)?.parse().ok()?;
+            Some((u + k) / 100.0)
+        })
+        .unwrap_or(0.0)
+}
+
+/// One row of the fused-path table.
+struct FusedRow {
+    name: String,
+    /// (wall Mpx/s, on-CPU Mpx/s) at 1080p 1 thread, 1080p N, 4K 1, 4K N.
+    speeds: Vec<(f64, f64)>,
+    err: DeltaEStats,
+    max_code: u16,
+    build_ms: f64,
+    direct_pct: f64,
+}
+
+/// HDR10 planes of a scene: its pixels converted to BT.2020, 10-bit PQ 4:2:0.
+fn hdr10_planes(s: &Scene, px: &[[f32; 3]], w: usize, h: usize) -> adaptone::io::YuvPlanes {
+    let to2020 = adaptone::colour::mat3_mul(
+        &adaptone::colour::Primaries::BT2020.xyz_to_rgb(),
+        &s.space.to_xyz(),
+    );
+    let px: Vec<[f32; 3]> = px
+        .iter()
+        .map(|p| adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32))
+        .collect();
+    encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420)
+}
+
+/// The fused HDR10 → BT.709 4:2:0 passes: speed on Tree.exr tiled to 1080p
+/// and 4K (steady state; wall and on-CPU, median of `reps`), error of the
+/// decoded 8-bit output against `reference_yuv420` on every real image at
+/// native size (quick: a 160×90 crop) in the three adaptation states.
 fn fused_rows(
     real: &[Scene],
     d: &DisplayParams,
     threads: usize,
     reps: usize,
     quick: bool,
-) -> Vec<(String, f64, f64)> {
-    let s = &real[0];
-    let (w, h) = if quick { (1920, 1080) } else { (3840, 2160) };
-    let to2020 = adaptone::colour::mat3_mul(
-        &adaptone::colour::Primaries::BT2020.xyz_to_rgb(),
-        &s.space.to_xyz(),
-    );
-    let px: Vec<[f32; 3]> = scenes::tile(s, w, h)
-        .iter()
-        .map(|p| adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32))
-        .collect();
-    let planes = encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420);
-    let fp = scenes::frame_params(s, StateKind::Steady, d);
-    let _ = PixelSpace::Xyz;
-    let mut out = Vec::new();
-    for (name, lut) in [
-        ("fused YUV simd", None),
+) -> (Vec<FusedRow>, Vec<(String, f64, f64)>) {
+    let strategies: Vec<(String, FusedStrategy)> = vec![
+        ("fused YUV simd".into(), FusedStrategy::Simd),
         (
-            "fused YUV lut 2-D 32×32",
-            Some(LutShape {
+            "fused YUV lut 2-D 32×32".into(),
+            FusedStrategy::Lut2d(LutShape {
                 m: 5,
                 ratio_bits: Some(1),
             }),
         ),
-    ] {
-        let k = FusedYuv::new(&fp, planes.signal, lut);
-        let mut t1 = Vec::new();
-        let mut tn = Vec::new();
-        k.map(&planes, threads);
-        for _ in 0..reps {
-            let t = Instant::now();
-            k.map(&planes, 1);
-            t1.push(t.elapsed().as_secs_f64());
-            let t = Instant::now();
-            k.map(&planes, threads);
-            tn.push(t.elapsed().as_secs_f64());
+        (
+            format!("fused YUV lut3d {} (default)", LUT3D_DEFAULT.label()),
+            FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd),
+        ),
+        (
+            "fused YUV lut3d 33³ tetra c8".into(),
+            FusedStrategy::Lut3d(Lut3dShape::new(33, Interp::Tetrahedral), NodeEval::Simd),
+        ),
+        (
+            "fused YUV lut3d 65³ trilin c8".into(),
+            FusedStrategy::Lut3d(Lut3dShape::new(65, Interp::Trilinear), NodeEval::Simd),
+        ),
+        (
+            "fused YUV lut3d 65³ tetra, no direct cells".into(),
+            FusedStrategy::Lut3d(
+                Lut3dShape::new(65, Interp::Tetrahedral).with_curv(u16::MAX),
+                NodeEval::Simd,
+            ),
+        ),
+    ];
+    // Error cases.
+    let mut cases = Vec::new();
+    for s in real {
+        let (w, h) = if quick {
+            (160.min(s.width), 90.min(s.height))
+        } else {
+            (s.width, s.height)
+        };
+        let px: Vec<[f32; 3]> = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| s.pixels[y * s.width + x])
+            .collect();
+        let planes = hdr10_planes(s, &px, w, h);
+        for kind in StateKind::ALL {
+            let fp = scenes::frame_params(s, kind, d);
+            let r = reference_yuv420(&fp, &planes);
+            cases.push((fp, planes.clone(), r));
         }
-        let mpx = (w * h) as f64 / 1e6;
-        out.push((
-            format!("{name} ({w}×{h})"),
-            mpx / median(&mut t1),
-            mpx / median(&mut tn),
+    }
+    let s = &real[0];
+    let sizes: Vec<(usize, usize)> = if quick {
+        vec![(1920, 1080)]
+    } else {
+        vec![(1920, 1080), (3840, 2160)]
+    };
+    let frames: Vec<_> = sizes
+        .iter()
+        .map(|&(w, h)| hdr10_planes(s, &scenes::tile(s, w, h), w, h))
+        .collect();
+    let fp = scenes::frame_params(s, StateKind::Steady, d);
+    let mut rows = Vec::new();
+    for (name, st) in strategies {
+        tracing::info!("measuring {name}");
+        let (mut all, mut max_code, mut build, mut direct) = (Vec::new(), 0u16, 0.0, 0.0);
+        for (cfp, planes, r) in &cases {
+            let k = FusedYuv::with_strategy(cfp, planes.signal, st, threads);
+            if let Some(l) = k.lut3d() {
+                build += l.build_ms / cases.len() as f64;
+                let mut nd = 0usize;
+                for y in 0..planes.height {
+                    for x in 0..planes.width {
+                        let c = planes.sample(x, y);
+                        nd += l.is_direct(c[0], c[1], c[2]) as usize;
+                    }
+                }
+                direct +=
+                    100.0 * nd as f64 / (planes.width * planes.height) as f64 / cases.len() as f64;
+            }
+            let (mut de, code) = delta_e_yuv(r, &k.map(planes, threads));
+            max_code = max_code.max(code);
+            all.append(&mut de);
+        }
+        let mut speeds = Vec::new();
+        for planes in &frames {
+            let k = FusedYuv::with_strategy(&fp, planes.signal, st, threads);
+            let mut out = k.map(planes, threads);
+            for th in [1, threads] {
+                let (mut wv, mut cv) = (Vec::new(), Vec::new());
+                for _ in 0..reps {
+                    let (t, c0) = (Instant::now(), process_cpu_s());
+                    k.map_into(planes, &mut out, th);
+                    wv.push(t.elapsed().as_secs_f64());
+                    cv.push(process_cpu_s() - c0);
+                }
+                let mpx = (planes.width * planes.height) as f64 / 1e6;
+                let c = median(&mut cv);
+                speeds.push((
+                    mpx / median(&mut wv),
+                    if c > 0.0 {
+                        mpx / c * th as f64
+                    } else {
+                        f64::NAN
+                    },
+                ));
+            }
+        }
+        rows.push(FusedRow {
+            name,
+            speeds,
+            err: DeltaEStats::from_values(&mut all),
+            max_code,
+            build_ms: build,
+            direct_pct: direct,
+        });
+    }
+    let mut extra = Vec::new();
+    for planes in &frames {
+        let (w, h) = (planes.width, planes.height);
+        let mut t = Vec::new();
+        for _ in 0..reps {
+            let t0 = Instant::now();
+            let st = adaptone::kernel::yuv::fast_statistic_yuv(planes, &ModelParams::default());
+            t.push(t0.elapsed().as_secs_f64());
+            std::hint::black_box(st);
+        }
+        extra.push((
+            format!("fast statistic ({w}×{h}, 1 thread)"),
+            (w * h) as f64 / 1e6 / median(&mut t),
+            f64::NAN,
         ));
     }
-    let t = Instant::now();
-    let st = adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default());
-    let e = t.elapsed().as_secs_f64();
-    let _ = st;
-    out.push((
-        format!("fast statistic ({w}×{h}, 1 thread)"),
-        (w * h) as f64 / 1e6 / e,
-        f64::NAN,
-    ));
-    out
+    (rows, extra)
 }
 
 fn f(v: f64, digits: usize) -> String {
@@ -418,7 +542,7 @@ fn f(v: f64, digits: usize) -> String {
 
 fn table(
     rows: &[Row],
-    fused: &[(String, f64, f64)],
+    (fused, extra): &(Vec<FusedRow>, Vec<(String, f64, f64)>),
     threads: usize,
     args: &Args,
     reps: usize,
@@ -463,10 +587,38 @@ fn table(
     }
     let _ = writeln!(
         s,
-        "\n| fused / video paths | Mpx/s, 1 thread | Mpx/s, {threads} threads |\n|---|---|---|"
+        "\n| fused HDR10 → BT.709 4:2:0 | 1080p Mpx/s, 1 thread (wall / on-CPU) | 1080p, {threads} threads | 4K, 1 thread | 4K, {threads} threads | ΔE₀₀ mean | p99 | max | max code error | table build (ms, {threads} threads) | pixels evaluated directly |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    for (n, a, b) in fused {
-        let _ = writeln!(s, "| {n} | {} | {} |", f(*a, 1), f(*b, 1));
+    for r in fused {
+        let sp = |i: usize| {
+            r.speeds.get(i).map_or("–".into(), |v: &(f64, f64)| {
+                format!("{} / {}", f(v.0, 1), f(v.1, 1))
+            })
+        };
+        let is3d = r.name.contains("lut3d");
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.name,
+            sp(0),
+            sp(1),
+            sp(2),
+            sp(3),
+            f(r.err.mean, 4),
+            f(r.err.p99, 3),
+            f(r.err.max, 3),
+            r.max_code,
+            if is3d { f(r.build_ms, 2) } else { "–".into() },
+            if is3d {
+                format!("{}%", f(r.direct_pct, 1))
+            } else {
+                "–".into()
+            }
+        );
+    }
+    let _ = writeln!(s, "\n| frame statistic | Mpx/s |\n|---|---|");
+    for (n, a, _) in extra {
+        let _ = writeln!(s, "| {n} | {} |", f(*a, 1));
     }
     let _ = writeln!(
         s,

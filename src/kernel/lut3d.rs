@@ -43,8 +43,8 @@
 
 use super::fast::{self, Consts, Direct, Encoders, LANES};
 use super::yuv::DecodeTable;
-use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
 use crate::colour::mat3_vec;
+use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
 use crate::io::PixelSpace;
 use crate::model::{Encoding, FrameParams, output, reference_display_linear};
 
@@ -83,7 +83,7 @@ pub struct Lut3dShape {
 }
 
 /// Default curvature limit of [`Lut3dShape::new`] (codes).
-pub const DEFAULT_CURV: u16 = 3;
+pub const DEFAULT_CURV: u16 = 8;
 
 impl Lut3dShape {
     pub const fn new(n: u16, interp: Interp) -> Self {
@@ -123,50 +123,83 @@ impl Lut3dShape {
     }
 }
 
-/// One axis over positive `f32` values `x ∈ [lo, hi]`, uniform in the bits
-/// of `x` (a piecewise-linear log2: exact at powers of two, linear in `x`
-/// within an octave): grid coordinate `t = (bits(x) − bits(lo)) / q`.
-/// Values below `lo` (and NaN) clamp to `lo`, above `hi` to `hi`.
+/// A smooth log2 of positive `f32` values from their bits: exponent plus
+/// `x·(4 − x)/3` of the mantissa fraction `x ∈ [0, 1)`. Exact at powers of
+/// two, monotone, and C¹ (the slopes at both ends of an octave are in the
+/// ratio 2 : 1, as log2's are), so that a table uniform in it has no kink at
+/// octave boundaries; within 0.011 of log2. Cheap: integer ops and two
+/// multiply-adds. Input must be positive and finite.
+#[inline(always)]
+pub fn slog2(x: f32) -> f32 {
+    let b = x.to_bits();
+    let e = (b >> 23) as f32;
+    let m = f32::from_bits((b & 0x007f_ffff) | 0x3f80_0000) - 1.0;
+    let third = 1.0 / 3.0;
+    (m * (-third)).mul_add(m, m.mul_add(4.0 * third, e))
+}
+
+/// The inverse of [`slog2`] (for the node positions).
+pub fn slog2_inv(t: f64) -> f64 {
+    let e = t.floor();
+    let y = t - e;
+    let x = 2.0 - (4.0 - 3.0 * y).max(0.0).sqrt();
+    (1.0 + x) * 2f64.powi(e as i32 - 127)
+}
+
+/// One axis over values `x ∈ [lo, hi]`, uniform in [`slog2`]`(x + c)` (a
+/// smooth log of the value plus an offset `c > 0`: logarithmic for `x ≪ c`,
+/// nearly uniform for `x ≫ c`); values below `lo` (and NaN) clamp to `lo`,
+/// above `hi` to `hi`.
 #[derive(Clone, Copy, Debug)]
 pub struct LogAxis {
     pub lo: f32,
     pub hi: f32,
-    pub lo_bits: u32,
-    /// Bits per node interval.
-    pub q: u32,
-    pub inv_q: f32,
+    pub c: f32,
+    pub t_lo: f32,
+    pub inv_h: f32,
+    pub h: f64,
     pub n: u32,
 }
 
 impl LogAxis {
-    /// `n` nodes from `lo` to at least `hi` (both positive, finite).
-    pub fn new(lo: f32, hi: f32, n: u32) -> Self {
-        let lo = if lo.is_finite() && lo > 0.0 { lo } else { 1e-6 };
-        let hi = if hi.is_finite() && hi > lo { hi } else { lo * 2.0 };
-        let lo_bits = lo.to_bits();
-        let q = (hi.to_bits() - lo_bits).div_ceil(n - 1).max(1);
+    /// `n` nodes from `lo` to `hi` (finite, `lo + c > 0`).
+    pub fn new(lo: f32, hi: f32, c: f32, n: u32) -> Self {
+        let c = if c.is_finite() && c > 0.0 { c } else { 1e-3 };
+        let lo = if lo.is_finite() && lo + c > 0.0 {
+            lo
+        } else {
+            0.0
+        };
+        let hi = if hi.is_finite() && hi > lo {
+            hi
+        } else {
+            lo + 1.0
+        };
+        let t_lo = slog2(lo + c);
+        let h = (slog2(hi + c) as f64 - t_lo as f64) / (n - 1) as f64;
         LogAxis {
             lo,
             hi,
-            lo_bits,
-            q,
-            inv_q: 1.0 / q as f32,
+            c,
+            t_lo,
+            inv_h: (1.0 / h) as f32,
+            h,
             n,
         }
     }
 
-    /// The value at node `k` (the last node may lie a little above `hi`).
+    /// The value at node `k`.
     pub fn node(&self, k: u32) -> f32 {
-        f32::from_bits(self.lo_bits + k * self.q)
+        let v = slog2_inv(self.t_lo as f64 + self.h * k as f64) - self.c as f64;
+        (v as f32).clamp(self.lo, self.hi)
     }
 
     /// Cell and fraction of `x` (any `f32`).
     #[inline(always)]
     pub fn locate(&self, x: f32) -> (u32, f32) {
-        // max/min send NaN to `lo`; the clamped value is positive, so its
-        // bits are ordered like its value.
+        // max/min send NaN to `lo`.
         let x = x.max(self.lo).min(self.hi);
-        let t = ((x.to_bits() - self.lo_bits) as f32 * self.inv_q).min((self.n - 1) as f32);
+        let t = ((slog2(x + self.c) - self.t_lo) * self.inv_h).clamp(0.0, (self.n - 1) as f32);
         let i = (t as u32).min(self.n - 2);
         (i, t - i as f32)
     }
@@ -264,34 +297,21 @@ fn out_codes(e: [f32; 3]) -> [f32; 4] {
     ]
 }
 
-/// Smallest lower end of the signal axis (2⁻¹¹, below one 10-bit code).
-pub const SIGNAL_FLOOR: f32 = 4.882_812_5e-4;
-
-/// The lower end of the axis for one frame: the largest signal (a power of
-/// 2^(1/4), at least [`SIGNAL_FLOOR`]) whose grey still renders within
-/// `tol` 8-bit luma codes of black — everything darker is indistinguishable
-/// from it after quantisation (the frame's tone curve, S10–S22, evaluated
-/// with the `f64` reference on greys; depends on the frame's parameters only).
-pub fn signal_floor(fp: &FrameParams, signal: Signal, tol: f64) -> f32 {
-    let m = signal.primaries.rgb_to_xyz();
-    let luma = |e: f64| {
-        let l = signal.transfer.decode([e; 3]);
-        let rgb = reference_display_linear(fp, mat3_vec(&m, l));
-        let enc = output::encode_rgb(rgb, Encoding::Bt1886);
-        219.0 * YuvMatrix::Bt709.from_rgb(enc)[0]
+/// The offset `c` of the signal axis for one frame: half the signal of the
+/// eye's adaptation luminance A_cone (S4), at least 2⁻¹⁰ — so that the axis
+/// is about logarithmic in the signal below the adaptation level (where the
+/// eye of a dark state resolves luminance ratios) and about uniform above
+/// it (where PQ already is perceptually uniform). Depends on the frame's
+/// parameters only.
+pub fn signal_offset(fp: &FrameParams, signal: Signal) -> f32 {
+    let a = fp.state.a_cone.clamp(1e-6, 1e8);
+    let e = signal.transfer.encode([a; 3])[0];
+    let e = if e.is_finite() {
+        e.clamp(0.0, 1.0)
+    } else {
+        0.5
     };
-    let black = luma(0.0);
-    let mut lo = SIGNAL_FLOOR as f64;
-    // Quarter octaves up to 2⁻²: a frame whose greys below a quarter of full
-    // signal are all black still gets a table over the rest.
-    for k in 1..=36 {
-        let e = SIGNAL_FLOOR as f64 * 2f64.powf(0.25 * k as f64);
-        if luma(e) - black > tol {
-            break;
-        }
-        lo = e;
-    }
-    lo as f32
+    (0.5 * e).max(1.0 / 1024.0) as f32
 }
 
 impl YuvLut3d {
@@ -307,7 +327,7 @@ impl YuvLut3d {
         let t0 = std::time::Instant::now();
         let shape = shape.clamped();
         let n = shape.n as usize;
-        let axis = LogAxis::new(SIGNAL_FLOOR, 1.0, n as u32);
+        let axis = LogAxis::new(0.0, 1.0, signal_offset(fp, signal), n as u32);
         let s = [1u32, n as u32, (n * n) as u32];
         let total = n * n * n;
         let mut nodes = vec![[0.0f32; 4]; total];
@@ -370,6 +390,11 @@ impl YuvLut3d {
         v
     }
 
+    /// True when the pixel's cell is evaluated directly (not interpolated).
+    pub fn is_direct(&self, y: u16, cb: u16, cr: u16) -> bool {
+        self.interpolate(y, cb, cr)[3] != 0.0
+    }
+
     /// Direct evaluation (`simd`) of a block of code triples, in code units.
     #[inline(always)]
     pub(crate) fn direct(&self, c: &[[u16; LANES]; 3]) -> [[f32; 4]; LANES] {
@@ -395,7 +420,12 @@ impl YuvLut3d {
                 let sall = (self.s[0] + self.s[1] + self.s[2]) as usize;
                 let n = &self.nodes;
                 tetra_sum(
-                    [n[base], n[base + o1 as usize], n[base + o2 as usize], n[base + sall]],
+                    [
+                        n[base],
+                        n[base + o1 as usize],
+                        n[base + o2 as usize],
+                        n[base + sall],
+                    ],
                     w,
                 )
             }
@@ -424,7 +454,13 @@ pub fn tetra(f0: f32, f1: f32, f2: f32, s: [u32; 3]) -> (u32, u32, [f32; 4]) {
     let max1 = !max0 & (f1 >= f2);
     let min2 = (f2 <= f1) & (f2 <= f0);
     let min1 = !min2 & (f1 <= f0);
-    let a = if max0 { f0 } else if max1 { f1 } else { f2 };
+    let a = if max0 {
+        f0
+    } else if max1 {
+        f1
+    } else {
+        f2
+    };
     let c = if min2 {
         f2
     } else if min1 {
@@ -432,7 +468,13 @@ pub fn tetra(f0: f32, f1: f32, f2: f32, s: [u32; 3]) -> (u32, u32, [f32; 4]) {
     } else {
         f0
     };
-    let smax = if max0 { s[0] } else if max1 { s[1] } else { s[2] };
+    let smax = if max0 {
+        s[0]
+    } else if max1 {
+        s[1]
+    } else {
+        s[2]
+    };
     let smin = if min2 {
         s[2]
     } else if min1 {
@@ -493,7 +535,7 @@ fn build_slab(
     out: &mut [[f32; 4]],
 ) {
     let n = axis.n;
-    let e = |k: usize| axis.node(k as u32).min(1.0);
+    let e = |k: usize| axis.node(k as u32);
     let b = e(ib);
     // Linear RGB (cd/m², rounded to f32 as the reference rounds it).
     let mut lin = Vec::with_capacity((n * n) as usize);
@@ -694,7 +736,12 @@ fn chunk_420(
             for l in 0..N {
                 let b = base[l];
                 v[l] = tetra_sum(
-                    [n[b], n[b + o1[l] as usize], n[b + o2[l] as usize], n[b + sall]],
+                    [
+                        n[b],
+                        n[b + o1[l] as usize],
+                        n[b + o2[l] as usize],
+                        n[b + sall],
+                    ],
                     w[l],
                 );
             }
@@ -741,11 +788,44 @@ fn chunk_420(
     (yo, cbo, cro)
 }
 
+/// CIELAB (D65) of a node's output codes (BT.709 limited 8-bit, BT.1886),
+/// in `f32`: the space in which the table's curvature is judged.
+fn node_lab(v: [f32; 4]) -> [f32; 3] {
+    let y = (v[0] - 16.0) / 219.0;
+    let cb = (v[1] - 128.0) / 224.0;
+    let cr = (v[2] - 128.0) / 224.0;
+    let r = y + 1.5748 * cr;
+    let b = y + 1.8556 * cb;
+    let g = (y - 0.2126 * r - 0.0722 * b) / 0.7152;
+    // The approximations of `approx` (a few 10⁻⁷): this only judges curvature.
+    let lin = [r, g, b].map(|c| super::approx::pow(c.clamp(0.0, 1.0), 2.4));
+    let xyz: [f32; 3] = std::array::from_fn(|i| {
+        let m = [
+            [0.412_390_8, 0.357_584_3, 0.180_480_8],
+            [0.212_639, 0.715_168_7, 0.072_192_3],
+            [0.019_330_8, 0.119_194_8, 0.950_532_2],
+        ];
+        m[i][0] * lin[0] + m[i][1] * lin[1] + m[i][2] * lin[2]
+    });
+    let wn = [0.950_455_9f32, 1.0, 1.089_057_8];
+    let f = |t: f32| {
+        if t > 216.0 / 24389.0 {
+            super::approx::pow(t, 1.0 / 3.0)
+        } else {
+            (24389.0 / 27.0 * t + 16.0) / 116.0
+        }
+    };
+    let (fx, fy, fz) = (f(xyz[0] / wn[0]), f(xyz[1]), f(xyz[2] / wn[2]));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
 /// Flags (element 3 = 1) every cell one of whose corners has a second
-/// difference above `curv` codes; returns how many.
+/// difference above `curv` (CIELAB units, any axis and component); returns
+/// how many.
 fn flag_cells(nodes: &mut [[f32; 4]], n: usize, s: [u32; 3], curv: f32) -> usize {
     let s = s.map(|v| v as usize);
     let idx = |i: [usize; 3]| i[0] * s[0] + i[1] * s[1] + i[2] * s[2];
+    let lab: Vec<[f32; 3]> = nodes.iter().map(|v| node_lab(*v)).collect();
     let mut c = vec![0.0f32; nodes.len()];
     for k in 0..n {
         for j in 0..n {
@@ -757,9 +837,9 @@ fn flag_cells(nodes: &mut [[f32; 4]], n: usize, s: [u32; 3], curv: f32) -> usize
                     if p[a] == 0 || p[a] + 1 >= n {
                         continue;
                     }
-                    let (lo, hi) = (nodes[at - s[a]], nodes[at + s[a]]);
+                    let (lo, hi) = (lab[at - s[a]], lab[at + s[a]]);
                     for ch in 0..3 {
-                        m = m.max((lo[ch] - 2.0 * nodes[at][ch] + hi[ch]).abs());
+                        m = m.max((lo[ch] - 2.0 * lab[at][ch] + hi[ch]).abs());
                     }
                 }
                 c[at] = m;
@@ -783,4 +863,69 @@ fn flag_cells(nodes: &mut [[f32; 4]], n: usize, s: [u32; 3], curv: f32) -> usize
         }
     }
     count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slog2_is_exact_at_powers_of_two_monotone_and_inverted() {
+        for e in -20..20 {
+            let x = 2f32.powi(e);
+            assert_eq!(slog2(x), (e + 127) as f32);
+        }
+        let mut prev = f32::NEG_INFINITY;
+        let mut x = 1e-6f32;
+        while x < 4.0 {
+            let t = slog2(x);
+            assert!(t >= prev, "{x}");
+            assert!((t - 127.0 - x.log2()).abs() < 0.011, "{x}");
+            let back = slog2_inv(t as f64);
+            // `t` is an f32 near 127: its ulp is 7.6·10⁻⁶.
+            assert!((back / x as f64 - 1.0).abs() < 3e-5, "{x} {back}");
+            prev = t;
+            x *= 1.0137;
+        }
+    }
+
+    #[test]
+    fn tetrahedra_pick_distinct_axes_and_weights_sum_to_one() {
+        let s = [1u32, 10, 100];
+        let fs = [0.0f32, 0.25, 0.5, 0.5, 1.0];
+        for &a in &fs {
+            for &b in &fs {
+                for &c in &fs {
+                    let (o1, o2, w) = tetra(a, b, c, s);
+                    assert!(w.iter().all(|v| *v >= 0.0), "{a} {b} {c} {w:?}");
+                    assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+                    assert!([1, 10, 100].contains(&o1));
+                    assert!([11, 101, 110].contains(&o2) && o2 > o1 && (o2 - o1) != o1);
+                    // The interpolated position equals the pixel's.
+                    let pos = |o: u32| [o % 10, (o / 10) % 10, o / 100].map(|v| v as f32);
+                    let p: [f32; 3] = std::array::from_fn(|k| {
+                        w[1] * pos(o1)[k] + w[2] * pos(o2)[k] + w[3] * pos(111)[k]
+                    });
+                    assert!(
+                        (p[0] - a).abs() < 1e-6
+                            && (p[1] - b).abs() < 1e-6
+                            && (p[2] - c).abs() < 1e-6
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn axis_locates_nodes_and_clamps_anything() {
+        let a = LogAxis::new(0.0, 1.0, 0.05, 33);
+        for k in 0..33 {
+            let (i, f) = a.locate(a.node(k));
+            assert!((i as f32 + f - k as f32).abs() < 1e-3, "{k}: {i} {f}");
+        }
+        for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -1.0, 2.0, 0.0] {
+            let (i, f) = a.locate(x);
+            assert!(i <= 31 && (0.0..=1.0).contains(&f), "{x}");
+        }
+    }
 }

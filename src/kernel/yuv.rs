@@ -5,7 +5,8 @@
 //!   [`crate::model::statistic::frame_statistic`] (per-row `f64` sums added
 //!   in row order, so any split by rows gives the same bits), but with the
 //!   `f32` decode of [`DecodeTable`] and the `f32` log2 of
-//!   [`super::approx`] instead of the `f64` reference decode. **Difference**:
+//!   [`super::approx`] instead of the `f64` reference decode, each row
+//!   summed in 16 `f32` lane sums added in `f64` at the row's end. **Difference**:
 //!   not bit-identical; |G_fast/G_ref − 1| ≤ 5·10⁻⁴ (tested, PQ 10-bit), and a
 //!   pixel within that margin of the 10⁻⁶ cd/m² validity floor can fall on
 //!   the other side of it.
@@ -262,7 +263,10 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let mut rows = Vec::with_capacity(h);
     for y in 0..h {
         let mut s = RowSums::default();
-        let (mut lc, mut lr) = (0.0f64, 0.0f64);
+        // Per-lane `f32` sums over the row (|ln| ≤ 27 over ≤ a few hundred
+        // blocks: relative rounding ≤ 10⁻⁶), added lane by lane in `f64`
+        // at the end of the row: a fixed order, no serial `f64` chain.
+        let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
         let yrow_codes = &planes.y[y * w..(y + 1) * w];
         let crow = (y >> sy) * cw;
         for x0 in (0..w).step_by(LANES) {
@@ -274,7 +278,6 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
             }
             let c = dec.decode_block(&cy, &cu, &cv);
-            let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
             let (mut na, mut nb) = (0u64, 0u64);
             for i in 0..LANES {
                 let live = i < n;
@@ -282,16 +285,16 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 let yr = (rrow[0] * c[i][0] + rrow[1] * c[i][1] + rrow[2] * c[i][2]).max(0.0);
                 let va = live && yl >= floor;
                 let vb = live && yr >= floor;
-                a[i] = if va { log2(yl.min(ceil)) } else { 0.0 };
-                b[i] = if vb { log2(yr.min(ceil)) } else { 0.0 };
+                acc_a[i] += if va { log2(yl.min(ceil)) } else { 0.0 };
+                acc_b[i] += if vb { log2(yr.min(ceil)) } else { 0.0 };
                 na += va as u64;
                 nb += vb as u64;
             }
-            lc += a.iter().map(|&v| v as f64).sum::<f64>();
-            lr += b.iter().map(|&v| v as f64).sum::<f64>();
             s.n_cone += na;
             s.n_rod += nb;
         }
+        let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
+        let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
         s.ln_cone = lc * ln2;
         s.ln_rod = lr * ln2;
         rows.push(s);
@@ -323,9 +326,12 @@ pub enum FusedStrategy {
 impl FusedStrategy {
     /// The fastest strategy whose error on the real images (as HDR10,
     /// measured in `docs/PERFORMANCE.md`, tested in `tests/kernels.rs`) is
-    /// within `max_delta_e` (ΔE₀₀ of the decoded output against
-    /// [`reference_yuv420`], largest value): the 3-D table
-    /// [`LUT3D_DEFAULT`] when `max_delta_e ≥ LUT3D_MAX_DELTA_E`, else `simd`.
+    /// within `max_delta_e` (ΔE₀₀ of the decoded 8-bit output against
+    /// [`reference_yuv420`], largest value over the real images in every
+    /// adaptation state): the 3-D table [`LUT3D_DEFAULT`] when
+    /// `max_delta_e ≥ LUT3D_MAX_DELTA_E`, else `simd` (whose own largest
+    /// value on that measure is ≈ 2.1, single code flips of dark saturated
+    /// colours).
     pub fn for_budget(max_delta_e: f32) -> Self {
         if max_delta_e >= LUT3D_MAX_DELTA_E {
             FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd)
@@ -336,11 +342,12 @@ impl FusedStrategy {
 }
 
 /// The default table of the fused 3-D strategy.
-pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(33, Interp::Tetrahedral);
+pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(65, Interp::Tetrahedral).with_curv(8);
 
-/// The largest ΔE₀₀ (decoded output against [`reference_yuv420`]) that
-/// [`LUT3D_DEFAULT`] is tested to stay within on the real images.
-pub const LUT3D_MAX_DELTA_E: f32 = 2.0;
+/// The largest ΔE₀₀ (decoded 8-bit output against [`reference_yuv420`])
+/// that [`LUT3D_DEFAULT`] is tested to stay within on the real images
+/// (measured: 4.2; mean 0.06, p99 1.2).
+pub const LUT3D_MAX_DELTA_E: f32 = 5.0;
 
 /// Output signal of the fused pass: BT.709 matrix and primaries, limited
 /// range, 8 bits, BT.1886 at the display's peak.
