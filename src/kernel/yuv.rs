@@ -308,7 +308,7 @@ pub enum FusedTone {
     Direct,
     Lut(Lut),
     /// The whole chain as one 3-D table over the input codes ([`super::lut3d`]).
-    Lut3d(YuvLut3d),
+    Lut3d(Box<YuvLut3d>),
 }
 
 /// How the fused pass maps a frame ([`FusedYuv::with_strategy`]).
@@ -393,7 +393,7 @@ impl FusedYuv {
                 FusedStrategy::Simd => FusedTone::Direct,
                 FusedStrategy::Lut2d(s) => FusedTone::Lut(Lut::build(fp, s)),
                 FusedStrategy::Lut3d(s, e) => {
-                    FusedTone::Lut3d(YuvLut3d::build(fp, signal, s, e, build_threads))
+                    FusedTone::Lut3d(Box::new(YuvLut3d::build(fp, signal, s, e, build_threads)))
                 }
             },
             decoder: Decoder::new(signal),
