@@ -4,18 +4,18 @@
 //! Y'CbCr — tabulated once per frame over the decoded signal's own code
 //! domain, and interpolated per pixel.
 //!
-//! **Domain.** The normalised input Y'CbCr itself (for HDR10: PQ-coded,
-//! BT.2020 non-constant luminance), a uniform grid over the nominal code
-//! range of each component (10-bit limited: Y' 64…940, Cb/Cr 64…960); codes
-//! outside it are clamped to it (sub-black and super-white codes; the
-//! reference decodes them as they are). PQ is perceptually uniform, so a
-//! uniform grid in it spends nodes where the eye needs them; and a uniform
-//! grid in Y'CbCr keeps the achromatic axis (Cb = Cr = 0, a node plane when
-//! the chroma node count is odd) on grid lines, so greys interpolate along
-//! Y' only. The PQ decode clamps R'G'B' to [0, 1] with zero slope at 0, so
-//! the Y'CbCr cube's out-of-gamut corners add no kink where content is. In
-//! 4:2:0 the four pixels of a 2×2 block share their chroma codes, so the
-//! chroma half of the cell location is computed once per block.
+//! **Domain.** The non-linear R'G'B' of the input (for HDR10: PQ-coded
+//! BT.2020, from the codes by the signal's matrix and range, clamped to
+//! [0, 1] as the PQ decode clamps), the same axis for the three channels so
+//! that greys lie on the cube's main diagonal (an edge of every
+//! tetrahedron). The axis is uniform in [`slog2`]`(E + c)`, a smooth log of
+//! the signal plus a per-frame offset `c` (half the signal of the eye's
+//! adaptation luminance A_cone, [`signal_offset`]): logarithmic below the
+//! adaptation level, nearly uniform above it. A uniform grid in the codes
+//! themselves was measured first and fails in dark states (PQ is uniform for
+//! a display-adapted eye, not for one adapted to 0.01 cd/m²); see
+//! `docs/PERFORMANCE.md`. Cells whose nodes are too curved (CIELAB second
+//! differences above [`Lut3dShape::curv`]) are evaluated directly.
 //!
 //! **Range.** Each node holds the output in 8-bit code units, before
 //! rounding: `16 + 219·Y'`, `128 + 224·Cb`, `128 + 224·Cr` (BT.709 matrix on
@@ -35,7 +35,7 @@
 //!
 //! **Interpolation**: tetrahedral (4 nodes per pixel, the six tetrahedra
 //! around the cell's main diagonal) or trilinear (8 nodes, stored in pairs
-//! along Y' so that a pixel loads 4 cells). Errors against the reference are
+//! along R' so that a pixel loads 4 cells). Errors against the reference are
 //! measured in `tests/kernels.rs` and `adaptone bench` (docs/PERFORMANCE.md).
 
 // Lane loops index several arrays in lock step on purpose (they vectorise).
@@ -73,16 +73,16 @@ pub struct Lut3dShape {
     pub n: u16,
     pub interp: Interp,
     /// Cells any of whose corners has a second difference (along any axis,
-    /// any output channel) above this many 8-bit codes are not interpolated:
-    /// their pixels are evaluated directly (`simd`). Linear interpolation
-    /// errs by about an eighth of the second difference per axis, so this
-    /// bounds the table's own error away from cliffs of the model (e.g. the
-    /// rod-ratio cliff of S15 near Y′ = 0 in dark states) at ≈ `curv`·3/8
-    /// codes. `u16::MAX`: interpolate everywhere.
+    /// any CIELAB component of the output) above `curv` are not
+    /// interpolated: their pixels are evaluated directly (`simd`). Linear
+    /// interpolation errs by about an eighth of the second difference per
+    /// axis, and the model has cliffs no grid resolves (the rod-ratio
+    /// dependence of S15 in dark states), so this bounds the table's own
+    /// error where it matters. `u16::MAX`: interpolate everywhere.
     pub curv: u16,
 }
 
-/// Default curvature limit of [`Lut3dShape::new`] (codes).
+/// Default curvature limit of [`Lut3dShape::new`] (CIELAB units).
 pub const DEFAULT_CURV: u16 = 8;
 
 impl Lut3dShape {

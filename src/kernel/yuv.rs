@@ -324,22 +324,29 @@ pub enum FusedStrategy {
 }
 
 impl FusedStrategy {
-    /// The fastest strategy whose error on the real images (as HDR10,
-    /// measured in `docs/PERFORMANCE.md`, tested in `tests/kernels.rs`) is
-    /// within `max_delta_e` (ΔE₀₀ of the decoded 8-bit output against
-    /// [`reference_yuv420`], largest value over the real images in every
-    /// adaptation state): the 3-D table [`LUT3D_DEFAULT`] when
-    /// `max_delta_e ≥ LUT3D_MAX_DELTA_E`, else `simd` (whose own largest
-    /// value on that measure is ≈ 2.1, single code flips of dark saturated
-    /// colours).
+    /// The fastest strategy per frame (table build included) whose error on
+    /// the real images as HDR10 is within `max_delta_e` (largest ΔE₀₀ of the
+    /// decoded 8-bit output against [`reference_yuv420`], every adaptation
+    /// state; measured in `docs/PERFORMANCE.md`): the 2-D tables (32 × 32,
+    /// measured max 3.2, mean 0.02) when `max_delta_e ≥ LUT2D_MAX_DELTA_E`,
+    /// else `simd` (measured max 2.1, single code flips of dark saturated
+    /// colours). The 3-D table ([`LUT3D_DEFAULT`]) is not chosen: on this
+    /// model it is both less accurate (max 4.2) and, with its per-frame
+    /// build, slower per frame than the 2-D tables.
     pub fn for_budget(max_delta_e: f32) -> Self {
-        if max_delta_e >= LUT3D_MAX_DELTA_E {
-            FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd)
+        if max_delta_e >= LUT2D_MAX_DELTA_E {
+            FusedStrategy::Lut2d(LutShape {
+                m: 5,
+                ratio_bits: Some(1),
+            })
         } else {
             FusedStrategy::Simd
         }
     }
 }
+
+/// The budget from which [`FusedStrategy::for_budget`] uses the 2-D tables.
+pub const LUT2D_MAX_DELTA_E: f32 = 3.5;
 
 /// The default table of the fused 3-D strategy.
 pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(65, Interp::Tetrahedral).with_curv(8);
