@@ -5,7 +5,8 @@
 //!   [`crate::model::statistic::frame_statistic`] (per-row `f64` sums added
 //!   in row order, so any split by rows gives the same bits), but with the
 //!   `f32` decode of [`DecodeTable`] and the `f32` log2 of
-//!   [`super::approx`] instead of the `f64` reference decode. **Difference**:
+//!   [`super::approx`] instead of the `f64` reference decode, each row
+//!   summed in 16 `f32` lane sums added in `f64` at the row's end. **Difference**:
 //!   not bit-identical; |G_fast/G_ref − 1| ≤ 5·10⁻⁴ (tested, PQ 10-bit), and a
 //!   pixel within that margin of the 10⁻⁶ cd/m² validity floor can fall on
 //!   the other side of it.
@@ -32,6 +33,7 @@
 use super::approx::log2;
 use super::fast::{Consts, Direct, Encoders, LANES, Tone};
 use super::lut::{Lut, LutShape};
+use super::lut3d::{Interp, Lut3dShape, NodeEval, YuvLut3d};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
@@ -261,7 +263,10 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let mut rows = Vec::with_capacity(h);
     for y in 0..h {
         let mut s = RowSums::default();
-        let (mut lc, mut lr) = (0.0f64, 0.0f64);
+        // Per-lane `f32` sums over the row (|ln| ≤ 27 over ≤ a few hundred
+        // blocks: relative rounding ≤ 10⁻⁶), added lane by lane in `f64`
+        // at the end of the row: a fixed order, no serial `f64` chain.
+        let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
         let yrow_codes = &planes.y[y * w..(y + 1) * w];
         let crow = (y >> sy) * cw;
         for x0 in (0..w).step_by(LANES) {
@@ -273,7 +278,6 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
             }
             let c = dec.decode_block(&cy, &cu, &cv);
-            let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
             let (mut na, mut nb) = (0u64, 0u64);
             for i in 0..LANES {
                 let live = i < n;
@@ -281,16 +285,16 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 let yr = (rrow[0] * c[i][0] + rrow[1] * c[i][1] + rrow[2] * c[i][2]).max(0.0);
                 let va = live && yl >= floor;
                 let vb = live && yr >= floor;
-                a[i] = if va { log2(yl.min(ceil)) } else { 0.0 };
-                b[i] = if vb { log2(yr.min(ceil)) } else { 0.0 };
+                acc_a[i] += if va { log2(yl.min(ceil)) } else { 0.0 };
+                acc_b[i] += if vb { log2(yr.min(ceil)) } else { 0.0 };
                 na += va as u64;
                 nb += vb as u64;
             }
-            lc += a.iter().map(|&v| v as f64).sum::<f64>();
-            lr += b.iter().map(|&v| v as f64).sum::<f64>();
             s.n_cone += na;
             s.n_rod += nb;
         }
+        let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
+        let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
         s.ln_cone = lc * ln2;
         s.ln_rod = lr * ln2;
         rows.push(s);
@@ -303,7 +307,54 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
 pub enum FusedTone {
     Direct,
     Lut(Lut),
+    /// The whole chain as one 3-D table over the input codes ([`super::lut3d`]).
+    Lut3d(Box<YuvLut3d>),
 }
+
+/// How the fused pass maps a frame ([`FusedYuv::with_strategy`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FusedStrategy {
+    /// Every pixel in `f32` (`simd`): codes within ±1 of the reference.
+    Simd,
+    /// Per-frame 2-D tables of the tone (`lut`).
+    Lut2d(LutShape),
+    /// One per-frame 3-D table of the whole chain (`lut3d`), its nodes
+    /// evaluated with `eval`.
+    Lut3d(Lut3dShape, NodeEval),
+}
+
+impl FusedStrategy {
+    /// The fastest strategy per frame (table build included) whose error on
+    /// the real images as HDR10 is within `max_delta_e` (largest ΔE₀₀ of the
+    /// decoded 8-bit output against [`reference_yuv420`], every adaptation
+    /// state; measured in `docs/PERFORMANCE.md`): the 2-D tables (32 × 32,
+    /// measured max 3.2, mean 0.02) when `max_delta_e ≥ LUT2D_MAX_DELTA_E`,
+    /// else `simd` (measured max 2.1, single code flips of dark saturated
+    /// colours). The 3-D table ([`LUT3D_DEFAULT`]) is not chosen: on this
+    /// model it is both less accurate (max 4.2) and, with its per-frame
+    /// build, slower per frame than the 2-D tables.
+    pub fn for_budget(max_delta_e: f32) -> Self {
+        if max_delta_e >= LUT2D_MAX_DELTA_E {
+            FusedStrategy::Lut2d(LutShape {
+                m: 5,
+                ratio_bits: Some(1),
+            })
+        } else {
+            FusedStrategy::Simd
+        }
+    }
+}
+
+/// The budget from which [`FusedStrategy::for_budget`] uses the 2-D tables.
+pub const LUT2D_MAX_DELTA_E: f32 = 3.5;
+
+/// The default table of the fused 3-D strategy.
+pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(65, Interp::Tetrahedral).with_curv(8);
+
+/// The largest ΔE₀₀ (decoded 8-bit output against [`reference_yuv420`])
+/// that [`LUT3D_DEFAULT`] is tested to stay within on the real images
+/// (measured: 4.2; mean 0.06, p99 1.2).
+pub const LUT3D_MAX_DELTA_E: f32 = 5.0;
 
 /// Output signal of the fused pass: BT.709 matrix and primaries, limited
 /// range, 8 bits, BT.1886 at the display's peak.
@@ -328,15 +379,40 @@ pub struct FusedYuv {
 impl FusedYuv {
     /// `lut: None` evaluates every pixel (`simd`), `Some(shape)` uses a table.
     pub fn new(fp: &FrameParams, signal: Signal, lut: Option<LutShape>) -> Self {
+        match lut {
+            None => Self::with_strategy(fp, signal, FusedStrategy::Simd, 1),
+            Some(s) => Self::with_strategy(fp, signal, FusedStrategy::Lut2d(s), 1),
+        }
+    }
+
+    /// The fused pass with a chosen strategy; a table is built on
+    /// `build_threads` threads (the result does not depend on it).
+    pub fn with_strategy(
+        fp: &FrameParams,
+        signal: Signal,
+        strategy: FusedStrategy,
+        build_threads: usize,
+    ) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
             consts: Consts::new(fp, &space),
-            tone: match lut {
-                None => FusedTone::Direct,
-                Some(s) => FusedTone::Lut(Lut::build(fp, s)),
+            tone: match strategy {
+                FusedStrategy::Simd => FusedTone::Direct,
+                FusedStrategy::Lut2d(s) => FusedTone::Lut(Lut::build(fp, s)),
+                FusedStrategy::Lut3d(s, e) => {
+                    FusedTone::Lut3d(Box::new(YuvLut3d::build(fp, signal, s, e, build_threads)))
+                }
             },
             decoder: Decoder::new(signal),
             peak: fp.display.peak,
+        }
+    }
+
+    /// The 3-D table, if this pass uses one (for its build time and shape).
+    pub fn lut3d(&self) -> Option<&YuvLut3d> {
+        match &self.tone {
+            FusedTone::Lut3d(l) => Some(l),
+            _ => None,
         }
     }
 
@@ -358,8 +434,23 @@ impl FusedYuv {
     /// block rows; the result does not depend on `threads`).
     pub fn map(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes {
         let mut out = self.output_for(input);
+        self.map_into(input, &mut out, threads);
+        out
+    }
+
+    /// [`Self::map`] into an existing output frame (resized if its size
+    /// differs), so that a pipeline can recycle output buffers instead of
+    /// allocating (and page-faulting) 1.5 bytes × 2 per pixel every frame.
+    pub fn map_into(&self, input: &YuvPlanes, out: &mut YuvPlanes, threads: usize) {
         let (w, h) = (input.width, input.height);
         let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        out.signal = bt709_out_signal(self.peak);
+        out.chroma = Chroma::Cs420;
+        out.width = w;
+        out.height = h;
+        out.y.resize(w * h, 0);
+        out.u.resize(cw * ch, 0);
+        out.v.resize(cw * ch, 0);
         let threads = threads.clamp(1, ch.max(1));
         let band = ch.div_ceil(threads).max(1);
         std::thread::scope(|s| {
@@ -370,7 +461,6 @@ impl FusedYuv {
                 s.spawn(move || self.map_block_rows(input, b * band, yo, uo, vo));
             }
         });
-        out
     }
 
     /// Maps chroma rows `cy0 ..` (block rows; as many as `u_out` holds) into
@@ -386,6 +476,7 @@ impl FusedYuv {
         match &self.tone {
             FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
             FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
+            FusedTone::Lut3d(l) => super::lut3d::rows_420(l, input, cy0, y_out, u_out, v_out),
         }
     }
 
@@ -554,6 +645,34 @@ pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {
         out.v[i] = q[2];
     }
     out
+}
+
+/// ΔE₀₀ per pixel between two BT.709 8-bit limited-range Y'CbCr frames
+/// (the fused path's output): each decoded with nearest chroma, the BT.709
+/// matrix and BT.1886, clipped to [0, 1], as CIELAB (D65) — the error a
+/// viewer sees, quantisation included. Also returns the largest code
+/// difference over the three planes.
+pub fn delta_e_yuv(a: &YuvPlanes, b: &YuvPlanes) -> (Vec<f64>, u16) {
+    let lab = |p: &YuvPlanes, x: usize, y: usize| {
+        let c = p.sample(x, y).map(f64::from);
+        let n = p.signal.range.normalise(c, p.signal.bits);
+        let rgb = YuvMatrix::Bt709
+            .to_rgb(n)
+            .map(|v| crate::colour::transfer::bt1886_decode(v.clamp(0.0, 1.0)));
+        crate::metrics::linear_rgb_to_lab(rgb)
+    };
+    let mut de = Vec::with_capacity(a.width * a.height);
+    for y in 0..a.height.min(b.height) {
+        for x in 0..a.width.min(b.width) {
+            de.push(crate::metrics::ciede2000(lab(a, x, y), lab(b, x, y)));
+        }
+    }
+    let worst = [(&a.y, &b.y), (&a.u, &b.u), (&a.v, &b.v)]
+        .iter()
+        .flat_map(|(p, q)| p.iter().zip(q.iter()).map(|(x, y)| x.abs_diff(*y)))
+        .max()
+        .unwrap_or(0);
+    (de, worst)
 }
 
 /// The reference frame statistic of decoded planes: `frame_statistic` of
