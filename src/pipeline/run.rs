@@ -174,11 +174,17 @@ pub fn run(
                 control.clone(),
                 kernel.clone(),
             );
-            let peak = settings.display.peak;
+            let (peak, kernel_config) = (settings.display.peak, settings.kernel);
             std::thread::Builder::new()
                 .name(format!("tonemap-{i}"))
                 .spawn_scoped(scope, move || {
-                    tonemap_stage(rx, tx, &c, k.as_ref(), format, peak, fast)
+                    let tm = ToneMap {
+                        kernel: k.as_ref(),
+                        format,
+                        peak,
+                        config: kernel_config,
+                    };
+                    tonemap_stage(rx, tx, &c, &tm)
                 })
                 .expect("spawning a tone-mapping thread");
         }
@@ -381,10 +387,7 @@ fn tonemap_stage(
     rx: cb::Receiver<actor::Adapted<Frame>>,
     tx: cb::Sender<Written>,
     c: &Control,
-    kernel: &dyn Kernel,
-    format: OutputFormat,
-    peak: f64,
-    fast: bool,
+    tm: &ToneMap<'_>,
 ) {
     for job in rx {
         if c.aborted() {
@@ -392,7 +395,7 @@ fn tonemap_stage(
         }
         let frame = job.payload;
         let (index, pts) = (frame.index, frame.pts);
-        let out = match tonemap_frame(kernel, &job.params, &frame, format, peak, fast) {
+        let out = match tm.frame(&job.params, &frame) {
             Ok((pixels, decisions)) => {
                 let trace = job.trace.map(|mut r| {
                     r.decisions = Some(decisions);
@@ -426,17 +429,46 @@ fn tonemap_stage(
     }
 }
 
-/// Tone-maps one frame into the sink's format; also returns what the kernel
-/// decided. With `fast`, Y'CbCr input going to 8-bit 4:2:0 BT.1886 video
-/// takes the fused pass (`kernel::yuv::FusedYuv`: one pass, no linear frame).
-pub fn tonemap_frame(
+/// How the tone-mapping stage maps frames.
+pub struct ToneMap<'a> {
+    pub kernel: &'a dyn Kernel,
+    /// What the sink takes.
+    pub format: OutputFormat,
+    /// Display peak, cd/m² (the output signal's white).
+    pub peak: f64,
+    pub config: KernelConfig,
+}
+
+impl ToneMap<'_> {
+    /// Tone-maps one frame into the sink's format; also returns what the kernel
+    /// decided. Unless the mode is `reference`, Y'CbCr input going to 8-bit
+    /// 4:2:0 BT.1886 video takes the fused pass (`kernel::yuv::FusedYuv`: one
+    /// pass, no linear frame).
+    pub fn frame(
+        &self,
+        params: &FrameParams,
+        frame: &Frame,
+    ) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
+        tonemap_frame(
+            self.kernel,
+            params,
+            frame,
+            self.format,
+            self.peak,
+            self.config,
+        )
+    }
+}
+
+fn tonemap_frame(
     kernel: &dyn Kernel,
     params: &FrameParams,
     frame: &Frame,
     format: OutputFormat,
     peak: f64,
-    fast: bool,
+    config: KernelConfig,
 ) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
+    let fast = config.mode != KernelMode::Reference;
     if let FramePixels::Yuv(planes) = &frame.pixels
         && fast
         && fused_input(planes)
@@ -447,7 +479,9 @@ pub fn tonemap_frame(
                 encoding: Encoding::Bt1886,
             })
     {
-        let fused = crate::kernel::yuv::FusedYuv::new(params, planes.signal, None);
+        use crate::kernel::yuv::{FusedStrategy, FusedYuv};
+        let strategy = FusedStrategy::for_budget(config.max_delta_e);
+        let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
         let mut out = fused.map(planes, 1);
         // The sink tags BT.1886 with the display's white.
         out.signal.transfer = Transfer::Bt1886 { white: peak };
