@@ -45,5 +45,6 @@ hyperfine --warmup 1 --runs ${RUNS:-3} --export-markdown exr.md \
   -n "pfstmo_pattanaik00 -t (EXR in, pfs out to /dev/null)" "sh -c 'pfsin --frames 0:149 exr/frame_%04d.exr | pfstmo_pattanaik00 -t --fps 30 > /dev/null'" \
   -n "adaptone (EXR in, null out)" "$A run -q $P/exr-sequence.yaml --set input.path=exr/frame_%04d.exr --set input.timestamps=exr/timestamps.csv --set 'output={kind: null}' --set trace=null"
 set +x
-/usr/bin/time -v "$A" run -q "$P/hdr10-to-sdr.yaml" --set input.path=pq1080.mkv --set output.path="$(pwd)/ours.mp4" --set output.preset=veryfast --set trace=null 2>&1 | grep -E "Maximum resident|Elapsed" || true
+# Peak memory as the pipeline reports it (getrusage), one more run:
+"$A" run "$P/hdr10-to-sdr.yaml" --set input.path=pq1080.mkv --set output.path="$(pwd)/ours.mp4" --set output.preset=veryfast --set trace=null 2>&1 | grep "peak RSS" || true
 echo "results: $work/video.md $work/exr.md (150 frames each)"

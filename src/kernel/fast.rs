@@ -425,7 +425,12 @@ fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
             let t = enc.table8(e);
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
-                let c = rgb.map(|ch| t.encode_block(&ch));
+                // Not `rgb.map(..)`: see `kernel::yuv::rows_generic`.
+                let c = [
+                    t.encode_block(&rgb[0]),
+                    t.encode_block(&rgb[1]),
+                    t.encode_block(&rgb[2]),
+                ];
                 for (i, o) in dst.iter_mut().enumerate() {
                     *o = [c[0][i], c[1][i], c[2][i]];
                 }
@@ -435,7 +440,15 @@ fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
             let t = enc.table_f(e);
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
-                let c = rgb.map(|ch| t.encode_block(&ch).map(|v| v.mul_add(65535.0, 0.5) as u16));
+                let q = |ch: &[f32; LANES]| {
+                    let e = t.encode_block(ch);
+                    let mut o = [0u16; LANES];
+                    for i in 0..LANES {
+                        o[i] = e[i].mul_add(65535.0, 0.5) as u16;
+                    }
+                    o
+                };
+                let c = [q(&rgb[0]), q(&rgb[1]), q(&rgb[2])];
                 for (i, o) in dst.iter_mut().enumerate() {
                     *o = [c[0][i], c[1][i], c[2][i]];
                 }

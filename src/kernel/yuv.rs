@@ -200,10 +200,29 @@ impl Decoder {
         u: &[u16; LANES],
         v: &[u16; LANES],
     ) -> [[f32; 3]; LANES] {
+        let p = self.decode_block_planar(y, u, v);
         let mut out = [[0.0f32; 3]; LANES];
+        for i in 0..LANES {
+            out[i] = [p[0][i], p[1][i], p[2][i]];
+        }
+        out
+    }
+
+    /// [`Self::decode_block`], planar: `[R, G, B]` each over the lanes.
+    #[inline(always)]
+    pub fn decode_block_planar(
+        &self,
+        y: &[u16; LANES],
+        u: &[u16; LANES],
+        v: &[u16; LANES],
+    ) -> [[f32; LANES]; 3] {
         let Some(t) = &self.table else {
+            let mut out = [[0.0f32; LANES]; 3];
             for i in 0..LANES {
-                out[i] = self.signal.decode([y[i], u[i], v[i]]).map(|c| c as f32);
+                let d = self.signal.decode([y[i], u[i], v[i]]);
+                for c in 0..3 {
+                    out[c][i] = d[c] as f32;
+                }
             }
             return out;
         };
@@ -216,13 +235,11 @@ impl Decoder {
             sig[1][i] = self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny));
             sig[2][i] = self.cb_b.mul_add(nu, ny);
         }
-        for c in 0..3 {
-            let d = t.decode_block(&sig[c]);
-            for i in 0..LANES {
-                out[i][c] = d[i];
-            }
-        }
-        out
+        [
+            t.decode_block(&sig[0]),
+            t.decode_block(&sig[1]),
+            t.decode_block(&sig[2]),
+        ]
     }
 }
 
@@ -267,6 +284,7 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
         // blocks: relative rounding ≤ 10⁻⁶), added lane by lane in `f64`
         // at the end of the row: a fixed order, no serial `f64` chain.
         let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
+        let (mut cnt_a, mut cnt_b) = ([0u32; LANES], [0u32; LANES]);
         let yrow_codes = &planes.y[y * w..(y + 1) * w];
         let crow = (y >> sy) * cw;
         for x0 in (0..w).step_by(LANES) {
@@ -277,22 +295,28 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 let ci = crow + (x >> sx);
                 (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
             }
-            let c = dec.decode_block(&cy, &cu, &cv);
-            let (mut na, mut nb) = (0u64, 0u64);
+            let c = dec.decode_block_planar(&cy, &cu, &cv);
+            // Lane loops without branches or scalar counters, so that the
+            // decode, the two log2 and the sums vectorise.
+            let (mut ya, mut yb) = ([0f32; LANES], [0f32; LANES]);
+            for i in 0..LANES {
+                ya[i] = yrow[0] * c[0][i] + yrow[1] * c[1][i] + yrow[2] * c[2][i];
+                yb[i] = (rrow[0] * c[0][i] + rrow[1] * c[1][i] + rrow[2] * c[2][i]).max(0.0);
+            }
             for i in 0..LANES {
                 let live = i < n;
-                let yl = yrow[0] * c[i][0] + yrow[1] * c[i][1] + yrow[2] * c[i][2];
-                let yr = (rrow[0] * c[i][0] + rrow[1] * c[i][1] + rrow[2] * c[i][2]).max(0.0);
-                let va = live && yl >= floor;
-                let vb = live && yr >= floor;
-                acc_a[i] += if va { log2(yl.min(ceil)) } else { 0.0 };
-                acc_b[i] += if vb { log2(yr.min(ceil)) } else { 0.0 };
-                na += va as u64;
-                nb += vb as u64;
+                let va = live & (ya[i] >= floor);
+                let vb = live & (yb[i] >= floor);
+                let la = log2(ya[i].min(ceil));
+                let lb = log2(yb[i].min(ceil));
+                acc_a[i] += if va { la } else { 0.0 };
+                acc_b[i] += if vb { lb } else { 0.0 };
+                cnt_a[i] += va as u32;
+                cnt_b[i] += vb as u32;
             }
-            s.n_cone += na;
-            s.n_rod += nb;
         }
+        s.n_cone = cnt_a.iter().map(|&v| v as u64).sum();
+        s.n_rod = cnt_b.iter().map(|&v| v as u64).sum();
         let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
         let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
         s.ln_cone = lc * ln2;
@@ -581,7 +605,14 @@ fn rows_generic<B: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
                 }
             }
             let rgb = block(&px);
-            let e = rgb.map(|ch| oetf.encode_block(&ch));
+            // Not `rgb.map(..)`: `array::map`'s closure wrapper is compiled
+            // without this function's target features (measured: a third of
+            // this loop's time went to software `fmaf` calls).
+            let e = [
+                oetf.encode_block(&rgb[0]),
+                oetf.encode_block(&rgb[1]),
+                oetf.encode_block(&rgb[2]),
+            ];
             for b in 0..BLOCKS {
                 let bx = bx0 + b;
                 if bx >= cw {
