@@ -6,7 +6,7 @@ use adaptone::io::exr_write::{ExrCompression, ExrWriteOptions, SampleType, write
 use adaptone::io::sequence::{SequenceSource, SequenceSourceOptions};
 use adaptone::io::timestamps::FrameRate;
 use adaptone::io::{Frame, FramePixels, FrameSource};
-use adaptone::synth::{SyntheticScene, TunnelParams, TunnelScene};
+use adaptone::synth::{TunnelParams, TunnelScene};
 use std::time::Instant;
 
 fn data(f: &Frame) -> &[[f32; 3]] {
