@@ -103,13 +103,13 @@ fn main() {
     );
     row(
         7,
-        "σ_cone(25); σ_cone(→0); σ_rod(1e-9)",
-        "646.106; 12.9223; 1.3618e-4".into(),
+        "σ_cone(25); σ_cone(→0); σ_rod(→0) (limit 2.5874/19000, reached for A ≪ 2e-6)",
+        "646.106; 12.9223; 1.36179e-4".into(),
         format!(
-            "{:.3}; {:.4}; {:.4e}",
+            "{:.3}; {:.4}; {:.5e}",
             sigma_cone(25.0),
             sigma_cone(1e-12),
-            sigma_rod(1e-9)
+            sigma_rod(1e-13)
         ),
     );
     // 8: monotonic — count violations over a log grid for each case.

@@ -80,8 +80,12 @@ mod tests {
             sigma_cone(25.0)
         );
         assert!((sigma_cone(1e-12) - 12.9223).abs() < 1e-6);
-        let lim = sigma_rod(1e-9);
-        assert!((lim - 1.3618e-4).abs() / 1.3618e-4 < 0.01, "{lim}");
+        // σ_rod(A → 0⁺) = 2.5874/19000 = 1.36179e-4, reached only for
+        // A ≪ 2·10⁻⁶; at A = 10⁻⁹ eq. 20 itself gives 1.36315e-4 (+0.1%).
+        let lim = sigma_rod(1e-13);
+        assert!((lim / (2.5874 / 19000.0) - 1.0).abs() < 1e-6, "{lim}");
+        let at = sigma_rod(1e-9);
+        assert!((at - 1.36315e-4).abs() / 1.36315e-4 < 1e-5, "{at}");
     }
 
     /// MODEL_NOTES §8.2 σ table (prototype values, printed to 6 s.f.).
