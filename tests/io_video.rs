@@ -1611,3 +1611,55 @@ fn cut_or_damaged_files_never_panic_nor_lose_frames_silently() {
         }
     }
 }
+
+/// Timestamps from a CSV of seconds come in a nanosecond time base. MP4
+/// cannot carry B-frame composition offsets of 2²⁸ ticks (FFmpeg's reader
+/// drops the table), which a 0.5 s gap at 10⁹ ticks/s exceeds: the sink
+/// writes a 10⁷ track time scale (100 ns) instead, rounds what does not fit
+/// (counted) and every frame decodes in order at its time within 50 ns.
+#[test]
+fn vfr_in_a_nanosecond_time_base_survives_encode() {
+    let dir = tmp();
+    let base = tb(1, 1_000_000_000);
+    // The 1/600 s ticks of `vfr_ticks` in ns, rounded as a CSV of decimals is.
+    let ticks: Vec<i64> = vfr_ticks(0)
+        .iter()
+        .map(|&t| ((t as i128 * 1_000_000_000 + 300) / 600) as i64)
+        .collect();
+    for (name, codec) in [
+        ("ns.mp4", VideoCodec::Libx264),
+        ("ns_hevc.mp4", VideoCodec::Libx265),
+        ("ns.mov", VideoCodec::Libx264),
+    ] {
+        let out = dir.path().join(name);
+        let opts = VideoSinkOptions {
+            codec,
+            ..fast_x264()
+        };
+        let mut sink = VideoSink::create(&out, 64, 48, &opts).unwrap();
+        let signal = sink.signal();
+        for (i, &t) in ticks.iter().enumerate() {
+            let p = picture(signal, 64, 48, i as u64, false);
+            sink.write(out_frame(i as u64, Timestamp::new(t, base), p))
+                .unwrap();
+        }
+        let (rounded, max) = sink.rounded_timestamps();
+        assert!(
+            rounded > 0 && max <= 5e-8,
+            "{name}: {rounded} rounded, max {max}"
+        );
+        Box::new(sink).finish().unwrap();
+        let (_, frames, err) = read_all(&out, &VideoSourceOptions::default());
+        assert!(err.is_none(), "{name}: {err:?}");
+        assert_eq!(frames.len(), ticks.len(), "{name}");
+        for (f, &t) in frames.iter().zip(&ticks) {
+            let want = Timestamp::new(t, base).seconds();
+            assert!(
+                (f.pts.seconds() - want).abs() <= 5e-8,
+                "{name}: frame {} at {} s, expected {want} s",
+                f.index,
+                f.pts.seconds()
+            );
+        }
+    }
+}

@@ -38,12 +38,13 @@ impl VideoCodec {
 /// The container, chosen from the output file's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Container {
-    /// `.mp4`, `.m4v`: keeps the input time base (exact timestamps).
+    /// `.mp4`, `.m4v`: keeps the input time base (exact timestamps) up to
+    /// [`MP4_MAX_TIMESCALE`] ticks per second; finer bases are rounded to it.
     Mp4,
     /// `.mkv`: Matroska stores milliseconds; timestamps that are not whole
     /// milliseconds are rounded (counted, see [`VideoSink::rounded_timestamps`]).
     Matroska,
-    /// `.mov`: keeps the input time base.
+    /// `.mov`: as `.mp4`.
     Mov,
 }
 
@@ -619,7 +620,12 @@ impl VideoSink {
             .octx
             .add_stream_with(&encoder)
             .map_err(|e| ferr("cannot add the stream", e))?;
-        stream.set_time_base(enc_rational);
+        // MP4/MOV keep the input time base, up to MP4_MAX_TIMESCALE.
+        let track_base = match self.container {
+            Container::Matroska => time_base,
+            Container::Mp4 | Container::Mov => mp4_track_base(time_base),
+        };
+        stream.set_time_base(rational_of(track_base).unwrap_or(enc_rational));
         if let Some(r) = rate {
             stream.set_avg_frame_rate(r);
         }
@@ -643,7 +649,7 @@ impl VideoSink {
             // The edit list that shifts a stream starting after 0 (and the B-frame
             // delay) is in the movie time scale, 1/1000 s by default: use the
             // track's own so the first timestamp is kept exactly too.
-            hopts.set("movie_timescale", &movie_timescale(time_base).to_string());
+            hopts.set("movie_timescale", &movie_timescale(track_base).to_string());
         }
         open.octx
             .write_header_with(hopts)
@@ -941,6 +947,35 @@ impl Drop for VideoSink {
 /// The time scale the MOV/MP4 muxer gives a video track of time base `tb`
 /// (its denominator, doubled up to at least 10 000), so that the movie time
 /// scale can equal it.
+/// The finest MP4/MOV track time scale the sink writes (ticks per second).
+/// A composition offset (pts − dts, B-frame reordering across a gap) of
+/// 2²⁸ ticks or more makes FFmpeg's MP4 reader drop the whole `ctts` table
+/// ("CTTS invalid": frames decode with wrong timestamps); at 10⁹ (the
+/// nanoseconds of a timestamps CSV) that is a 0.27 s offset, which a 0.5 s
+/// gap produces. At 10⁷ (100 ns) offsets up to 26 s are safe.
+pub const MP4_MAX_TIMESCALE: i64 = 10_000_000;
+
+/// The track time base for an input time base: the same, unless it is finer
+/// than [`MP4_MAX_TIMESCALE`]; then the input's denominator divided by its
+/// smallest factor that brings it under the limit where one exists (10⁹ →
+/// 10⁷), else 1/10⁷. Timestamps that the coarser base cannot hold are
+/// rounded, counted and reported ([`VideoSink::rounded_timestamps`]).
+fn mp4_track_base(tb: TimeBase) -> TimeBase {
+    if tb.den <= MP4_MAX_TIMESCALE * tb.num {
+        return tb;
+    }
+    let coarse = if tb.den % tb.num == 0 {
+        let den = tb.den / tb.num;
+        ((den + MP4_MAX_TIMESCALE - 1) / MP4_MAX_TIMESCALE..)
+            .take(10_000)
+            .find(|f| den % f == 0)
+            .map(|f| den / f)
+    } else {
+        None
+    };
+    TimeBase::new(1, coarse.unwrap_or(MP4_MAX_TIMESCALE)).unwrap_or(tb)
+}
+
 fn movie_timescale(tb: TimeBase) -> i64 {
     let mut t = tb.den;
     while t < 10_000 {
