@@ -622,7 +622,7 @@ fn table(
     }
     let _ = writeln!(
         s,
-        "\n| end to end (issue 5 item 5: pipeline + video I/O) | fps | ratio |\n|---|---|---|\n| 1080p 10-bit PQ HEVC → x264 veryfast vs ffmpeg decode → x264 (codec floor) | _to be measured with the pipeline_ | – |\n| 1080p 10-bit PQ HEVC → null vs ffmpeg `zscale,tonemap=hable` → null | _to be measured with the pipeline_ | – |"
+        "\nEnd to end through video I/O against ffmpeg and pfstmo: `scripts/bench-e2e.sh`."
     );
     s
 }
