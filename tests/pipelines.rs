@@ -298,6 +298,47 @@ fn hdr10_pipeline_keeps_vfr_timestamps_and_frame_count() {
     assert_eq!(tags.range, "tv", "{tags:?}");
 }
 
+/// The fused HDR10 pass and the fast statistic give the same bits under every
+/// instruction set (`ADAPTONE_ISA` caps the runtime dispatch; the AVX-512 build
+/// vectorises the table loads as gathers): the same video bytes and trace.
+#[test]
+fn hdr10_pipeline_output_does_not_depend_on_the_instruction_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("pq.mkv");
+    write_pq_clip(&clip, 96, 54, &VFR_MS);
+    let mut outputs = Vec::new();
+    for isa in ["default", "avx2", "baseline"] {
+        let out = dir.path().join(format!("{isa}.mp4"));
+        let csv = dir.path().join(format!("{isa}.csv"));
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_adaptone"));
+        if isa != "default" {
+            cmd.env("ADAPTONE_ISA", isa);
+        }
+        let o = cmd
+            .args(["run", "--quiet"])
+            .arg(pipeline("hdr10-to-sdr.yaml"))
+            .args(["--set", &set("input.path", &clip)])
+            .args(["--set", &set("output.path", &out)])
+            .args(["--set", &set("trace", &csv)])
+            .args(["--set", "output.preset=ultrafast"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{isa}: {}", stderr(&o));
+        let trace = std::fs::read(&csv).unwrap();
+        outputs.push((isa, std::fs::read(&out).unwrap(), trace));
+    }
+    for (isa, video, trace) in &outputs[1..] {
+        assert!(
+            *video == outputs[0].1,
+            "{isa}: video bytes differ from the default ISA's"
+        );
+        assert!(
+            *trace == outputs[0].2,
+            "{isa}: trace differs from the default ISA's"
+        );
+    }
+}
+
 #[test]
 fn exr_sequence_pipeline_reads_a_sample_sequence() {
     let dir = tempfile::tempdir().unwrap();

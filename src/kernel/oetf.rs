@@ -198,8 +198,12 @@ impl OetfF {
         }
         let (mut a, mut b) = ([0f32; N], [0f32; N]);
         for i in 0..N {
-            a[i] = self.v[idx[i]];
-            b[i] = self.v[idx[i] + 1];
+            // SAFETY: idx[i] ≤ last = len − 2, so idx[i] + 1 < len. (Unchecked,
+            // so that the loads vectorise as gathers where the ISA has them.)
+            unsafe {
+                a[i] = *self.v.get_unchecked(idx[i]);
+                b[i] = *self.v.get_unchecked(idx[i] + 1);
+            }
         }
         let mut out = [0f32; N];
         for i in 0..N {

@@ -95,34 +95,34 @@ impl DecodeTable {
         }
     }
 
-    /// [`Self::decode`] of a block (scalar table loads only).
+    /// [`Self::decode`] of a block: the same bits, written without branches
+    /// or bounds checks so that it vectorises (table loads as gathers where
+    /// the ISA has them).
     #[inline(always)]
     pub fn decode_block(&self, s: &[f32; LANES]) -> [f32; LANES] {
-        let last = self.v.len() - 2;
-        let (mut idx, mut w, mut sc) = ([0usize; LANES], [0f32; LANES], [0f32; LANES]);
+        let last = (self.v.len() - 2) as u32;
+        let v0 = self.v[0];
+        // `base` is a power of two, so `x / base` = `x · (1/base)` exactly.
+        let inv_base = 1.0 / self.base;
+        const FRAC: f32 = 1.0 / (1u32 << (23 - DBITS)) as f32;
+        let mut out = [0f32; LANES];
         for i in 0..LANES {
             let x = s[i].min(1.0);
-            let d = if x >= self.base {
-                x.to_bits() - self.base_bits
+            let above = x >= self.base;
+            let d = if above {
+                x.to_bits().wrapping_sub(self.base_bits)
             } else {
                 0
             };
-            idx[i] = ((d >> (23 - DBITS)) as usize).min(last);
-            w[i] = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
-            sc[i] = x;
-        }
-        let (mut a, mut b) = ([0f32; LANES], [0f32; LANES]);
-        for i in 0..LANES {
-            a[i] = self.v[idx[i]];
-            b[i] = self.v[idx[i] + 1];
-        }
-        let mut out = [0f32; LANES];
-        for i in 0..LANES {
-            let r = (b[i] - a[i]).mul_add(w[i], a[i]);
-            out[i] = if sc[i] >= self.base {
+            let j = (d >> (23 - DBITS)).min(last) as usize;
+            let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * FRAC;
+            // SAFETY: j ≤ last = len − 2, so j + 1 < len.
+            let (a, b) = unsafe { (*self.v.get_unchecked(j), *self.v.get_unchecked(j + 1)) };
+            let r = (b - a).mul_add(w, a);
+            out[i] = if above {
                 r
             } else {
-                self.v[0] * (sc[i].max(0.0) / self.base)
+                v0 * (x.max(0.0) * inv_base)
             };
         }
         out
@@ -251,7 +251,10 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic
     match super::fast::isa() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
-        super::fast::Isa::Avx2 | super::fast::Isa::Avx512 => unsafe { statistic_avx2(planes, p) },
+        super::fast::Isa::Avx2 => unsafe { statistic_avx2(planes, p) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported every feature `statistic_avx512` is compiled for.
+        super::fast::Isa::Avx512 => unsafe { statistic_avx512(planes, p) },
         _ => statistic_generic(planes, p),
     }
 }
@@ -259,6 +262,12 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn statistic_avx2(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+    statistic_generic(planes, p)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+fn statistic_avx512(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     statistic_generic(planes, p)
 }
 
@@ -516,8 +525,13 @@ impl FusedYuv {
         match super::fast::isa() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
-            super::fast::Isa::Avx2 | super::fast::Isa::Avx512 => unsafe {
+            super::fast::Isa::Avx2 => unsafe {
                 rows_avx2(self, tone, input, cy0, y_out, u_out, v_out)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `isa()` reported every feature `rows_avx512` is compiled for.
+            super::fast::Isa::Avx512 => unsafe {
+                rows_avx512(self, tone, input, cy0, y_out, u_out, v_out)
             },
             _ => rows_generic(
                 self,
@@ -546,6 +560,21 @@ fn rows_avx2<T: Tone>(
     // The block is a separate AVX2 function: inlined into this loop, LLVM
     // does not vectorise it.
     let block = |px: &[[f32; 3]]| super::fast::block_avx2(&k.consts, tone, px);
+    rows_generic(k, block, input, cy0, y_out, u_out, v_out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+fn rows_avx512<T: Tone>(
+    k: &FusedYuv,
+    tone: &T,
+    input: &YuvPlanes,
+    cy0: usize,
+    y_out: &mut [u16],
+    u_out: &mut [u16],
+    v_out: &mut [u16],
+) {
+    let block = |px: &[[f32; 3]]| super::fast::block_avx512(&k.consts, tone, px);
     rows_generic(k, block, input, cy0, y_out, u_out, v_out)
 }
 
