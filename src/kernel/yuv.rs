@@ -77,53 +77,36 @@ impl DecodeTable {
 
     #[inline(always)]
     pub fn decode(&self, s: f32) -> f32 {
-        let s = s.min(1.0);
-        let d = if s >= self.base {
-            s.to_bits() - self.base_bits
+        let x = s.min(1.0);
+        let above = x >= self.base;
+        let d = if above {
+            x.to_bits().wrapping_sub(self.base_bits)
         } else {
             0
         };
-        let i = ((d >> (23 - DBITS)) as usize).min(self.v.len() - 2);
+        let last = (self.v.len() - 2) as u32;
+        let j = (d >> (23 - DBITS)).min(last) as usize;
         let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
-        let (a, b) = (self.v[i], self.v[i + 1]);
+        // SAFETY: j ≤ last = len − 2, so j + 1 < len. (Unchecked and without
+        // branches, so that `decode_block` vectorises, with gathers where the
+        // ISA has them.)
+        let (a, b) = unsafe { (*self.v.get_unchecked(j), *self.v.get_unchecked(j + 1)) };
         let r = (b - a).mul_add(w, a);
-        // Below the table: linear towards 0 (NaN and negative → 0).
-        if s >= self.base {
+        // Below the table: linear towards 0 (NaN and negative → 0). `base` is
+        // a power of two, so the division is exact.
+        if above {
             r
         } else {
-            self.v[0] * (s.max(0.0) / self.base)
+            self.v[0] * (x.max(0.0) / self.base)
         }
     }
 
-    /// [`Self::decode`] of a block: the same bits, written without branches
-    /// or bounds checks so that it vectorises (table loads as gathers where
-    /// the ISA has them).
+    /// [`Self::decode`] of a block.
     #[inline(always)]
     pub fn decode_block(&self, s: &[f32; LANES]) -> [f32; LANES] {
-        let last = (self.v.len() - 2) as u32;
-        let v0 = self.v[0];
-        // `base` is a power of two, so `x / base` = `x · (1/base)` exactly.
-        let inv_base = 1.0 / self.base;
-        const FRAC: f32 = 1.0 / (1u32 << (23 - DBITS)) as f32;
         let mut out = [0f32; LANES];
         for i in 0..LANES {
-            let x = s[i].min(1.0);
-            let above = x >= self.base;
-            let d = if above {
-                x.to_bits().wrapping_sub(self.base_bits)
-            } else {
-                0
-            };
-            let j = (d >> (23 - DBITS)).min(last) as usize;
-            let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * FRAC;
-            // SAFETY: j ≤ last = len − 2, so j + 1 < len.
-            let (a, b) = unsafe { (*self.v.get_unchecked(j), *self.v.get_unchecked(j + 1)) };
-            let r = (b - a).mul_add(w, a);
-            out[i] = if above {
-                r
-            } else {
-                v0 * (x.max(0.0) * inv_base)
-            };
+            out[i] = self.decode(s[i]);
         }
         out
     }
@@ -257,18 +240,6 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic
         super::fast::Isa::Avx512 => unsafe { statistic_avx512(planes, p) },
         _ => statistic_generic(planes, p),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn statistic_avx2(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
-    statistic_generic(planes, p)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
-fn statistic_avx512(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
-    statistic_generic(planes, p)
 }
 
 #[inline(always)]
@@ -546,37 +517,42 @@ impl FusedYuv {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn rows_avx2<T: Tone>(
-    k: &FusedYuv,
-    tone: &T,
-    input: &YuvPlanes,
-    cy0: usize,
-    y_out: &mut [u16],
-    u_out: &mut [u16],
-    v_out: &mut [u16],
-) {
-    // The block is a separate AVX2 function: inlined into this loop, LLVM
-    // does not vectorise it.
-    let block = |px: &[[f32; 3]]| super::fast::block_avx2(&k.consts, tone, px);
-    rows_generic(k, block, input, cy0, y_out, u_out, v_out)
+/// The fused pass and the statistic compiled for one instruction set: the
+/// bodies are the generic ones, inlined under `$feat`.
+macro_rules! fused_isa_variant {
+    ($rows:ident, $statistic:ident, $block:ident, $feat:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        fn $rows<T: Tone>(
+            k: &FusedYuv,
+            tone: &T,
+            input: &YuvPlanes,
+            cy0: usize,
+            y_out: &mut [u16],
+            u_out: &mut [u16],
+            v_out: &mut [u16],
+        ) {
+            // The block is a separate function for this ISA: inlined into
+            // this loop, LLVM does not vectorise it.
+            let block = |px: &[[f32; 3]]| super::fast::$block(&k.consts, tone, px);
+            rows_generic(k, block, input, cy0, y_out, u_out, v_out)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        fn $statistic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+            statistic_generic(planes, p)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
-fn rows_avx512<T: Tone>(
-    k: &FusedYuv,
-    tone: &T,
-    input: &YuvPlanes,
-    cy0: usize,
-    y_out: &mut [u16],
-    u_out: &mut [u16],
-    v_out: &mut [u16],
-) {
-    let block = |px: &[[f32; 3]]| super::fast::block_avx512(&k.consts, tone, px);
-    rows_generic(k, block, input, cy0, y_out, u_out, v_out)
-}
+fused_isa_variant!(rows_avx2, statistic_avx2, block_avx2, "avx2,fma");
+fused_isa_variant!(
+    rows_avx512,
+    statistic_avx512,
+    block_avx512,
+    "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
+);
 
 /// Luma and chroma weights of the BT.709 output in `f32`.
 const KR: f32 = 0.2126;

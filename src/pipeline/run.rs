@@ -430,6 +430,7 @@ fn tonemap_stage(
 }
 
 /// How the tone-mapping stage maps frames.
+#[derive(Clone, Copy)]
 pub struct ToneMap<'a> {
     pub kernel: &'a dyn Kernel,
     /// What the sink takes.
@@ -449,115 +450,103 @@ impl ToneMap<'_> {
         params: &FrameParams,
         frame: &Frame,
     ) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
-        tonemap_frame(
-            self.kernel,
-            params,
-            frame,
-            self.format,
-            self.peak,
-            self.config,
-        )
-    }
-}
-
-fn tonemap_frame(
-    kernel: &dyn Kernel,
-    params: &FrameParams,
-    frame: &Frame,
-    format: OutputFormat,
-    peak: f64,
-    config: KernelConfig,
-) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
-    let fast = config.mode != KernelMode::Reference;
-    if let FramePixels::Yuv(planes) = &frame.pixels
-        && fast
-        && fused_input(planes)
-        && format
-            == (OutputFormat::Yuv {
-                bits: 8,
-                chroma: Chroma::Cs420,
-                encoding: Encoding::Bt1886,
-            })
-    {
-        use crate::kernel::yuv::{FusedStrategy, FusedYuv};
-        let strategy = FusedStrategy::for_budget(config.max_delta_e);
-        let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
-        let mut out = fused.map(planes, 1);
-        // The sink tags BT.1886 with the display's white.
-        out.signal.transfer = Transfer::Bt1886 { white: peak };
-        let decisions = KernelDecisions {
-            strategy: "fused-simd",
-            ..fused_decisions(params)
-        };
-        return Ok((OutputPixels::Yuv(out), decisions));
-    }
-    let (space, input) = frame.linear();
-    let n = frame.width * frame.height;
-    if input.len() != n {
-        return Err(anyhow!(
-            "frame has {} pixels, expected {}×{}",
-            input.len(),
-            frame.width,
-            frame.height
-        ));
-    }
-    let prepared = kernel.prepare(params, &space);
-    let decisions = prepared.decisions();
-    let pixels = match format {
-        OutputFormat::Rgb8(enc) => {
-            let mut out = vec![[0u8; 3]; n];
-            prepared.map(&input, OutputBuffer::Encoded8(&mut out, enc));
-            OutputPixels::Rgb8(out)
-        }
-        OutputFormat::Rgb16(enc) => {
-            let mut out = vec![[0u16; 3]; n];
-            prepared.map(&input, OutputBuffer::Encoded16(&mut out, enc));
-            OutputPixels::Rgb16(out)
-        }
-        OutputFormat::DisplayLinear => {
-            let mut out = vec![[0f32; 3]; n];
-            prepared.map(&input, OutputBuffer::DisplayLinear(&mut out));
-            OutputPixels::Linear(out)
-        }
-        OutputFormat::Yuv {
-            bits,
-            chroma,
-            encoding,
-        } => {
-            let mut rgb = vec![[0u16; 3]; n];
-            prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
-            let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
-            let (y, u, v) = rgb16_to_planes(
-                &rgb,
-                frame.width,
-                frame.height,
-                matrix,
-                range,
-                bits,
-                chroma.shifts(),
-            );
-            let transfer = match encoding {
-                Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
-                Encoding::Srgb => Transfer::Srgb { white: peak },
+        let ToneMap {
+            kernel,
+            format,
+            peak,
+            config,
+        } = *self;
+        let fast = config.mode != KernelMode::Reference;
+        if let FramePixels::Yuv(planes) = &frame.pixels
+            && fast
+            && fused_input(planes)
+            && format
+                == (OutputFormat::Yuv {
+                    bits: 8,
+                    chroma: Chroma::Cs420,
+                    encoding: Encoding::Bt1886,
+                })
+        {
+            use crate::kernel::yuv::{FusedStrategy, FusedYuv};
+            let strategy = FusedStrategy::for_budget(config.max_delta_e);
+            let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
+            let mut out = fused.map(planes, 1);
+            // The sink tags BT.1886 with the display's white.
+            out.signal.transfer = Transfer::Bt1886 { white: peak };
+            let decisions = KernelDecisions {
+                strategy: "fused-simd",
+                ..fused_decisions(params)
             };
-            OutputPixels::Yuv(YuvPlanes {
-                signal: Signal {
+            return Ok((OutputPixels::Yuv(out), decisions));
+        }
+        let (space, input) = frame.linear();
+        let n = frame.width * frame.height;
+        if input.len() != n {
+            return Err(anyhow!(
+                "frame has {} pixels, expected {}×{}",
+                input.len(),
+                frame.width,
+                frame.height
+            ));
+        }
+        let prepared = kernel.prepare(params, &space);
+        let decisions = prepared.decisions();
+        let pixels = match format {
+            OutputFormat::Rgb8(enc) => {
+                let mut out = vec![[0u8; 3]; n];
+                prepared.map(&input, OutputBuffer::Encoded8(&mut out, enc));
+                OutputPixels::Rgb8(out)
+            }
+            OutputFormat::Rgb16(enc) => {
+                let mut out = vec![[0u16; 3]; n];
+                prepared.map(&input, OutputBuffer::Encoded16(&mut out, enc));
+                OutputPixels::Rgb16(out)
+            }
+            OutputFormat::DisplayLinear => {
+                let mut out = vec![[0f32; 3]; n];
+                prepared.map(&input, OutputBuffer::DisplayLinear(&mut out));
+                OutputPixels::Linear(out)
+            }
+            OutputFormat::Yuv {
+                bits,
+                chroma,
+                encoding,
+            } => {
+                let mut rgb = vec![[0u16; 3]; n];
+                prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
+                let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
+                let (y, u, v) = rgb16_to_planes(
+                    &rgb,
+                    frame.width,
+                    frame.height,
                     matrix,
                     range,
-                    transfer,
-                    primaries: Primaries::BT709,
                     bits,
-                },
-                chroma,
-                width: frame.width,
-                height: frame.height,
-                y,
-                u,
-                v,
-            })
-        }
-    };
-    Ok((pixels, decisions))
+                    chroma.shifts(),
+                );
+                let transfer = match encoding {
+                    Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
+                    Encoding::Srgb => Transfer::Srgb { white: peak },
+                };
+                OutputPixels::Yuv(YuvPlanes {
+                    signal: Signal {
+                        matrix,
+                        range,
+                        transfer,
+                        primaries: Primaries::BT709,
+                        bits,
+                    },
+                    chroma,
+                    width: frame.width,
+                    height: frame.height,
+                    y,
+                    u,
+                    v,
+                })
+            }
+        };
+        Ok((pixels, decisions))
+    }
 }
 
 /// The decisions of the fused pass: the simd strategy's shortcuts.

@@ -944,9 +944,6 @@ impl Drop for VideoSink {
     }
 }
 
-/// The time scale the MOV/MP4 muxer gives a video track of time base `tb`
-/// (its denominator, doubled up to at least 10 000), so that the movie time
-/// scale can equal it.
 /// The finest MP4/MOV track time scale the sink writes (ticks per second).
 /// A composition offset (pts − dts, B-frame reordering across a gap) of
 /// 2²⁸ ticks or more makes FFmpeg's MP4 reader drop the whole `ctts` table
@@ -976,6 +973,9 @@ fn mp4_track_base(tb: TimeBase) -> TimeBase {
     TimeBase::new(1, coarse.unwrap_or(MP4_MAX_TIMESCALE)).unwrap_or(tb)
 }
 
+/// The time scale the MOV/MP4 muxer gives a video track of time base `tb`
+/// (its denominator, doubled up to at least 10 000), so that the movie time
+/// scale can equal it.
 fn movie_timescale(tb: TimeBase) -> i64 {
     let mut t = tb.den;
     while t < 10_000 {
