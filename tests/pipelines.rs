@@ -339,6 +339,40 @@ fn hdr10_pipeline_output_does_not_depend_on_the_instruction_set() {
     }
 }
 
+/// The trace names the fused strategy the budget picked: `simd` at the
+/// default budget, the 2-D tables from `kernel::yuv::LUT2D_MAX_DELTA_E` up.
+#[test]
+fn hdr10_trace_names_the_fused_strategy_of_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("pq.mkv");
+    write_pq_clip(&clip, 64, 48, &VFR_MS[..3]);
+    for (budget, want) in [("0.5", "fused-simd"), ("4", "fused-lut2d")] {
+        let csv = dir.path().join(format!("{budget}.csv"));
+        run_ok(
+            &pipeline("hdr10-to-sdr.yaml"),
+            &[
+                set("input.path", &clip),
+                "output={kind: null}".into(),
+                set("trace", &csv),
+                format!("kernel.max_delta_e={budget}"),
+            ],
+        );
+        let header = std::fs::read_to_string(&csv).unwrap();
+        let col = header
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == "kernel")
+            .expect("kernel column");
+        let rows = trace_rows(&csv);
+        assert_eq!(rows.len(), 3);
+        for r in &rows {
+            assert_eq!(r[col], want, "budget {budget}");
+        }
+    }
+}
+
 #[test]
 fn exr_sequence_pipeline_reads_a_sample_sequence() {
     let dir = tempfile::tempdir().unwrap();

@@ -349,6 +349,17 @@ impl FusedStrategy {
     }
 }
 
+impl FusedStrategy {
+    /// The name the trace's `kernel` column gives this strategy.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FusedStrategy::Simd => "fused-simd",
+            FusedStrategy::Lut2d(_) => "fused-lut2d",
+            FusedStrategy::Lut3d(..) => "fused-lut3d",
+        }
+    }
+}
+
 /// The budget from which [`FusedStrategy::for_budget`] uses the 2-D tables.
 pub const LUT2D_MAX_DELTA_E: f32 = 3.5;
 

@@ -474,7 +474,7 @@ impl ToneMap<'_> {
             // The sink tags BT.1886 with the display's white.
             out.signal.transfer = Transfer::Bt1886 { white: peak };
             let decisions = KernelDecisions {
-                strategy: "fused-simd",
+                strategy: strategy.name(),
                 ..fused_decisions(params)
             };
             return Ok((OutputPixels::Yuv(out), decisions));
