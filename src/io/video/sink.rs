@@ -1024,6 +1024,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn mp4_track_base_caps_fine_time_bases() {
+        let tb = |n, d| TimeBase::new(n, d).unwrap();
+        // Coarse enough: unchanged.
+        assert_eq!(mp4_track_base(tb(1, 600)), tb(1, 600));
+        assert_eq!(mp4_track_base(tb(1, 10_000_000)), tb(1, 10_000_000));
+        assert_eq!(mp4_track_base(tb(1001, 30_000)), tb(1001, 30_000));
+        // Nanoseconds: the largest divisor of 10⁹ under the cap.
+        assert_eq!(mp4_track_base(tb(1, 1_000_000_000)), tb(1, 10_000_000));
+        // 2·3·10⁷: divided by its smallest factor ≥ 6.
+        assert_eq!(mp4_track_base(tb(1, 60_000_000)), tb(1, 10_000_000));
+        // A prime denominator has no divisor under the cap: 1/10⁷.
+        assert_eq!(mp4_track_base(tb(1, 1_000_000_007)), tb(1, 10_000_000));
+        // Not a whole number of ticks per second: 1/10⁷.
+        assert_eq!(mp4_track_base(tb(7, 1_000_000_000)), tb(1, 10_000_000));
+    }
+
+    #[test]
     fn rgb_conversion_uses_the_reference_matrix() {
         let signal = Signal {
             matrix: YuvMatrix::Bt709,
