@@ -1,0 +1,216 @@
+//! Whether the stream ended where the file says it should (truncation).
+
+use super::*;
+
+impl VideoSource {
+    /// At the end: a deferred error, or a check that nothing is missing.
+    pub(super) fn end_of_stream(&mut self) -> Result<(), IoError> {
+        if self.stats.finished {
+            return Ok(());
+        }
+        self.stats.finished = true;
+        self.phase = Phase::Done;
+        let frame = self.stats.delivered;
+        if let Some(reason) = self.deferred.take() {
+            return Err(IoError::VideoFrame {
+                path: self.path.clone(),
+                frame,
+                reason,
+            });
+        }
+        if let Some(reason) = self.missing_frames() {
+            match self.opts.on_error {
+                ErrorPolicy::Fail => {
+                    return Err(IoError::VideoFrame {
+                        path: self.path.clone(),
+                        frame,
+                        reason,
+                    });
+                }
+                ErrorPolicy::Skip => {
+                    tracing::warn!("{}: {reason}", self.path.display());
+                    self.stats.incomplete = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Why the stream looks incomplete, if it does.
+    pub(super) fn missing_frames(&self) -> Option<String> {
+        let got = self.stats.delivered + self.stats.skipped_frames;
+        if let Some(n) = self.stats.expected_frames
+            && self.packets_read < n
+        {
+            return Some(format!(
+                "the stream ended after {got} frames: the container lists {n}, {} could be read (truncated or damaged file?)",
+                self.packets_read
+            ));
+        }
+        // Invisible VP8 alt-ref frames are packets without a picture;
+        // interlaced streams may carry a field per packet.
+        if self.codec_id != codec::Id::VP8 && !self.interlaced && got < self.packets_sent {
+            return Some(format!(
+                "the decoder returned {got} frames for {} packets: {} frames were lost (damaged data?)",
+                self.packets_sent,
+                self.packets_sent - got
+            ));
+        }
+        // A regular frame rate with a hole among the last few frames: what a
+        // cut leaves when B-frames after it in decode order were lost.
+        if self.stats.expected_frames.is_none()
+            && let Some((gap, base)) = self.cadence.tail_gap()
+        {
+            let s = |t| Timestamp::new(t, self.time_base).seconds();
+            return Some(format!(
+                "frames are missing before the last ones: a {:.3} s gap in a {:.3} s cadence at the end of the stream (truncated file?)",
+                s(gap),
+                s(base)
+            ));
+        }
+        if let (Some(end), Some(last)) = (self.stats.expected_end, self.last_pts) {
+            let step = self
+                .last_interval
+                .unwrap_or(0)
+                .max(self.last_duration.max(0));
+            let step_s = Timestamp::new(step, self.time_base).seconds();
+            let last_end = last.seconds() + step_s;
+            // Half a frame of slack (plus Matroska's millisecond rounding):
+            // the last frame's own duration is the uncertain part.
+            if last_end < end - (0.5 * step_s + 0.002) {
+                return Some(format!(
+                    "the stream ended at {last_end:.3} s, but the container says it lasts until {end:.3} s (truncated file?)"
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// The end of the video stream in seconds, as the container states it for
+/// this stream alone, when it can be trusted not to overstate it: never
+/// another stream's length, audio priming or a bitrate estimate.
+///
+/// - A per-stream duration (MP4/MOV track durations; MPEG-TS ends measured
+///   from the stream's own last timestamps) counts from the stream's start.
+/// - Matroska's `DURATION` tag means different things to its writers:
+///   FFmpeg's muxer writes the track's *end* time, mkvmerge the span from
+///   the track's first timestamp. The tag alone is taken as the end, which
+///   never overstates either (a stream starting at `s` > 0 and written by
+///   mkvmerge then has `s` seconds less sensitivity). A tag that outlasts
+///   the segment's own duration is stale (copied from an earlier file by a
+///   tool that cut it) and is ignored.
+/// - A file with a single stream: the container's duration.
+pub(super) fn expected_end(
+    input: &format::context::Input,
+    stream: &ffmpeg::Stream,
+    tb: TimeBase,
+) -> Option<f64> {
+    let start = if stream.start_time() != ffmpeg::ffi::AV_NOPTS_VALUE {
+        Timestamp::new(stream.start_time(), tb).seconds()
+    } else {
+        0.0
+    };
+    // SAFETY: reads a field of the format context that `input` owns.
+    let method = unsafe { (*input.as_ptr()).duration_estimation_method };
+    let measured = method != ffmpeg::ffi::AVDurationEstimationMethod::AVFMT_DURATION_FROM_BITRATE;
+    if stream.duration() > 0 && measured {
+        return Some(start + Timestamp::new(stream.duration(), tb).seconds());
+    }
+    if let Some(d) = stream.metadata().get("DURATION").and_then(parse_hms) {
+        if matroska_stats_stale(input, d) {
+            return None;
+        }
+        return Some(if start < 0.0 { start + d } else { d });
+    }
+    if input.nb_streams() == 1 && input.duration() > 0 && measured {
+        return Some(start + input.duration() as f64 / ffmpeg::ffi::AV_TIME_BASE as f64);
+    }
+    None
+}
+
+/// The frame count mkvmerge records in a track's statistics tags
+/// (`NUMBER_OF_FRAMES`), when they are this file's own.
+pub(super) fn matroska_frame_count(
+    input: &format::context::Input,
+    stream: &ffmpeg::Stream,
+) -> Option<u64> {
+    let tags = stream.metadata();
+    tags.get("_STATISTICS_WRITING_APP")?;
+    let d = tags.get("DURATION").and_then(parse_hms)?;
+    if matroska_stats_stale(input, d) {
+        return None;
+    }
+    tags.get("NUMBER_OF_FRAMES")?.trim().parse().ok().filter(|&n| n > 0)
+}
+
+/// True when a track's `DURATION` tag says more than the segment lasts
+/// (with half a second of slack): the tag was copied from another file.
+fn matroska_stats_stale(input: &format::context::Input, tag_duration: f64) -> bool {
+    let segment = input.duration();
+    segment > 0 && tag_duration > segment as f64 / ffmpeg::ffi::AV_TIME_BASE as f64 + 0.5
+}
+
+/// The rhythm of frame intervals, to spot a hole at the very end.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Cadence {
+    /// The most recent intervals (ticks), at most [`Cadence::TAIL`].
+    tail: std::collections::VecDeque<i64>,
+    /// The interval all earlier ones had (within 5 %), if they all agreed.
+    base: Option<i64>,
+    regular: bool,
+    earlier: u64,
+}
+
+impl Cadence {
+    /// How many final intervals may show a hole: a B-frame reorder window.
+    const TAIL: usize = 4;
+
+    pub(super) fn push(&mut self, interval: i64) {
+        self.tail.push_back(interval);
+        if self.tail.len() > Self::TAIL
+            && let Some(old) = self.tail.pop_front()
+        {
+            match self.base {
+                None => {
+                    self.base = Some(old);
+                    self.regular = true;
+                }
+                Some(b) if (old - b).abs() <= (b / 20).max(1) => {}
+                Some(_) => self.regular = false,
+            }
+            self.earlier += 1;
+        }
+    }
+
+    /// (the gap, the regular interval) when at least 8 earlier intervals were
+    /// regular and one of the last ones is 1.5 times longer.
+    pub(super) fn tail_gap(&self) -> Option<(i64, i64)> {
+        let b = self.base?;
+        if !self.regular || self.earlier < 8 {
+            return None;
+        }
+        self.tail
+            .iter()
+            .copied()
+            .find(|&d| 2 * d >= 3 * b)
+            .map(|d| (d, b))
+    }
+}
+
+/// True for a packet an edit list marks as decoded but not shown.
+pub(super) fn discarded(p: &ffmpeg::Packet) -> bool {
+    use ffmpeg::packet::Ref;
+    // SAFETY: reads a field of the AVPacket that `p` owns and keeps alive.
+    // (ffmpeg-next's `flags()` drops the DISCARD bit it does not know.)
+    unsafe { (*p.as_ptr()).flags & ffmpeg::ffi::AV_PKT_FLAG_DISCARD != 0 }
+}
+/// "HH:MM:SS.fff…" → seconds.
+pub(super) fn parse_hms(s: &str) -> Option<f64> {
+    let mut parts = s.trim().split(':');
+    let h: f64 = parts.next()?.parse().ok()?;
+    let m: f64 = parts.next()?.parse().ok()?;
+    let sec: f64 = parts.next()?.parse().ok()?;
+    (parts.next().is_none() && h >= 0.0 && m >= 0.0 && sec >= 0.0)
+        .then_some(h * 3600.0 + m * 60.0 + sec)
+}
