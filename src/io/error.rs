@@ -69,6 +69,13 @@ pub enum IoError {
         frame: Option<u64>,
         reason: String,
     },
+    /// An input stream the output container cannot hold, or another
+    /// stream-selection problem found before any frame is processed.
+    #[error("{}: {reason}", path.display())]
+    Streams { path: PathBuf, reason: String },
+    /// The output would overwrite the input (or one of its frames).
+    #[error("{}: {reason}", path.display())]
+    WouldOverwriteInput { path: PathBuf, reason: String },
     /// A frame file of a sequence does not exist.
     #[error("{pattern}: frame {index} is missing: {} does not exist", path.display())]
     MissingFrame {

@@ -62,11 +62,13 @@
 
 mod pixels;
 mod probe;
+pub mod remux;
 mod sink;
 mod source;
 pub mod tags;
 
 pub use probe::{ColourTags, ProbeReport, probe};
+pub use remux::{Pick, StreamKey, StreamPlan, StreamsOptions};
 pub use sink::{
     Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSink, VideoSinkOptions,
 };

@@ -30,6 +30,14 @@ use serde_saphyr::Spanned;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+mod input;
+mod model;
+mod output;
+
+use input::{sequence_input, synthetic_input, video_input};
+use model::{display_spec, model_spec};
+use output::{sequence_output, video_output};
+
 /// A configuration error: file, line, column and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}:{line}:{column}: {message}{}", snippet.as_deref().map(|s| format!("\n{s}")).unwrap_or_default())]
@@ -86,7 +94,7 @@ impl ConfigError {
 }
 
 /// (line, column) of a spanned value.
-fn pos<T>(s: &Spanned<T>) -> (u64, u64) {
+pub(super) fn pos<T>(s: &Spanned<T>) -> (u64, u64) {
     (s.referenced.line(), s.referenced.column())
 }
 
@@ -710,7 +718,7 @@ fn build<I, O>(
     })
 }
 
-fn resolve(base: &Path, p: &Path) -> PathBuf {
+pub(super) fn resolve(base: &Path, p: &Path) -> PathBuf {
     if p.is_absolute() {
         p.to_path_buf()
     } else {
@@ -718,7 +726,7 @@ fn resolve(base: &Path, p: &Path) -> PathBuf {
     }
 }
 
-fn positive(
+pub(super) fn positive(
     name: &str,
     key: &str,
     v: &Option<Spanned<f64>>,
@@ -735,7 +743,7 @@ fn positive(
     }
 }
 
-fn one_of(
+pub(super) fn one_of(
     name: &str,
     key: &str,
     v: &Option<Spanned<String>>,
@@ -756,7 +764,7 @@ fn one_of(
     }
 }
 
-fn existing_file(
+pub(super) fn existing_file(
     name: &str,
     key: &str,
     s: &Spanned<PathBuf>,
@@ -772,482 +780,4 @@ fn existing_file(
             format!("{key}: no such file: {}", p.display()),
         ))
     }
-}
-
-fn video_input(f: VideoInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
-    let d = VideoSourceOptions::default();
-    let options = VideoSourceOptions {
-        matrix: f.matrix,
-        range: f.range,
-        transfer: f.transfer,
-        primaries: f.primaries,
-        hlg_peak: positive(name, "input.hlg_peak", &f.hlg_peak, d.hlg_peak)?,
-        sdr_white: positive(name, "input.sdr_white", &f.sdr_white, d.sdr_white)?,
-        on_error: f.on_error.unwrap_or(d.on_error),
-        allow_duplicate_pts: f
-            .allow_duplicate_timestamps
-            .unwrap_or(d.allow_duplicate_pts),
-        threads: f.threads.unwrap_or(d.threads),
-    };
-    Ok(InputSpec::Video {
-        path: existing_file(name, "input.path", &f.path, base)?,
-        options,
-    })
-}
-
-fn sequence_input(f: SequenceInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
-    let hdr = f.kind.value == InputKind::HdrSequence;
-    let pattern = f.path.value.trim();
-    if pattern.is_empty() {
-        return Err(ConfigError::at(
-            name,
-            &f.path,
-            "input.path: expected a frame pattern like f_%04d.exr",
-        ));
-    }
-    let ext = Path::new(pattern)
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let ok_ext = if hdr {
-        matches!(ext.as_deref(), Some("hdr" | "pic"))
-    } else {
-        ext.as_deref() == Some("exr")
-    };
-    if !ok_ext {
-        let want = if hdr {
-            ".hdr frames for kind hdr-sequence"
-        } else {
-            ".exr frames for kind exr-sequence"
-        };
-        return Err(ConfigError::at(
-            name,
-            &f.path,
-            format!("input.path: expected {want}"),
-        ));
-    }
-    if let Err(e) = crate::io::pattern::FramePattern::parse(pattern) {
-        return Err(ConfigError::at(name, &f.path, format!("input.path: {e}")));
-    }
-    if let (Some(r), Some(_)) = (&f.fps, &f.timestamps) {
-        return Err(ConfigError::at(
-            name,
-            r,
-            "input: give either `fps:` or `timestamps:`, not both",
-        ));
-    }
-    if hdr && f.fps.is_none() && f.timestamps.is_none() {
-        return Err(ConfigError::at(
-            name,
-            &f.kind,
-            "input: an hdr-sequence needs `fps:` or `timestamps:` (Radiance files carry no frame rate)",
-        ));
-    }
-    if let Some(c) = &f.count {
-        if c.value == 0 {
-            return Err(ConfigError::at(
-                name,
-                c,
-                "input.count: expected at least 1 frame",
-            ));
-        }
-        if f.end.is_some() {
-            return Err(ConfigError::at(
-                name,
-                c,
-                "input: give either `count:` or `end:`, not both",
-            ));
-        }
-    }
-    let luminance_scale = match &f.luminance_scale {
-        None => None,
-        s => Some(positive(name, "input.luminance_scale", s, 1.0)?),
-    };
-    let timestamps = match &f.timestamps {
-        None => None,
-        Some(t) => Some(existing_file(name, "input.timestamps", t, base)?),
-    };
-    Ok(InputSpec::Sequence(SequenceSourceOptions {
-        pattern: resolve(base, Path::new(pattern)).display().to_string(),
-        start: f.start,
-        count: f.count.map(|c| c.value),
-        end: f.end,
-        fps: f.fps.map(|r| r.value),
-        timestamps,
-        luminance_scale,
-        allow_duplicate_timestamps: f.allow_duplicate_timestamps.unwrap_or(false),
-    }))
-}
-
-fn synthetic_input(
-    f: SyntheticInputFile,
-    name: &str,
-    _base: &Path,
-) -> Result<InputSpec, ConfigError> {
-    for (key, v) in [("input.width", &f.width), ("input.height", &f.height)] {
-        if let Some(s) = v
-            && (s.value == 0 || s.value > crate::synth::MAX_SIDE)
-        {
-            return Err(ConfigError::at(
-                name,
-                s,
-                format!(
-                    "{key}: expected 1–{} pixels, got {}",
-                    crate::synth::MAX_SIDE,
-                    s.value
-                ),
-            ));
-        }
-    }
-    if let (Some(t), true) = (&f.timestamps_s, f.fps.is_some() || f.duration_s.is_some()) {
-        return Err(ConfigError::at(
-            name,
-            t,
-            "input: give either `timestamps_s:` or `fps:`/`duration_s:`, not both",
-        ));
-    }
-    let scene_pos = pos(&f.scene);
-    macro_rules! overrides {
-        ($p:expr) => {{
-            let p = &mut $p;
-            if let Some(v) = &f.width {
-                p.width = v.value;
-            }
-            if let Some(v) = &f.height {
-                p.height = v.value;
-            }
-            if let Some(v) = &f.fps {
-                p.fps = Some(v.value);
-                p.timestamps_s = None;
-            }
-            if let Some(v) = &f.duration_s {
-                p.duration_s = Some(v.value);
-                p.timestamps_s = None;
-            }
-            if let Some(v) = &f.timestamps_s {
-                p.timestamps_s = Some(v.value.clone());
-                p.fps = None;
-                p.duration_s = None;
-            }
-        }};
-    }
-    let (scene, block) = match f.scene.value {
-        Scene::Tunnel => {
-            if let Some(d) = &f.dark_room {
-                return Err(ConfigError::at(
-                    name,
-                    d,
-                    "input.dark_room: the scene is tunnel",
-                ));
-            }
-            let at = f.tunnel.as_ref().map(pos).unwrap_or(scene_pos);
-            let mut p = f.tunnel.map(|t| t.value).unwrap_or_default();
-            overrides!(p);
-            (SyntheticScene::Tunnel(p), at)
-        }
-        Scene::DarkRoom => {
-            if let Some(t) = &f.tunnel {
-                return Err(ConfigError::at(
-                    name,
-                    t,
-                    "input.tunnel: the scene is dark-room",
-                ));
-            }
-            let at = f.dark_room.as_ref().map(pos).unwrap_or(scene_pos);
-            let mut p = f.dark_room.map(|t| t.value).unwrap_or_default();
-            overrides!(p);
-            (SyntheticScene::DarkRoom(p), at)
-        }
-    };
-    // The scene checks its own parameters when it is opened (cheap: nothing
-    // is rendered before the first frame).
-    if let Err(e) = scene.open() {
-        // Point at the top-level key when the failing field is one of them.
-        let field = match &e {
-            crate::io::IoError::Options { field, .. } => Some(*field),
-            _ => None,
-        };
-        let at = match field {
-            Some("width") => f.width.as_ref().map(pos),
-            Some("height") => f.height.as_ref().map(pos),
-            Some("fps") => f.fps.as_ref().map(pos),
-            Some("duration_s") => f.duration_s.as_ref().map(pos),
-            Some("timestamps_s") => f.timestamps_s.as_ref().map(pos),
-            _ => None,
-        }
-        .unwrap_or(block);
-        return Err(ConfigError::at_pos(name, at, format!("input: {e}")));
-    }
-    Ok(InputSpec::Synthetic(scene))
-}
-
-fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Result<OutputSpec, ConfigError> {
-    let d = VideoSinkOptions::default();
-    let codec = f.codec.as_ref().map(|c| c.value).unwrap_or(d.codec);
-    let crf = match &f.crf {
-        Some(c) if !(0.0..=51.0).contains(&c.value) => {
-            return Err(ConfigError::at(
-                name,
-                c,
-                format!("output.crf: expected 0–51, got {}", c.value),
-            ));
-        }
-        c => c.as_ref().map(|c| c.value).unwrap_or(d.crf),
-    };
-    const PRESETS: &[&str] = &[
-        "ultrafast",
-        "superfast",
-        "veryfast",
-        "faster",
-        "fast",
-        "medium",
-        "slow",
-        "slower",
-        "veryslow",
-        "placebo",
-    ];
-    let preset = one_of(name, "output.preset", &f.preset, PRESETS)?.unwrap_or(d.preset);
-    let bits = match &f.bits {
-        None => 8,
-        Some(b) if b.value == 8 => 8,
-        Some(b) if b.value == 10 && codec == VideoCodec::Libx265 => 10,
-        Some(b) if b.value == 10 => {
-            return Err(ConfigError::at(
-                name,
-                b,
-                "output.bits: 10-bit output needs codec: libx265",
-            ));
-        }
-        Some(b) => {
-            return Err(ConfigError::at(
-                name,
-                b,
-                format!("output.bits: expected 8 or 10, got {}", b.value),
-            ));
-        }
-    };
-    let path = resolve(base, &f.path.value);
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if !matches!(ext.as_deref(), Some("mp4" | "m4v" | "mkv" | "mov")) {
-        return Err(ConfigError::at(
-            name,
-            &f.path,
-            "output.path: expected a .mp4, .mkv or .mov file",
-        ));
-    }
-    let options = VideoSinkOptions {
-        codec,
-        crf,
-        preset,
-        bits,
-        lossless: f.lossless.unwrap_or(d.lossless),
-        faststart: f.faststart.unwrap_or(d.faststart),
-        threads: f.threads.unwrap_or(d.threads),
-        ..d
-    };
-    Ok(OutputSpec::Video { path, options })
-}
-
-fn sequence_output(
-    f: SequenceOutputFile,
-    name: &str,
-    base: &Path,
-) -> Result<OutputSpec, ConfigError> {
-    if f.path.value.trim().is_empty() {
-        return Err(ConfigError::at(
-            name,
-            &f.path,
-            "output.path: expected a frame pattern like out/f_%04d.png",
-        ));
-    }
-    if let Err(e) = crate::io::pattern::FramePattern::parse(&f.path.value) {
-        return Err(ConfigError::at(name, &f.path, format!("output.path: {e}")));
-    }
-    let pattern = resolve(base, Path::new(&f.path.value))
-        .display()
-        .to_string();
-    let timestamps = f.timestamps.as_ref().map(|t| resolve(base, t));
-    let exr = f.kind.value == OutputKind::ExrSequence;
-    let kind = if exr { "exr-sequence" } else { "png-sequence" };
-    let not_for = |key: &str, at: Option<(u64, u64)>| -> Result<(), ConfigError> {
-        match at {
-            Some(at) => Err(ConfigError::at_pos(
-                name,
-                at,
-                format!("output.{key}: not an option of output kind {kind}"),
-            )),
-            None => Ok(()),
-        }
-    };
-    if exr {
-        not_for("bits", f.bits.as_ref().map(pos))?;
-        let mut o = ExrSequenceSinkOptions::new(pattern);
-        o.start = f.start.unwrap_or(0);
-        o.values = f.values.map(|v| v.value).unwrap_or_default();
-        o.sample_type = f.sample_type.map(|v| v.value).unwrap_or_default();
-        if let Some(c) = f.compression {
-            o.compression = c.value;
-        }
-        if let Some(e) = f.encoding {
-            o.encoding = e;
-        }
-        o.timestamps = timestamps;
-        Ok(OutputSpec::ExrSequence(o))
-    } else {
-        not_for("values", f.values.as_ref().map(pos))?;
-        not_for("sample_type", f.sample_type.as_ref().map(pos))?;
-        not_for("compression", f.compression.as_ref().map(pos))?;
-        let bits = match &f.bits {
-            None => 8,
-            Some(b) if b.value == 8 || b.value == 16 => b.value,
-            Some(b) => {
-                return Err(ConfigError::at(
-                    name,
-                    b,
-                    format!("output.bits: expected 8 or 16, got {}", b.value),
-                ));
-            }
-        };
-        let mut o = PngSequenceSinkOptions::new(pattern);
-        o.start = f.start.unwrap_or(0);
-        o.bits = bits;
-        if let Some(e) = f.encoding {
-            o.encoding = e;
-        }
-        o.timestamps = timestamps;
-        Ok(OutputSpec::PngSequence(o))
-    }
-}
-
-fn model_spec(f: ModelFile, name: &str) -> Result<ModelSpec, ConfigError> {
-    let params = match &f.constants {
-        None => ModelParams::default(),
-        Some(c) => {
-            c.value
-                .validate()
-                .map_err(|m| ConfigError::at(name, c, format!("model.constants: {m}")))?;
-            c.value
-        }
-    };
-    let kind = f.init.as_ref().map(|i| i.value).unwrap_or(InitKind::Steady);
-    let given = [
-        ("a_cone", &f.a_cone),
-        ("a_rod", &f.a_rod),
-        ("b_cone", &f.b_cone),
-        ("b_rod", &f.b_rod),
-    ];
-    let init_pos = f.init.as_ref().map(pos).unwrap_or((1, 1));
-    let init = match kind {
-        InitKind::Given => {
-            let mut v = [0.0; 4];
-            for (i, (key, val)) in given.iter().enumerate() {
-                let Some(s) = val else {
-                    return Err(ConfigError::at_pos(
-                        name,
-                        init_pos,
-                        format!(
-                            "model: init: given needs a_cone, a_rod, b_cone and b_rod (missing {key})"
-                        ),
-                    ));
-                };
-                v[i] = s.value;
-            }
-            let s = AdaptationState {
-                a_cone: v[0],
-                a_rod: v[1],
-                b_cone: v[2],
-                b_rod: v[3],
-            };
-            if let Err(m) = s.validate() {
-                // The message starts with the key it is about.
-                let at = given
-                    .iter()
-                    .find(|(k, _)| m.starts_with(k))
-                    .and_then(|(_, s)| s.as_ref().map(pos))
-                    .unwrap_or(init_pos);
-                return Err(ConfigError::at_pos(name, at, format!("model.{m}")));
-            }
-            Init::Given(s)
-        }
-        k => {
-            if let Some((key, Some(s))) = given.iter().find(|(_, v)| v.is_some()) {
-                let k = if k == InitKind::Dark {
-                    "dark"
-                } else {
-                    "steady"
-                };
-                return Err(ConfigError::at(
-                    name,
-                    s,
-                    format!("model.{key}: only used with init: given (init is {k})"),
-                ));
-            }
-            if k == InitKind::Dark {
-                Init::Dark
-            } else {
-                Init::Steady
-            }
-        }
-    };
-    let onset = match &f.onset_s {
-        None => 0.0,
-        Some(s) if s.value.is_finite() && s.value >= 0.0 => s.value,
-        Some(s) => {
-            return Err(ConfigError::at(
-                name,
-                s,
-                format!("model.onset_s: expected a time ≥ 0 s, got {}", s.value),
-            ));
-        }
-    };
-    let stat_stride = match &f.stat_stride {
-        None => 1,
-        Some(s) if s.value >= 1 && s.value <= 64 => s.value as usize,
-        Some(s) => {
-            return Err(ConfigError::at(
-                name,
-                s,
-                format!("model.stat_stride: expected 1–64, got {}", s.value),
-            ));
-        }
-    };
-    Ok(ModelSpec {
-        params,
-        init,
-        onset: Seconds(onset),
-        scene_white: f.scene_white.map(|w| w.value.0),
-        stat_stride,
-    })
-}
-
-fn display_spec(f: DisplayFile, name: &str) -> Result<Display, ConfigError> {
-    let d0 = Display::default();
-    let d = Display {
-        peak: f.peak.as_ref().map(|s| s.value).unwrap_or(d0.peak),
-        black: f.black.as_ref().map(|s| s.value).unwrap_or(d0.black),
-        flare: f.flare.as_ref().map(|s| s.value).unwrap_or(d0.flare),
-        adaptation: f
-            .adaptation
-            .as_ref()
-            .map(|s| s.value)
-            .unwrap_or(d0.adaptation),
-    };
-    if let Err(m) = d.validate() {
-        // Point at the key the message is about.
-        let spans = [
-            ("peak", &f.peak),
-            ("black", &f.black),
-            ("flare", &f.flare),
-            ("adaptation", &f.adaptation),
-        ];
-        let at = spans
-            .iter()
-            .find(|(k, s)| s.is_some() && m.starts_with(&format!("display.{k}")))
-            .and_then(|(_, s)| s.as_ref())
-            .map(pos)
-            .unwrap_or((1, 1));
-        return Err(ConfigError::at_pos(name, at, m));
-    }
-    Ok(d)
 }

@@ -13,6 +13,16 @@ use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
 use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 
+mod encode;
+mod timebase;
+
+#[allow(unused_imports)] // named by the docs of `Container`
+pub use timebase::MP4_MAX_TIMESCALE;
+use super::remux::{Passthrough, StreamPlan};
+use timebase::reduce;
+#[cfg(test)]
+use timebase::{movie_timescale, mp4_track_base};
+
 /// The encoder.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -213,6 +223,8 @@ struct Open {
     last_ticks: Option<i64>,
     last_interval: Option<i64>,
     time_base: Option<TimeBase>,
+    /// The input's other streams, once the header is written.
+    pass: Option<Passthrough>,
 }
 
 /// Writes frames into a video file (see the [module docs](super)).
@@ -229,6 +241,13 @@ pub struct VideoSink {
     frames: u64,
     rounded: u64,
     max_rounding: f64,
+    /// What of the input goes through besides the video (and the shift of
+    /// every timestamp), when the input is a video file.
+    plan: Option<StreamPlan>,
+    /// Container tags to write (the tool and its settings).
+    tags: Vec<(String, String)>,
+    /// The plan's shift in the video's time base (ticks), once known.
+    video_shift: i64,
 }
 
 impl VideoSink {
@@ -364,10 +383,14 @@ impl VideoSink {
                 last_ticks: None,
                 last_interval: None,
                 time_base: None,
+                pass: None,
             }),
             frames: 0,
             rounded: 0,
             max_rounding: 0.0,
+            plan: None,
+            tags: Vec::new(),
+            video_shift: 0,
         })
     }
 
@@ -379,6 +402,18 @@ impl VideoSink {
         if num > 0 && den > 0 {
             self.frame_rate_hint = Some((num, den));
         }
+    }
+
+    /// Carries the input's other streams, chapters and metadata into the
+    /// output as `plan` says, and shifts every timestamp by its `shift`.
+    /// Takes effect if called before the first frame.
+    pub fn set_streams(&mut self, plan: StreamPlan) {
+        self.plan = Some(plan);
+    }
+
+    /// Container tags to write (for example `encoder` and `comment`).
+    pub fn set_tags(&mut self, tags: Vec<(String, String)>) {
+        self.tags = tags;
     }
 
     /// The signal of the Y'CbCr planes this sink takes (and tags).
@@ -504,306 +539,6 @@ impl VideoSink {
         Ok(())
     }
 
-    /// Opens the encoder and writes the header, with the input time base.
-    fn start(&mut self, time_base: TimeBase, first_interval: Option<i64>) -> Result<(), IoError> {
-        let rate = self
-            .frame_rate_hint
-            .or_else(|| first_interval.map(|d| reduce(time_base.den, time_base.num * d)))
-            .and_then(|(n, d)| {
-                Some(Rational::new(
-                    i32::try_from(n).ok()?,
-                    i32::try_from(d).ok()?,
-                ))
-            });
-        let enc_rational = rational_of(time_base).ok_or_else(|| {
-            self.encode_err(
-                None,
-                format!(
-                    "time base {}/{} does not fit FFmpeg",
-                    time_base.num, time_base.den
-                ),
-            )
-        })?;
-        let opts = self.opts.clone();
-        let codec = encoder::find_by_name(opts.codec.encoder_name()).ok_or_else(|| {
-            self.encode_err(None, format!("no {} encoder", opts.codec.encoder_name()))
-        })?;
-        let path = self.path.clone();
-        let ferr = |what: &str, e: ffmpeg::Error| IoError::Encode {
-            path: path.clone(),
-            frame: None,
-            reason: format!("{what}: {e}"),
-        };
-        let open = self
-            .open
-            .as_mut()
-            .ok_or_else(|| ferr("sink", ffmpeg::Error::InvalidData))?;
-
-        let mut enc = codec::context::Context::new_with_codec(codec)
-            .encoder()
-            .video()
-            .map_err(|e| ferr("cannot set up the encoder", e))?;
-        enc.set_width(self.width as u32);
-        enc.set_height(self.height as u32);
-        enc.set_format(planar_format(Chroma::Cs420, opts.bits));
-        enc.set_time_base(enc_rational);
-        enc.set_frame_rate(rate);
-        enc.set_color_primaries(opts.signal.primaries.to_ffmpeg());
-        enc.set_color_transfer_characteristic(opts.signal.transfer.to_ffmpeg());
-        enc.set_colorspace(tags::matrix_to_ffmpeg(opts.signal.matrix));
-        enc.set_color_range(tags::range_to_ffmpeg(opts.signal.range));
-        if open
-            .octx
-            .format()
-            .flags()
-            .contains(format::Flags::GLOBAL_HEADER)
-        {
-            enc.set_flags(codec::Flags::GLOBAL_HEADER);
-        }
-        let mut dict = Dictionary::new();
-        dict.set("preset", &opts.preset);
-        dict.set(
-            "threads",
-            &if opts.threads == 0 {
-                "auto".to_string()
-            } else {
-                opts.threads.to_string()
-            },
-        );
-        match opts.codec {
-            VideoCodec::Libx264 => {
-                if opts.lossless {
-                    dict.set("qp", "0");
-                } else {
-                    dict.set("crf", &opts.crf.to_string());
-                }
-            }
-            VideoCodec::Libx265 => {
-                let mut params = vec!["log-level=error".to_string()];
-                if opts.lossless {
-                    params.push("lossless=1".into());
-                } else {
-                    dict.set("crf", &opts.crf.to_string());
-                }
-                if let Some(m) = &opts.mastering_display {
-                    let p = m.primaries.primaries();
-                    let c = |v: f64| (v * 50_000.0).round() as i64;
-                    let l = |v: f64| (v * 10_000.0).round() as i64;
-                    params.push(format!(
-                        "master-display=G({},{})B({},{})R({},{})WP({},{})L({},{})",
-                        c(p.green.x),
-                        c(p.green.y),
-                        c(p.blue.x),
-                        c(p.blue.y),
-                        c(p.red.x),
-                        c(p.red.y),
-                        c(p.white.x),
-                        c(p.white.y),
-                        l(m.max_luminance),
-                        l(m.min_luminance)
-                    ));
-                }
-                if let (Some(cll), Some(fall)) = (opts.max_cll, opts.max_fall) {
-                    params.push(format!("max-cll={cll},{fall}"));
-                }
-                if opts.signal.transfer == TransferName::Pq && opts.bits == 10 {
-                    // HDR10 / HLG stream conventions (AUD and HRD as in UHD-BD).
-                    params.push("hdr10-opt=1".into());
-                }
-                dict.set("x265-params", &params.join(":"));
-            }
-        }
-        let encoder = enc
-            .open_with(dict)
-            .map_err(|e| ferr("cannot open the encoder", e))?;
-        let mut stream = open
-            .octx
-            .add_stream_with(&encoder)
-            .map_err(|e| ferr("cannot add the stream", e))?;
-        // MP4/MOV keep the input time base, up to MP4_MAX_TIMESCALE.
-        let track_base = match self.container {
-            Container::Matroska => time_base,
-            Container::Mp4 | Container::Mov => mp4_track_base(time_base),
-        };
-        stream.set_time_base(rational_of(track_base).unwrap_or(enc_rational));
-        if let Some(r) = rate {
-            stream.set_avg_frame_rate(r);
-        }
-        if opts.codec == VideoCodec::Libx265 && self.container != Container::Matroska {
-            // SAFETY: the stream was just created by avformat_new_stream and its
-            // codecpar is allocated; the header is not written yet, so setting
-            // the tag is what `-tag:v hvc1` does. hvc1 (parameter sets in the
-            // sample description only) is what Apple players require.
-            unsafe {
-                let par = (*stream.as_mut_ptr()).codecpar;
-                if !par.is_null() {
-                    (*par).codec_tag = u32::from_le_bytes(*b"hvc1");
-                }
-            }
-        }
-        let mut hopts = Dictionary::new();
-        if self.container != Container::Matroska {
-            if opts.faststart {
-                hopts.set("movflags", "+faststart");
-            }
-            // The edit list that shifts a stream starting after 0 (and the B-frame
-            // delay) is in the movie time scale, 1/1000 s by default: use the
-            // track's own so the first timestamp is kept exactly too.
-            hopts.set("movie_timescale", &movie_timescale(track_base).to_string());
-        }
-        open.octx
-            .write_header_with(hopts)
-            .map_err(|e| ferr("cannot write the header", e))?;
-        let stream_rational = open
-            .octx
-            .stream(0)
-            .map(|s| s.time_base())
-            .unwrap_or(enc_rational);
-        let stream_base = time_base_of(stream_rational).unwrap_or(time_base);
-        open.enc = Some(EncState {
-            encoder,
-            time_base,
-            enc_rational,
-            stream_rational,
-            stream_base,
-        });
-        Ok(())
-    }
-
-    /// Sends a picture with pts `ticks` and writes what the encoder returns.
-    fn send(&mut self, mut picture: frame::Video, ticks: i64, index: u64) -> Result<(), IoError> {
-        let path = self.path.clone();
-        let ferr = |e: ffmpeg::Error| IoError::Encode {
-            path: path.clone(),
-            frame: Some(index),
-            reason: e.to_string(),
-        };
-        let open = self
-            .open
-            .as_mut()
-            .ok_or_else(|| ferr(ffmpeg::Error::InvalidData))?;
-        let Some(enc) = open.enc.as_mut() else {
-            return Err(ferr(ffmpeg::Error::InvalidData));
-        };
-        let ts = Timestamp::new(ticks, enc.time_base);
-        if ts.rescale_exact(enc.stream_base).is_none() {
-            self.rounded += 1;
-            let exact = ts.seconds();
-            let stored = Timestamp::new(
-                ticks.rescale_with(
-                    enc.enc_rational,
-                    enc.stream_rational,
-                    ffmpeg::Rounding::NearInfinity,
-                ),
-                enc.stream_base,
-            )
-            .seconds();
-            self.max_rounding = self.max_rounding.max((stored - exact).abs());
-            if self.rounded == 1 {
-                tracing::warn!(
-                    "{}: the container stores time in units of {}/{} s; frame {index} at {exact} s is rounded (and others may be)",
-                    self.path.display(),
-                    enc.stream_base.num,
-                    enc.stream_base.den
-                );
-            }
-        }
-        picture.set_pts(Some(ticks));
-        enc.encoder.send_frame(&picture).map_err(ferr)?;
-        Self::drain(open, false).map_err(ferr)
-    }
-
-    /// Moves finished packets from the encoder to the queue, and from the
-    /// queue to the muxer once their durations are known. With `flush`,
-    /// everything goes out (the last frame's duration = the previous one's).
-    fn drain(open: &mut Open, flush: bool) -> Result<(), ffmpeg::Error> {
-        let Some(enc) = open.enc.as_mut() else {
-            return Ok(());
-        };
-        loop {
-            let mut packet = ffmpeg::Packet::empty();
-            match enc.encoder.receive_packet(&mut packet) {
-                Ok(()) => open.queue.push_back(packet),
-                Err(ffmpeg::Error::Other { errno }) if errno == ffmpeg::error::EAGAIN => break,
-                Err(ffmpeg::Error::Eof) => break,
-                Err(e) => return Err(e),
-            }
-        }
-        let fallback = open.last_interval.unwrap_or(1).max(1);
-        while let Some(front) = open.queue.front() {
-            let pts = front.pts().unwrap_or(i64::MIN);
-            let duration = match open.durations.remove(&pts) {
-                Some(d) => d,
-                None if flush => fallback,
-                None => break,
-            };
-            let Some(mut packet) = open.queue.pop_front() else {
-                break;
-            };
-            packet.set_duration(duration);
-            packet.set_stream(0);
-            packet.rescale_ts(enc.enc_rational, enc.stream_rational);
-            packet.write_interleaved(&mut open.octx)?;
-        }
-        Ok(())
-    }
-
-    /// Flushes the encoder, writes the trailer, closes the file and moves it
-    /// to `target`.
-    fn close(&mut self, target: &Path) -> Result<SinkSummary, IoError> {
-        let Some(mut open) = self.open.take() else {
-            return Err(self.encode_err(None, "the sink was already closed"));
-        };
-        let mut result = Ok(());
-        if let Some(held) = open.held.take() {
-            // One frame only: its duration from the hint, else 1/25 s.
-            let tb = open.time_base.unwrap_or(TimeBase { num: 1, den: 25 });
-            let (n, d) = self.frame_rate_hint.unwrap_or((25, 1));
-            let dur =
-                ((tb.den as i128 * d as i128) / (tb.num as i128 * n as i128).max(1)).max(1) as i64;
-            open.last_interval = Some(dur);
-            let ticks = open.last_ticks.unwrap_or(0);
-            self.open = Some(open);
-            result = self
-                .start(tb, Some(dur))
-                .and_then(|()| self.send(held.picture, ticks, held.index));
-            open = match self.open.take() {
-                Some(o) => o,
-                None => return Err(self.encode_err(None, "the sink was lost while closing")),
-            };
-        }
-        if open.enc.is_some() {
-            if let Some(last) = open.last_ticks {
-                open.durations.insert(last, open.last_interval.unwrap_or(1));
-            }
-            let flushed = open
-                .enc
-                .as_mut()
-                .map(|e| e.encoder.send_eof())
-                .unwrap_or(Ok(()))
-                .and_then(|()| Self::drain(&mut open, true))
-                .and_then(|()| open.octx.write_trailer());
-            if let Err(e) = flushed {
-                result = result.and(Err(
-                    self.encode_err(None, format!("finishing the file: {e}"))
-                ));
-            }
-        }
-        drop(open); // closes the file
-        let moved = std::fs::rename(&self.temp, target).map_err(|e| {
-            IoError::write(
-                target,
-                format!("cannot move {} into place: {e}", self.temp.display()),
-            )
-        });
-        result?;
-        moved?;
-        Ok(SinkSummary {
-            path: target.to_path_buf(),
-            frames: self.frames,
-        })
-    }
-
     fn discard(&mut self) {
         self.open = None;
         let _ = std::fs::remove_file(&self.temp);
@@ -832,9 +567,17 @@ impl FrameSink for VideoSink {
         let Some(open) = self.open.as_mut() else {
             return Err(self.encode_err(Some(index), "the sink is closed"));
         };
+        let first = open.time_base.is_none();
         let tb = *open.time_base.get_or_insert(frame.pts.base);
+        if first {
+            self.video_shift = self
+                .plan
+                .as_ref()
+                .map(|p| super::remux::rescale_floor(p.shift, tb))
+                .unwrap_or(0);
+        }
         let ticks = match frame.pts.rescale_exact(tb) {
-            Some(t) => t.ticks,
+            Some(t) => t.ticks - self.video_shift,
             None => {
                 return Err(self.encode_err(
                     Some(index),
@@ -891,7 +634,7 @@ impl FrameSink for VideoSink {
             return Err(self.encode_err(None, "no frame was written"));
         }
         let path = self.path.clone();
-        match self.close(&path) {
+        match self.close(&path, true) {
             Ok(s) => Ok(s),
             Err(e) => {
                 // Never leave a broken file at the final path.
@@ -917,7 +660,7 @@ impl FrameSink for VideoSink {
                 frames: 0,
             });
         }
-        self.close(&partial)
+        self.close(&partial, false)
     }
 }
 
@@ -938,60 +681,10 @@ impl Drop for VideoSink {
             self.path.display(),
             partial.display()
         );
-        if let Err(e) = self.close(&partial) {
+        if let Err(e) = self.close(&partial, false) {
             tracing::warn!("{e}");
         }
     }
-}
-
-/// The finest MP4/MOV track time scale the sink writes (ticks per second).
-/// A composition offset (pts − dts, B-frame reordering across a gap) of
-/// 2²⁸ ticks or more makes FFmpeg's MP4 reader drop the whole `ctts` table
-/// ("CTTS invalid": frames decode with wrong timestamps); at 10⁹ (the
-/// nanoseconds of a timestamps CSV) that is a 0.27 s offset, which a 0.5 s
-/// gap produces. At 10⁷ (100 ns) offsets up to 26 s are safe.
-pub const MP4_MAX_TIMESCALE: i64 = 10_000_000;
-
-/// The track time base for an input time base: the same, unless it is finer
-/// than [`MP4_MAX_TIMESCALE`]; then the input's denominator divided by its
-/// smallest factor that brings it under the limit where one exists (10⁹ →
-/// 10⁷), else 1/10⁷. Timestamps that the coarser base cannot hold are
-/// rounded, counted and reported ([`VideoSink::rounded_timestamps`]).
-fn mp4_track_base(tb: TimeBase) -> TimeBase {
-    if tb.den <= MP4_MAX_TIMESCALE * tb.num {
-        return tb;
-    }
-    let coarse = if tb.den % tb.num == 0 {
-        let den = tb.den / tb.num;
-        ((den + MP4_MAX_TIMESCALE - 1) / MP4_MAX_TIMESCALE..)
-            .take(10_000)
-            .find(|f| den % f == 0)
-            .map(|f| den / f)
-    } else {
-        None
-    };
-    TimeBase::new(1, coarse.unwrap_or(MP4_MAX_TIMESCALE)).unwrap_or(tb)
-}
-
-/// The time scale the MOV/MP4 muxer gives a video track of time base `tb`
-/// (its denominator, doubled up to at least 10 000), so that the movie time
-/// scale can equal it.
-fn movie_timescale(tb: TimeBase) -> i64 {
-    let mut t = tb.den;
-    while t < 10_000 {
-        t *= 2;
-    }
-    t.min(i32::MAX as i64)
-}
-
-/// `a/b` in lowest terms.
-fn reduce(a: i64, b: i64) -> (i64, i64) {
-    let (mut x, mut y) = (a.unsigned_abs(), b.unsigned_abs());
-    while y != 0 {
-        (x, y) = (y, x % y);
-    }
-    let g = x.max(1) as i64;
-    (a / g, b / g)
 }
 
 /// Encoded R'G'B' in [0, 1] → 4:2:0 planes: the exact reference matrix per
