@@ -6,7 +6,7 @@
 # or through sudo) and says why.
 #
 #   scripts/setup.sh            # libraries needed to build and test
-#   scripts/setup.sh --cli      # also the ffmpeg/ffprobe CLIs (benchmarks, comparisons)
+#   scripts/setup.sh --cli      # also the ffmpeg/ffprobe, x265 and mkvmerge CLIs (tests, benchmarks)
 set -euo pipefail
 
 want_cli=0
@@ -39,10 +39,16 @@ if ! compgen -G "/usr/lib/llvm-*/lib/libclang.so*" >/dev/null \
   missing+=(libclang-dev)
 fi
 if ! command -v cc >/dev/null 2>&1; then missing+=(gcc libc6-dev); fi
-if [ "$want_cli" = 1 ] && ! command -v ffmpeg >/dev/null 2>&1; then missing+=(ffmpeg); fi
+# The CLIs that make real-shaped test files (tests/real_files.rs,
+# scripts/real-shapes.sh) and run the benchmarks' peers.
+if [ "$want_cli" = 1 ]; then
+  command -v ffmpeg >/dev/null 2>&1 || missing+=(ffmpeg)
+  command -v x265 >/dev/null 2>&1 || missing+=(x265)
+  command -v mkvmerge >/dev/null 2>&1 || missing+=(mkvtoolnix)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
-  extra=""; [ "$want_cli" = 1 ] && extra=", ffmpeg CLI"
+  extra=""; [ "$want_cli" = 1 ] && extra=", ffmpeg, x265 and mkvmerge CLIs"
   echo "setup: system packages present (FFmpeg dev libraries, libclang$extra)."
   exit 0
 fi

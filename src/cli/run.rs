@@ -47,6 +47,13 @@ pub fn check(args: CheckArgs) -> CliResult {
         spec.display.peak, spec.display.flare, spec.display.adaptation
     );
     println!("  output:  {}", spec.output.describe());
+    let pre = pl::build::preflight(&spec).map_err(Failure::usage)?;
+    if let Some(plan) = &pre.streams {
+        println!("  streams: {}", plan.describe());
+        if let Some(w) = plan.dropped_warning() {
+            println!("           {w}");
+        }
+    }
     if let Some(t) = &spec.trace {
         println!("  trace:   {}", t.display());
     }
@@ -83,7 +90,7 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
         Err(PipelineError::Run(
             RunError::Interrupted { report } | RunError::Failed { report, .. },
         )) => Some(report.as_ref()),
-        Err(PipelineError::Open(_)) => None,
+        Err(PipelineError::Open(_) | PipelineError::Preflight(_)) => None,
     };
     if let (Some(plot), Some(trace)) = (&spec.plot, report.and_then(|r| r.trace.as_ref())) {
         draw_plot(trace, plot, &spec.source, quiet);
@@ -95,6 +102,7 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             }
             Ok(())
         }
+        Err(PipelineError::Preflight(e)) => Err(Failure::usage(e)),
         Err(PipelineError::Open(e)) => Err(Failure::processing(e)),
         Err(PipelineError::Run(RunError::Interrupted { report })) => {
             summary(&report, "interrupted");

@@ -6,6 +6,7 @@ pub mod error;
 pub mod exr;
 pub mod exr_write;
 pub mod frame;
+pub mod guard;
 pub mod hdr;
 pub mod pattern;
 pub mod png;

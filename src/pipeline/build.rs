@@ -1,10 +1,11 @@
 //! From a validated [`PipelineSpec`] to the concrete source, sink and kernel.
 
 use super::config::{InputSpec, OutputSpec, PipelineSpec};
+use crate::io::guard::{self, Inputs};
 use crate::io::sequence::SequenceSource;
 use crate::io::sequence_sink::{ExrSequenceSink, ExrValues, PngSequenceSink};
 use crate::io::timestamps::FrameRate;
-use crate::io::video::{VideoSink, VideoSource};
+use crate::io::video::{Container, StreamPlan, VideoSink, VideoSource, remux};
 use crate::io::{
     FrameSink, FrameSource, IoError, OutputFormat, OutputFrame, SinkSummary, SourceInfo,
 };
@@ -19,6 +20,116 @@ pub struct OpenedSource {
     /// The constant frame rate, when the source has one (a hint for sinks;
     /// timestamps always come from the frames).
     pub frame_rate: Option<FrameRate>,
+}
+
+/// What is known before any frame is read: the checks passed, and what of
+/// a video input goes into a video output besides the video.
+#[derive(Clone, Debug, Default)]
+pub struct Preflight {
+    pub streams: Option<StreamPlan>,
+}
+
+impl Preflight {
+    /// The one warning line naming what is not carried over, if anything.
+    pub fn warning(&self) -> Option<String> {
+        self.streams.as_ref().and_then(|p| p.dropped_warning())
+    }
+}
+
+/// The timestamps CSV a sequence output writes.
+fn sequence_timestamps(pattern: &str, explicit: &Option<std::path::PathBuf>) -> std::path::PathBuf {
+    explicit.clone().unwrap_or_else(|| {
+        Path::new(pattern)
+            .parent()
+            .unwrap_or(Path::new(""))
+            .join("timestamps.csv")
+    })
+}
+
+/// The checks of a pipeline before anything is opened for writing: no
+/// output is one of the inputs (by device and inode: links and `..` are
+/// seen through), and the input's other streams fit the output container
+/// (video to video). These are configuration errors (exit 2).
+pub fn preflight(spec: &PipelineSpec) -> Result<Preflight, IoError> {
+    let mut inputs = Inputs::default();
+    match &spec.input {
+        InputSpec::Video { path, .. } => inputs.add(path),
+        InputSpec::Sequence(o) => {
+            inputs.add_sequence(&o.pattern);
+            if let Some(t) = &o.timestamps {
+                inputs.add(t);
+            }
+        }
+        InputSpec::Synthetic(_) => {}
+    }
+    if let Some(t) = &spec.trace {
+        inputs.refuse("trace", t)?;
+    }
+    if let Some(p) = &spec.plot {
+        inputs.refuse("plot", p)?;
+    }
+    let mut streams = None;
+    match &spec.output {
+        OutputSpec::Video { path, options } => {
+            inputs.refuse("output.path", path)?;
+            if let InputSpec::Video { path: input, .. } = &spec.input
+                && let Some(container) = Container::from_path(path)
+            {
+                streams = Some(remux::plan(
+                    input,
+                    path,
+                    container,
+                    &spec.streams,
+                    options.keep_start_time,
+                )?);
+            }
+        }
+        OutputSpec::ExrSequence(o) => {
+            inputs.refuse_pattern("output.path", &o.pattern)?;
+            inputs.refuse(
+                "output.timestamps",
+                &sequence_timestamps(&o.pattern, &o.timestamps),
+            )?;
+        }
+        OutputSpec::PngSequence(o) => {
+            inputs.refuse_pattern("output.path", &o.pattern)?;
+            inputs.refuse(
+                "output.timestamps",
+                &sequence_timestamps(&o.pattern, &o.timestamps),
+            )?;
+        }
+        OutputSpec::Null => {}
+    }
+    Ok(Preflight { streams })
+}
+
+/// The container tags every video output gets: the tool and its settings.
+pub fn output_tags(spec: &PipelineSpec) -> Vec<(String, String)> {
+    let tool = format!("adaptone {}", env!("CARGO_PKG_VERSION"));
+    let file = Path::new(&spec.source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| spec.source.clone());
+    let output = match &spec.output {
+        OutputSpec::Video { options, .. } => format!(
+            "{:?} {}-bit{}",
+            options.codec,
+            options.bits,
+            match options.codec {
+                crate::io::video::VideoCodec::Prores => " 422 HQ".to_string(),
+                _ if options.lossless => " lossless".to_string(),
+                _ => format!(" crf {} preset {}", options.crf, options.preset),
+            }
+        )
+        .to_lowercase(),
+        other => other.describe(),
+    };
+    let comment = format!(
+        "tone-mapped by {tool} (time-dependent eye model of Artusi, Faisstnauer and Wilkie): pipeline {file}; \
+         display peak {} cd/m², adaptation {}; kernel {:?} (max ΔE00 {}); {output}",
+        spec.display.peak, spec.display.adaptation, spec.kernel.mode, spec.kernel.max_delta_e
+    );
+    vec![("encoder".into(), tool), ("comment".into(), comment)]
 }
 
 /// Opens the input of a pipeline.
@@ -59,12 +170,39 @@ fn make_parent(path: &Path) -> Result<(), IoError> {
 }
 
 /// Creates the output of a pipeline for an opened source.
-pub fn create_sink(spec: &PipelineSpec, src: &OpenedSource) -> Result<Box<dyn FrameSink>, IoError> {
+/// Creates the output of a pipeline for an opened source; `streams` is the
+/// plan of [`preflight`] (what of a video input goes through). Temporary
+/// files that a killed earlier run of the same output left are removed
+/// first (named in a warning).
+pub fn create_sink(
+    spec: &PipelineSpec,
+    src: &OpenedSource,
+    streams: Option<StreamPlan>,
+) -> Result<Box<dyn FrameSink>, IoError> {
     let (w, h) = (src.info.width, src.info.height);
+    match &spec.output {
+        OutputSpec::Video { path, .. } => {
+            guard::remove_stale_temps_of(path);
+        }
+        OutputSpec::ExrSequence(o) => {
+            guard::remove_stale_temps_of_pattern(&o.pattern);
+        }
+        OutputSpec::PngSequence(o) => {
+            guard::remove_stale_temps_of_pattern(&o.pattern);
+        }
+        OutputSpec::Null => {}
+    }
+    if let Some(t) = &spec.trace {
+        guard::remove_stale_temps_of(t);
+    }
     match &spec.output {
         OutputSpec::Video { path, options } => {
             make_parent(path)?;
             let mut sink = VideoSink::create(path, w, h, options)?;
+            sink.set_tags(output_tags(spec));
+            if let Some(plan) = streams {
+                sink.set_streams(plan);
+            }
             if let Some(r) = src.frame_rate {
                 sink.set_frame_rate_hint(r.num(), r.den());
             }

@@ -15,6 +15,11 @@ use std::sync::Arc;
 /// Why a pipeline did not complete.
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {
+    /// A check before anything is written failed: the output would
+    /// overwrite the input, or a stream cannot go into the output container
+    /// (a configuration error).
+    #[error("{0}")]
+    Preflight(crate::io::IoError),
     /// The input could not be opened or the output created.
     #[error("{0}")]
     Open(#[from] crate::io::IoError),
@@ -31,9 +36,13 @@ pub fn run_spec(
     handle_signals: bool,
     on_open: impl FnOnce(&crate::io::SourceInfo),
 ) -> Result<RunReport, PipelineError> {
+    let pre = build::preflight(spec).map_err(PipelineError::Preflight)?;
+    if let Some(w) = pre.warning() {
+        tracing::warn!("{w}");
+    }
     let opened = build::open_source(spec)?;
     on_open(&opened.info);
-    let sink = build::create_sink(spec, &opened)?;
+    let sink = build::create_sink(spec, &opened, pre.streams)?;
     let kernel = build::kernel(spec);
     let settings = RunSettings {
         model: spec.model.clone(),

@@ -132,7 +132,10 @@ impl<'de> serde::Deserialize<'de> for StreamKey {
                 if let Ok(i) = v.parse::<usize>() {
                     return Ok(StreamKey::Index(i));
                 }
-                if v.is_empty() || v.len() > 16 || !v.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') {
+                if v.is_empty()
+                    || v.len() > 16
+                    || !v.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+                {
                     return Err(E::custom(format!(
                         "'{v}' is neither a stream index nor a language tag such as eng"
                     )));
@@ -283,7 +286,8 @@ fn stream_base(s: &ffmpeg::Stream) -> Option<TimeBase> {
 pub fn rescale_floor(ts: Timestamp, to: TimeBase) -> i64 {
     let num = ts.ticks as i128 * ts.base.num as i128 * to.den as i128;
     let den = ts.base.den as i128 * to.num as i128;
-    num.div_euclid(den).clamp(i64::MIN as i128, i64::MAX as i128) as i64
+    num.div_euclid(den)
+        .clamp(i64::MIN as i128, i64::MAX as i128) as i64
 }
 
 /// The muxer name for an output path's container.
@@ -352,7 +356,10 @@ pub fn plan(
             media::Type::Subtitle => &opts.subtitles,
             media::Type::Attachment => &opts.attachments,
             media::Type::Video => {
-                let why = if s.disposition().contains(format::stream::Disposition::ATTACHED_PIC) {
+                let why = if s
+                    .disposition()
+                    .contains(format::stream::Disposition::ATTACHED_PIC)
+                {
                     "cover image"
                 } else {
                     "a second video stream is not tone-mapped"
@@ -367,12 +374,18 @@ pub fn plan(
                 continue;
             }
             _ => {
-                dropped.push(format!("{planned}: {} streams are not copied", planned.kind));
+                dropped.push(format!(
+                    "{planned}: {} streams are not copied",
+                    planned.kind
+                ));
                 continue;
             }
         };
         if !pick.keeps(s.index(), language.as_deref()) {
-            dropped.push(format!("{planned}: not selected (streams.{})", selector_key(medium)));
+            dropped.push(format!(
+                "{planned}: not selected (streams.{})",
+                selector_key(medium)
+            ));
             continue;
         }
         // SAFETY: a registered muxer and any codec id.
@@ -392,7 +405,7 @@ pub fn plan(
             });
         }
         if medium != media::Type::Attachment {
-            starts.push((s.start_time(), stream_base(&s)));
+            starts.push((played_start(&s), stream_base(&s)));
         }
         kept.push(planned);
     }
@@ -427,6 +440,47 @@ pub fn plan(
         metadata: opts.metadata,
         shift,
     })
+}
+
+/// The longest audio priming: a negative audio start of less than this is
+/// encoder delay (AAC 1024–2112 samples, Opus pre-skip, MP3 1105 samples:
+/// 6–50 ms), not content before the video.
+pub const MAX_PRIMING_S: f64 = 0.1;
+
+/// A stream's start time, for audio the first sample played: a negative
+/// start within [`MAX_PRIMING_S`] counts as 0 (FFmpeg's Matroska demuxer
+/// reports Opus pre-skip so), else the start plus the codec's
+/// `initial_padding` where the demuxer gives it, so that priming never
+/// moves the other streams.
+fn played_start(s: &ffmpeg::Stream) -> i64 {
+    let start = s.start_time();
+    if start == ffi::AV_NOPTS_VALUE {
+        return start;
+    }
+    if s.parameters().medium() != media::Type::Audio {
+        return start;
+    }
+    if start < 0 && (start as f64 * f64::from(s.time_base())) >= -MAX_PRIMING_S {
+        return 0;
+    }
+    // SAFETY: reads two fields of the stream's codec parameters.
+    let (pad, rate) = unsafe {
+        let par = (*s.as_ptr()).codecpar;
+        if par.is_null() {
+            return start;
+        }
+        ((*par).initial_padding as i64, (*par).sample_rate as i64)
+    };
+    let tb = s.time_base();
+    if pad <= 0 || rate <= 0 || tb.numerator() <= 0 {
+        return start;
+    }
+    let ticks = (pad as i128 * tb.denominator() as i128) / (rate as i128 * tb.numerator() as i128);
+    if start < 0 {
+        (start + ticks as i64).min(0)
+    } else {
+        start
+    }
 }
 
 fn selector_key(m: media::Type) -> &'static str {
@@ -677,9 +731,10 @@ impl Passthrough {
                 self.pending = None;
                 continue;
             };
-            let t = packet.dts().or(packet.pts()).map(|ticks| {
-                (ticks - route.shift) as f64 * f64::from(route.in_base)
-            });
+            let t = packet
+                .dts()
+                .or(packet.pts())
+                .map(|ticks| (ticks - route.shift) as f64 * f64::from(route.in_base));
             if let (Some(until), Some(t)) = (until, t)
                 && t > until
             {

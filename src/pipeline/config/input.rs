@@ -2,7 +2,11 @@
 
 use super::*;
 
-pub(super) fn video_input(f: VideoInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
+pub(super) fn video_input(
+    f: VideoInputFile,
+    name: &str,
+    base: &Path,
+) -> Result<InputSpec, ConfigError> {
     let d = VideoSourceOptions::default();
     let options = VideoSourceOptions {
         matrix: f.matrix,
@@ -23,7 +27,11 @@ pub(super) fn video_input(f: VideoInputFile, name: &str, base: &Path) -> Result<
     })
 }
 
-pub(super) fn sequence_input(f: SequenceInputFile, name: &str, base: &Path) -> Result<InputSpec, ConfigError> {
+pub(super) fn sequence_input(
+    f: SequenceInputFile,
+    name: &str,
+    base: &Path,
+) -> Result<InputSpec, ConfigError> {
     let hdr = f.kind.value == InputKind::HdrSequence;
     let pattern = f.path.value.trim();
     if pattern.is_empty() {

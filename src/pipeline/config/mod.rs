@@ -17,6 +17,7 @@ use crate::io::exr_write::{ExrCompression, SampleType};
 use crate::io::sequence::SequenceSourceOptions;
 use crate::io::sequence_sink::{ExrSequenceSinkOptions, ExrValues, PngSequenceSinkOptions};
 use crate::io::timestamps::{ExactSeconds, FrameRate};
+use crate::io::video::StreamsOptions;
 use crate::io::video::{
     ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
 };
@@ -323,6 +324,8 @@ pub struct VideoOutputFile {
     pub lossless: Option<bool>,
     pub faststart: Option<bool>,
     pub threads: Option<u32>,
+    /// Keep the input's absolute timestamps instead of starting at 0.
+    pub keep_start_time: Option<bool>,
 }
 
 /// `output: { kind: exr-sequence | png-sequence, … }`
@@ -368,6 +371,8 @@ struct PipelineFile<I, O> {
     queue: Option<Spanned<u64>>,
     /// Tone-mapping strategy: `{ mode: auto | reference | simd | lut, max_delta_e: 0.5 }`.
     kernel: Option<Spanned<KernelConfig>>,
+    /// The input's other streams, chapters and metadata (video to video).
+    streams: Option<Spanned<StreamsOptions>>,
 }
 
 // ---------------------------------------------------------------------------
@@ -466,6 +471,8 @@ pub struct PipelineSpec {
     pub queue: usize,
     /// Tone-mapping strategy.
     pub kernel: KernelConfig,
+    /// What of a video input goes into a video output besides the video.
+    pub streams: StreamsOptions,
 }
 
 /// Default channel capacity between stages, in frames.
@@ -702,6 +709,21 @@ fn build<I, O>(
             k.value
         }
     };
+    let streams = match f.streams {
+        None => StreamsOptions::default(),
+        Some(s) => {
+            let video_to_video = matches!(input, InputSpec::Video { .. })
+                && matches!(output, OutputSpec::Video { .. });
+            if !video_to_video {
+                return Err(ConfigError::at(
+                    name,
+                    &s,
+                    "streams: applies to a video input written to a video output only",
+                ));
+            }
+            s.value
+        }
+    };
     let trace = f.trace.map(|t| resolve(base, &t.value));
     let plot = f.plot.map(|p| resolve(base, &p.value));
     Ok(PipelineSpec {
@@ -715,6 +737,7 @@ fn build<I, O>(
         workers,
         queue,
         kernel,
+        streams,
     })
 }
 

@@ -2,7 +2,11 @@
 
 use super::*;
 
-pub(super) fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Result<OutputSpec, ConfigError> {
+pub(super) fn video_output(
+    f: VideoOutputFile,
+    name: &str,
+    base: &Path,
+) -> Result<OutputSpec, ConfigError> {
     let d = VideoSinkOptions::default();
     let codec = f.codec.as_ref().map(|c| c.value).unwrap_or(d.codec);
     let crf = match &f.crf {
@@ -29,14 +33,23 @@ pub(super) fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Resul
     ];
     let preset = one_of(name, "output.preset", &f.preset, PRESETS)?.unwrap_or(d.preset);
     let bits = match &f.bits {
+        None if codec == VideoCodec::Prores => 10,
         None => 8,
+        Some(b) if b.value == 8 && codec == VideoCodec::Prores => {
+            return Err(ConfigError::at(
+                name,
+                b,
+                "output.bits: ProRes 422 HQ is 10-bit",
+            ));
+        }
         Some(b) if b.value == 8 => 8,
+        Some(b) if b.value == 10 && codec == VideoCodec::Prores => 10,
         Some(b) if b.value == 10 && codec == VideoCodec::Libx265 => 10,
         Some(b) if b.value == 10 => {
             return Err(ConfigError::at(
                 name,
                 b,
-                "output.bits: 10-bit output needs codec: libx265",
+                "output.bits: 10-bit output needs codec: libx265 or prores",
             ));
         }
         Some(b) => {
@@ -58,6 +71,13 @@ pub(super) fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Resul
             "output.path: expected a .mp4, .mkv or .mov file",
         ));
     }
+    if codec == VideoCodec::Prores && matches!(ext.as_deref(), Some("mp4" | "m4v")) {
+        return Err(ConfigError::at(
+            name,
+            &f.path,
+            "output.path: ProRes goes into a .mov or .mkv file, not MP4",
+        ));
+    }
     let options = VideoSinkOptions {
         codec,
         crf,
@@ -66,6 +86,7 @@ pub(super) fn video_output(f: VideoOutputFile, name: &str, base: &Path) -> Resul
         lossless: f.lossless.unwrap_or(d.lossless),
         faststart: f.faststart.unwrap_or(d.faststart),
         threads: f.threads.unwrap_or(d.threads),
+        keep_start_time: f.keep_start_time.unwrap_or(d.keep_start_time),
         ..d
     };
     Ok(OutputSpec::Video { path, options })

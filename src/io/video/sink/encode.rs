@@ -14,7 +14,11 @@ fn ferr_s(path: &Path, reason: String) -> IoError {
 
 impl VideoSink {
     /// Opens the encoder and writes the header, with the input time base.
-    pub(super) fn start(&mut self, time_base: TimeBase, first_interval: Option<i64>) -> Result<(), IoError> {
+    pub(super) fn start(
+        &mut self,
+        time_base: TimeBase,
+        first_interval: Option<i64>,
+    ) -> Result<(), IoError> {
         let rate = self
             .frame_rate_hint
             .or_else(|| first_interval.map(|d| reduce(time_base.den, time_base.num * d)))
@@ -54,7 +58,7 @@ impl VideoSink {
             .map_err(|e| ferr("cannot set up the encoder", e))?;
         enc.set_width(self.width as u32);
         enc.set_height(self.height as u32);
-        enc.set_format(planar_format(Chroma::Cs420, opts.bits));
+        enc.set_format(planar_format(opts.codec.chroma(), opts.bits));
         enc.set_time_base(enc_rational);
         enc.set_frame_rate(rate);
         enc.set_color_primaries(opts.signal.primaries.to_ffmpeg());
@@ -86,6 +90,11 @@ impl VideoSink {
                 } else {
                     dict.set("crf", &opts.crf.to_string());
                 }
+            }
+            VideoCodec::Prores => {
+                // 422 HQ, with the encoder's own vendor tag (players accept it).
+                dict.set("profile", "3");
+                dict.set("vendor", "apl0");
             }
             VideoCodec::Libx265 => {
                 let mut params = vec!["log-level=error".to_string()];
@@ -166,6 +175,19 @@ impl VideoSink {
             }
             None => {}
         }
+        // The video stream names its encoder (MOV/MP4 keep it as the
+        // compressor name; the container's `encoder` is libavformat's own).
+        if let Some((_, tool)) = extra.iter().find(|(k, _)| k == "encoder") {
+            let mut md = open
+                .octx
+                .stream(0)
+                .map(|s| s.metadata().to_owned())
+                .unwrap_or_default();
+            md.set("encoder", &format!("{tool} {}", opts.codec.encoder_name()));
+            if let Some(mut st) = open.octx.stream_mut(0) {
+                st.set_metadata(md);
+            }
+        }
         let mut hopts = Dictionary::new();
         if self.container != Container::Matroska {
             if opts.faststart {
@@ -196,7 +218,12 @@ impl VideoSink {
     }
 
     /// Sends a picture with pts `ticks` and writes what the encoder returns.
-    pub(super) fn send(&mut self, mut picture: frame::Video, ticks: i64, index: u64) -> Result<(), IoError> {
+    pub(super) fn send(
+        &mut self,
+        mut picture: frame::Video,
+        ticks: i64,
+        index: u64,
+    ) -> Result<(), IoError> {
         let path = self.path.clone();
         let ferr = |e: ffmpeg::Error| IoError::Encode {
             path: path.clone(),

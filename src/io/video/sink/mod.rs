@@ -16,9 +16,9 @@ use std::path::{Path, PathBuf};
 mod encode;
 mod timebase;
 
+use super::remux::{Passthrough, StreamPlan};
 #[allow(unused_imports)] // named by the docs of `Container`
 pub use timebase::MP4_MAX_TIMESCALE;
-use super::remux::{Passthrough, StreamPlan};
 use timebase::reduce;
 #[cfg(test)]
 use timebase::{movie_timescale, mp4_track_base};
@@ -34,13 +34,26 @@ pub enum VideoCodec {
     /// H.265/HEVC through libx265 (8 or 10 bit).
     #[serde(alias = "hevc", alias = "h265", alias = "x265")]
     Libx265,
+    /// Apple ProRes 422 HQ through `prores_ks`: 10-bit 4:2:2, intra only, in
+    /// MOV or Matroska (the post-production intermediate).
+    #[serde(alias = "prores_ks", alias = "prores-ks")]
+    Prores,
 }
 
 impl VideoCodec {
-    fn encoder_name(self) -> &'static str {
+    pub(crate) fn encoder_name(self) -> &'static str {
         match self {
             VideoCodec::Libx264 => "libx264",
             VideoCodec::Libx265 => "libx265",
+            VideoCodec::Prores => "prores_ks",
+        }
+    }
+
+    /// The chroma subsampling the codec is written with.
+    pub fn chroma(self) -> Chroma {
+        match self {
+            VideoCodec::Prores => Chroma::Cs422,
+            _ => Chroma::Cs420,
         }
     }
 }
@@ -174,6 +187,9 @@ pub struct VideoSinkOptions {
     pub faststart: bool,
     /// Encoder threads; 0 lets the encoder choose. Default 0.
     pub threads: u32,
+    /// Keep the input's absolute timestamps (a video input's first frame at
+    /// its own time) instead of starting the output at 0. Default false.
+    pub keep_start_time: bool,
 }
 
 impl Default for VideoSinkOptions {
@@ -190,6 +206,7 @@ impl Default for VideoSinkOptions {
             max_fall: None,
             faststart: false,
             threads: 0,
+            keep_start_time: false,
         }
     }
 }
@@ -341,7 +358,16 @@ impl VideoSink {
                     opts.codec.encoder_name()
                 ),
             })?;
-        let pix = planar_format(Chroma::Cs420, opts.bits);
+        if opts.codec == VideoCodec::Prores && opts.bits != 10 {
+            return Err(bad("bits", "ProRes 422 HQ is written with 10 bits".into()));
+        }
+        if opts.codec == VideoCodec::Prores && container == Container::Mp4 {
+            return Err(bad(
+                "codec",
+                "ProRes goes into .mov or .mkv, not MP4".into(),
+            ));
+        }
+        let pix = planar_format(opts.codec.chroma(), opts.bits);
         if let Ok(v) = codec.video()
             && let Some(mut fmts) = v.formats()
             && !fmts.any(|f| f == pix)
@@ -421,6 +447,11 @@ impl VideoSink {
         self.signal
     }
 
+    /// The chroma subsampling of the planes this sink takes.
+    pub fn chroma(&self) -> Chroma {
+        self.opts.codec.chroma()
+    }
+
     /// The final path.
     pub fn path(&self) -> &Path {
         &self.path
@@ -464,7 +495,7 @@ impl VideoSink {
                 if rgb.len() != w * h {
                     return Err(err(format!("{} pixels, {} expected", rgb.len(), w * h)));
                 }
-                std::borrow::Cow::Owned(rgb_to_planes(self.signal, w, h, |i| {
+                std::borrow::Cow::Owned(rgb_to_planes(self.signal, self.chroma(), w, h, |i| {
                     rgb[i].map(|v| v as f64 / 255.0)
                 }))
             }
@@ -472,7 +503,7 @@ impl VideoSink {
                 if rgb.len() != w * h {
                     return Err(err(format!("{} pixels, {} expected", rgb.len(), w * h)));
                 }
-                std::borrow::Cow::Owned(rgb_to_planes(self.signal, w, h, |i| {
+                std::borrow::Cow::Owned(rgb_to_planes(self.signal, self.chroma(), w, h, |i| {
                     rgb[i].map(|v| v as f64 / 65535.0)
                 }))
             }
@@ -480,13 +511,14 @@ impl VideoSink {
                 return Err(err("the video sink takes Y'CbCr planes or encoded RGB (Rgb8/Rgb16), not linear light".into()));
             }
         };
-        let fmt = planar_format(Chroma::Cs420, self.opts.bits);
+        let chroma = self.chroma();
+        let fmt = planar_format(chroma, self.opts.bits);
         let mut pic = frame::Video::new(fmt, w as u32, h as u32);
         if pic.planes() < 3 {
             return Err(err("cannot allocate the picture".into()));
         }
         let two = self.opts.bits > 8;
-        let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        let (cw, ch) = chroma.plane_size(w, h);
         let max = ((1u32 << self.opts.bits) - 1) as u16;
         pixels::write_plane(&mut pic, 0, &planes.y, w, h, two, max).map_err(&err)?;
         pixels::write_plane(&mut pic, 1, &planes.u, cw, ch, two, max).map_err(&err)?;
@@ -501,8 +533,12 @@ impl VideoSink {
     fn check_planes(&self, p: &YuvPlanes) -> Result<(), String> {
         let s = &p.signal;
         let want = &self.signal;
-        if p.chroma != Chroma::Cs420 {
-            return Err(format!("planes are {:?}; the sink writes 4:2:0", p.chroma));
+        if p.chroma != self.chroma() {
+            return Err(format!(
+                "planes are {:?}; the sink writes {:?}",
+                p.chroma,
+                self.chroma()
+            ));
         }
         if p.width != self.width || p.height != self.height {
             return Err(format!(
@@ -532,7 +568,7 @@ impl VideoSink {
                 self.opts.signal.primaries.label(),
             ));
         }
-        let (cw, ch) = Chroma::Cs420.plane_size(p.width, p.height);
+        let (cw, ch) = self.chroma().plane_size(p.width, p.height);
         if p.y.len() != p.width * p.height || p.u.len() != cw * ch || p.v.len() != cw * ch {
             return Err("plane sizes do not match the picture size".into());
         }
@@ -553,7 +589,7 @@ impl FrameSink for VideoSink {
         };
         OutputFormat::Yuv {
             bits: self.opts.bits,
-            chroma: Chroma::Cs420,
+            chroma: self.chroma(),
             encoding,
         }
     }
@@ -689,19 +725,25 @@ impl Drop for VideoSink {
 
 /// Encoded R'G'B' in [0, 1] → 4:2:0 planes: the exact reference matrix per
 /// pixel, chroma averaged over each 2×2 block, then quantised.
-fn rgb_to_planes(signal: Signal, w: usize, h: usize, rgb: impl Fn(usize) -> [f64; 3]) -> YuvPlanes {
+fn rgb_to_planes(
+    signal: Signal,
+    chroma: Chroma,
+    w: usize,
+    h: usize,
+    rgb: impl Fn(usize) -> [f64; 3],
+) -> YuvPlanes {
     let (y, u, v) = crate::colour::ycbcr::rgb_to_planes(
         w,
         h,
         signal.matrix,
         signal.range,
         signal.bits,
-        Chroma::Cs420.shifts(),
+        chroma.shifts(),
         rgb,
     );
     YuvPlanes {
         signal,
-        chroma: Chroma::Cs420,
+        chroma,
         width: w,
         height: h,
         y,
@@ -750,7 +792,7 @@ mod tests {
                 [1.0, 0.0, 0.0]
             }
         };
-        let p = rgb_to_planes(signal, 4, 2, px);
+        let p = rgb_to_planes(signal, Chroma::Cs420, 4, 2, px);
         assert_eq!(&p.y[..2], &[235, 235]);
         assert_eq!(p.u[0], 128);
         assert_eq!(p.v[0], 128);
@@ -758,7 +800,7 @@ mod tests {
         assert_eq!(p.y[2], 63);
         assert_eq!(p.v[1], 240);
         // Averaging a white and a red column gives the mean chroma.
-        let mixed = rgb_to_planes(signal, 2, 2, |i| {
+        let mixed = rgb_to_planes(signal, Chroma::Cs420, 2, 2, |i| {
             if i % 2 == 0 {
                 [1.0, 1.0, 1.0]
             } else {

@@ -51,4 +51,3 @@ pub(super) fn reduce(a: i64, b: i64) -> (i64, i64) {
     let g = x.max(1) as i64;
     (a / g, b / g)
 }
-

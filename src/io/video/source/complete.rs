@@ -39,6 +39,11 @@ impl VideoSource {
     /// Why the stream looks incomplete, if it does.
     pub(super) fn missing_frames(&self) -> Option<String> {
         let got = self.stats.delivered + self.stats.skipped_frames;
+        if let Some((declared, actual)) = self.short_file {
+            return Some(format!(
+                "the file ends after {actual} bytes, but its Matroska segment says {declared} (truncated file?)"
+            ));
+        }
         if let Some(n) = self.stats.expected_frames
             && self.packets_read < n
         {
@@ -141,7 +146,11 @@ pub(super) fn matroska_frame_count(
     if matroska_stats_stale(input, d) {
         return None;
     }
-    tags.get("NUMBER_OF_FRAMES")?.trim().parse().ok().filter(|&n| n > 0)
+    tags.get("NUMBER_OF_FRAMES")?
+        .trim()
+        .parse()
+        .ok()
+        .filter(|&n| n > 0)
 }
 
 /// True when a track's `DURATION` tag says more than the segment lasts
@@ -213,4 +222,99 @@ pub(super) fn parse_hms(s: &str) -> Option<f64> {
     let sec: f64 = parts.next()?.parse().ok()?;
     (parts.next().is_none() && h >= 0.0 && m >= 0.0 && sec >= 0.0)
         .then_some(h * 3600.0 + m * 60.0 + sec)
+}
+
+/// `(declared end, actual length)` in bytes when a Matroska/WebM file is
+/// shorter than its Segment element says: an end in the middle of the file,
+/// whatever the streams' tags (muxers that can seek back, FFmpeg's and
+/// mkvmerge's, write the Segment's size; a live stream of unknown size is
+/// not judged).
+pub(super) fn matroska_short_file(path: &Path) -> Option<(u64, u64)> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).ok()?;
+    let actual = f.metadata().ok()?.len();
+    let mut head = [0u8; 4096];
+    let n = f.read(&mut head).ok()?;
+    let head = &head[..n];
+    let mut at = 0usize;
+    // EBML header: ID 1A 45 DF A3, size, content.
+    let (id, len) = ebml_id(head.get(at..)?)?;
+    if id != 0x1A45_DFA3 {
+        return None;
+    }
+    at += len;
+    let (size, len) = ebml_size(head.get(at..)?)?;
+    at += len + usize::try_from(size?).ok()?;
+    // Segment: ID 18 53 80 67, size.
+    let (id, len) = ebml_id(head.get(at..)?)?;
+    if id != 0x1853_8067 {
+        return None;
+    }
+    at += len;
+    let (size, len) = ebml_size(head.get(at..)?)?;
+    let declared = (at + len) as u64 + size?;
+    (actual < declared).then_some((declared, actual))
+}
+
+/// An EBML element ID (with its length marker) and its length in bytes.
+fn ebml_id(b: &[u8]) -> Option<(u32, usize)> {
+    let first = *b.first()?;
+    let len = first.leading_zeros() as usize + 1;
+    if len > 4 {
+        return None;
+    }
+    let id = b.get(..len)?.iter().fold(0u32, |a, &x| (a << 8) | x as u32);
+    Some((id, len))
+}
+
+/// An EBML size (`None` inside when "unknown": all value bits set) and its
+/// length in bytes.
+fn ebml_size(b: &[u8]) -> Option<(Option<u64>, usize)> {
+    let first = *b.first()?;
+    let len = first.leading_zeros() as usize + 1;
+    if len > 8 {
+        return None;
+    }
+    let mask = if len == 8 { 0 } else { 0xFFu8 >> len };
+    let mut v = (first & mask) as u64;
+    for &x in b.get(1..len)? {
+        v = (v << 8) | x as u64;
+    }
+    let unknown = v == (1u64 << (7 * len)) - 1;
+    Some(((!unknown).then_some(v), len))
+}
+
+#[cfg(test)]
+mod ebml_tests {
+    use super::*;
+
+    #[test]
+    fn ebml_numbers() {
+        assert_eq!(ebml_id(&[0x1A, 0x45, 0xDF, 0xA3]), Some((0x1A45DFA3, 4)));
+        assert_eq!(ebml_size(&[0x81]), Some((Some(1), 1)));
+        assert_eq!(ebml_size(&[0x40, 0x02]), Some((Some(2), 2)));
+        assert_eq!(ebml_size(&[0xFF]), Some((None, 1)));
+        assert_eq!(
+            ebml_size(&[0x01, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF]),
+            Some((None, 8))
+        );
+        assert_eq!(ebml_size(&[0x00]), None);
+    }
+
+    #[test]
+    fn a_cut_matroska_file_is_short() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.mkv");
+        // EBML header (4 bytes of content), then a Segment of 100 bytes.
+        let mut bytes = vec![
+            0x1A, 0x45, 0xDF, 0xA3, 0x84, 1, 2, 3, 4, 0x18, 0x53, 0x80, 0x67, 0xE4,
+        ];
+        bytes.extend(std::iter::repeat_n(0u8, 100));
+        std::fs::write(&p, &bytes).unwrap();
+        assert_eq!(matroska_short_file(&p), None);
+        std::fs::write(&p, &bytes[..60]).unwrap();
+        assert_eq!(matroska_short_file(&p), Some((114, 60)));
+        std::fs::write(&p, b"not matroska").unwrap();
+        assert_eq!(matroska_short_file(&p), None);
+    }
 }

@@ -1,8 +1,8 @@
 //! Feeding the decoder and accepting its pictures.
 
-use super::*;
 use super::complete::discarded;
 use super::signal::to_pixels;
+use super::*;
 
 impl VideoSource {
     /// Feeds the decoder until it returns a picture into `self.decoded`.

@@ -8,9 +8,9 @@ mod complete;
 mod decode;
 mod signal;
 
-use complete::{Cadence, expected_end};
 #[cfg(test)]
 use complete::parse_hms;
+use complete::{Cadence, expected_end};
 use signal::{pick, resolve_signal};
 
 use super::pixels::{self, Layout, Scaler};
@@ -178,6 +178,8 @@ pub struct VideoSource {
     cadence: Cadence,
     consecutive_errors: u32,
     stats: VideoStats,
+    /// A Matroska file shorter than its Segment says (declared, actual bytes).
+    short_file: Option<(u64, u64)>,
 }
 
 /// Consecutive decoder errors after which even `skip` gives up.
@@ -288,6 +290,7 @@ impl VideoSource {
             decoder.color_primaries(),
         );
 
+        let input_format = input.format().name().to_string();
         let mut src = VideoSource {
             path: p.clone(),
             info: SourceInfo::default(),
@@ -324,6 +327,11 @@ impl VideoSource {
             interlaced: false,
             cadence: Cadence::default(),
             consecutive_errors: 0,
+            short_file: if input_format.contains("matroska") {
+                complete::matroska_short_file(path)
+            } else {
+                None
+            },
             stats: VideoStats {
                 expected_frames,
                 expected_end,
