@@ -1,5 +1,6 @@
 //! Developer benchmark (`cargo bench --bench kernels`): every strategy on a
-//! 1080p frame tiled from each real image (steady state), plus the fused
+//! 1080p frame tiled from each real image (steady state; the full images of
+//! `../shared/data/` when present, else the crops of `tests/data/`), plus the fused
 //! HDR10 → BT.709 4:2:0 pass. The report with errors is `adaptone bench`.
 
 use adaptone::io::Chroma;
@@ -13,7 +14,16 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::path::PathBuf;
 
 fn bench(c: &mut Criterion) {
-    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let full = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let data = if full.join("Tree.exr").exists() {
+        full
+    } else {
+        eprintln!(
+            "benches/kernels: no full images in {}; using the crops of tests/data/ (tiled to 1080p)",
+            full.display()
+        );
+        scenes::test_data_dir()
+    };
     let d = DisplayParams::new(&Display::default(), &ModelParams::default());
     let real = scenes::real_scenes(&data);
     let (w, h) = (1920, 1080);

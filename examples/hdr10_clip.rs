@@ -7,6 +7,9 @@
 //! ```text
 //! cargo run --release --example hdr10_clip -- ../shared/data/Tree.exr out/pq1080.mkv 150 1920 1080
 //! ```
+//!
+//! Without the full image, `tests/data/Tree_crop.exr` (320×320, committed)
+//! works too, upscaled.
 
 use adaptone::colour::{Primaries, mat3_inverse, mat3_mul, mat3_vec};
 use adaptone::io::video::{OutputSignal, VideoCodec, VideoSink, VideoSinkOptions};

@@ -8,7 +8,8 @@
 # Needs (installed here if missing): ffmpeg, hyperfine, pfstools, pfstmo.
 # Inputs are generated in WORKDIR (never committed):
 #   pq1080.mkv  150 frames 1920×1080 HDR10 (10-bit HEVC, PQ, BT.2020) from
-#               ../shared/data/Tree.exr panned, light ramping over two decades
+#               ../shared/data/Tree.exr (or $ADAPTONE_DATA/Tree.exr; else the crop
+#               tests/data/Tree_crop.exr) panned, light ramping over two decades
 #   exr/        150 frames 1920×1080 of the built-in tunnel (OpenEXR half) + timestamps.csv
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,8 +28,13 @@ fi
 cargo build --release --locked --bin adaptone --example hdr10_clip
 A=$root/target/release/adaptone
 data=${ADAPTONE_DATA:-$root/../shared/data}
+tree=$data/Tree.exr
+if [ ! -f "$tree" ]; then
+  tree=$root/tests/data/Tree_crop.exr
+  echo "bench-e2e: no $data/Tree.exr; the clip is made from the 320×320 crop $tree (figures not comparable with PERFORMANCE.md)"
+fi
 cd "$work"
-[ -f pq1080.mkv ] || "$root/target/release/examples/hdr10_clip" "$data/Tree.exr" pq1080.mkv 150 1920 1080
+[ -f pq1080.mkv ] || "$root/target/release/examples/hdr10_clip" "$tree" pq1080.mkv 150 1920 1080
 [ -f exr/timestamps.csv ] || "$A" sample tunnel --out exr --width 1920 --height 1080 --duration 5 -q
 
 FF='ffmpeg -hide_banner -loglevel error -nostdin -y'

@@ -1,8 +1,8 @@
 //! Image sequences in and out: patterns, timing, OpenEXR/Radiance reading in
 //! absolute cd/m², the EXR and PNG writers and sinks, and bad input.
 //!
-//! Real images are read from `../shared/data/` (see its SOURCES.md); a test
-//! that needs one is skipped, with a message, when the folder is absent.
+//! Real images are the committed crops and test patterns of `tests/data/`
+//! (see its SOURCES.md); a test that needs one fails when it is missing.
 
 use adaptone::colour::{Primaries, Xy};
 use adaptone::io::exr::read_exr;
@@ -18,16 +18,17 @@ use adaptone::io::{
 };
 use std::path::{Path, PathBuf};
 
-fn shared(name: &str) -> Option<PathBuf> {
+/// A file of `tests/data/` (never skipped: a missing file fails the test).
+fn test_file(name: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
+        .join("tests/data")
         .join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} not found", p.display());
-        None
-    }
+    assert!(
+        p.is_file(),
+        "{} missing (tests/data/SOURCES.md)",
+        p.display()
+    );
+    p
 }
 
 fn tmp() -> tempfile::TempDir {
@@ -97,9 +98,7 @@ fn raw_rgb(path: &Path) -> (usize, Vec<[f32; 3]>) {
 
 #[test]
 fn tree_reads_as_absolute_luminance_with_its_own_chromaticities() {
-    let Some(tree) = shared("Tree.exr") else {
-        return;
-    };
+    let tree = test_file("Tree_crop.exr");
     let d = tmp();
     std::fs::copy(&tree, d.path().join("tree.0001.exr")).unwrap();
     let mut src = SequenceSource::open(&opts(d.path(), "tree.%04d.exr")).unwrap();
@@ -135,17 +134,25 @@ fn tree_reads_as_absolute_luminance_with_its_own_chromaticities() {
     let region = |rows: std::ops::Range<usize>, cols: std::ops::Range<usize>| {
         rows.flat_map(move |y| cols.clone().map(move |x| y * w + x))
     };
-    for (rows, cols) in [
-        (100..140, 100..180),
-        (600..640, 400..500),
-        (850..900, 0..928),
+    // Regions of the 320×320 crop (tests/data/SOURCES.md): sky at the top
+    // left, the deep shade of the hollow, the bottom rows across the width.
+    // Their mean luminance, in cd/m², lies in the given range.
+    for (rows, cols, range) in [
+        (20..60, 10..60, 100.0..2000.0),
+        (230..280, 150..250, 0.01..5.0),
+        (300..320, 0..320, 0.01..2000.0),
     ] {
-        let (mut ours, mut expected) = (0.0, 0.0);
+        let (mut ours, mut expected, mut n) = (0.0, 0.0, 0.0);
         for i in region(rows.clone(), cols.clone()) {
             ours += lum(data[i]);
             expected += 621.0 * lum(raw[i]);
+            n += 1.0;
         }
-        assert!(expected > 0.0);
+        assert!(
+            range.contains(&(expected / n)),
+            "{rows:?}×{cols:?}: mean {} cd/m², not in {range:?}",
+            expected / n
+        );
         assert!(
             (ours / expected - 1.0).abs() < 1e-6,
             "{rows:?}×{cols:?}: {ours} vs {expected}"
@@ -162,9 +169,7 @@ fn tree_reads_as_absolute_luminance_with_its_own_chromaticities() {
 
 #[test]
 fn nan_inf_and_negative_pixels_pass_through_and_are_counted() {
-    let Some(rings) = shared("badvalues/BrightRingsNanInf.exr") else {
-        return;
-    };
+    let rings = test_file("BrightRingsNanInf.exr");
     let d = tmp();
     std::fs::copy(&rings, d.path().join("r_0.exr")).unwrap();
     std::fs::copy(&rings, d.path().join("r_1.exr")).unwrap();
@@ -192,7 +197,7 @@ fn nan_inf_and_negative_pixels_pass_through_and_are_counted() {
     assert_eq!(
         bad.nonfinite,
         2 * 12,
-        "SOURCES.md says 12 non-finite pixels"
+        "tests/data/SOURCES.md says 12 non-finite pixels"
     );
     // Its 4 "negative" pixels are −Inf ones, counted as non-finite.
     assert_eq!(
@@ -204,10 +209,9 @@ fn nan_inf_and_negative_pixels_pass_through_and_are_counted() {
     assert_eq!(bad.negative, 0);
     assert_eq!(bad.frames, 2);
 
-    // Desk.exr has finite negative (out-of-gamut) pixels.
-    let Some(desk) = shared("Desk.exr") else {
-        return;
-    };
+    // Desk.exr has finite negative (out-of-gamut) pixels; 1,466 of its
+    // 9,354 are in the crop.
+    let desk = test_file("Desk_crop.exr");
     std::fs::copy(&desk, d.path().join("desk_0.exr")).unwrap();
     let mut src = SequenceSource::open(&opts(d.path(), "desk_%d.exr")).unwrap();
     let f = src.next_frame().unwrap().unwrap();
@@ -217,26 +221,24 @@ fn nan_inf_and_negative_pixels_pass_through_and_are_counted() {
         .filter(|p| p.iter().all(|v| v.is_finite()) && p.iter().any(|v| *v < 0.0))
         .count();
     assert_eq!(
-        negative, 9354,
-        "SOURCES.md says 9,354 pixels with negative RGB"
+        negative, 1466,
+        "tests/data/SOURCES.md says 1,466 pixels with negative RGB"
     );
-    assert_eq!(src.bad_pixels().negative, 9354);
+    assert_eq!(src.bad_pixels().negative, 1466);
     assert_eq!(
         linear(&f)
             .1
             .iter()
             .filter(|p| p.iter().any(|v| *v < 0.0))
             .count(),
-        9354,
+        1466,
         "passed through"
     );
 }
 
 #[test]
 fn every_half_value_reads_without_panic() {
-    let Some(all) = shared("badvalues/AllHalfValues.exr") else {
-        return;
-    };
+    let all = test_file("AllHalfValues.exr");
     let d = tmp();
     std::fs::copy(&all, d.path().join("h0.exr")).unwrap();
     let mut o = opts(d.path(), "h#.exr");
@@ -252,9 +254,7 @@ fn every_half_value_reads_without_panic() {
 
 #[test]
 fn truncated_exr_names_the_file_and_the_sequence_goes_on() {
-    let Some(tree) = shared("Tree.exr") else {
-        return;
-    };
+    let tree = test_file("Tree_crop.exr");
     let d = tmp();
     let bytes = std::fs::read(&tree).unwrap();
     for k in 0..3 {

@@ -20,8 +20,27 @@ use adaptone::model::{
 use proptest::prelude::*;
 use std::path::PathBuf;
 
+/// The committed crops of the real images and the test patterns
+/// (`tests/data/SOURCES.md`).
 fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+/// Tree, Desk, StillLife, StillLife-night: the four real scenes, from the crops.
+fn real_scenes() -> Vec<Scene> {
+    let real = scenes::real_scenes(&data_dir());
+    let names: Vec<&str> = real.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "Tree-crop",
+            "Desk-crop",
+            "StillLife-crop",
+            "StillLife-crop-night"
+        ],
+        "the crops of tests/data/ are needed"
+    );
+    real
 }
 
 fn display() -> DisplayParams {
@@ -69,11 +88,7 @@ fn compare(a: &[[f32; 3]], b: &[[f32; 3]]) -> Err {
 }
 
 fn all_scenes() -> Vec<Scene> {
-    let mut all = scenes::real_scenes(&data_dir());
-    assert!(
-        all.len() >= 3,
-        "the real images of ../shared/data are needed"
-    );
+    let mut all = real_scenes();
     all.extend(scenes::synthetic_scenes(96, 54));
     all
 }
@@ -142,7 +157,7 @@ fn auto_respects_max_delta_e() {
 #[test]
 fn per_frame_decisions() {
     let d = display();
-    let tree = &scenes::real_scenes(&data_dir())[0];
+    let tree = &real_scenes()[0];
     let p = ModelParams::default();
     let day = FrameParams::from_state(AdaptationState::steady(1000.0, 843.0, &p), &d, &p);
     let dec = Simd.prepare(&day, &tree.space).decisions();
@@ -402,7 +417,7 @@ fn hdr10_crop(s: &Scene, w: usize, h: usize) -> YuvPlanes {
 #[test]
 fn fast_statistic_matches_the_reference() {
     let p = ModelParams::default();
-    let all = scenes::real_scenes(&data_dir());
+    let all = real_scenes();
     for s in &all {
         let planes = hdr10_crop(s, 201, 133);
         let a = fast_statistic_yuv(&planes, &p);
@@ -428,7 +443,7 @@ fn fast_statistic_matches_the_reference() {
 fn fused_yuv_matches_its_reference() {
     let d = display();
     let p = ModelParams::default();
-    let all = scenes::real_scenes(&data_dir());
+    let all = real_scenes();
     for s in &all {
         let planes = hdr10_crop(s, 95, 63); // odd: partial blocks at the edges
         let st = reference_statistic_yuv(&planes, &p);
@@ -527,7 +542,7 @@ fn fused_lut3d_matches_its_reference() {
     use adaptone::kernel::yuv::{FusedStrategy, LUT3D_DEFAULT, LUT3D_MAX_DELTA_E, delta_e_yuv};
     let d = display();
     let p = ModelParams::default();
-    let all = scenes::real_scenes(&data_dir());
+    let all = real_scenes();
     let (mut sum, mut n) = (0.0f64, 0usize);
     for s in &all {
         let planes = hdr10_crop(s, 95, 63);

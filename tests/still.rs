@@ -1,13 +1,20 @@
-//! `adaptone still` on the real test images: valid PNGs, absolute scale from
-//! the file, no NaN anywhere, clear errors and exit codes for bad input.
+//! `adaptone still` on the real test images (the crops and patterns of
+//! `tests/data/`, see its SOURCES.md): valid PNGs, absolute scale from the
+//! file, no NaN anywhere, clear errors and exit codes for bad input.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(name)
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    assert!(
+        p.is_file(),
+        "{} missing (tests/data/SOURCES.md)",
+        p.display()
+    );
+    p
 }
 
 fn still(args: &[&std::ffi::OsStr]) -> Output {
@@ -31,8 +38,8 @@ fn ok(input: &Path, out: &Path, extra: &[&str]) -> (image::RgbImage, String) {
 #[test]
 fn tree_is_read_at_its_absolute_scale() {
     let dir = tempfile::tempdir().unwrap();
-    let (img, log) = ok(&data("Tree.exr"), &dir.path().join("tree.png"), &[]);
-    assert_eq!(img.dimensions(), (928, 906));
+    let (img, log) = ok(&data("Tree_crop.exr"), &dir.path().join("tree.png"), &[]);
+    assert_eq!(img.dimensions(), (320, 320));
     assert!(
         log.contains("621 cd/m² per unit: whiteLuminance attribute"),
         "{log}"
@@ -46,7 +53,7 @@ fn tree_is_read_at_its_absolute_scale() {
     assert!((40.0..220.0).contains(&mean), "mean code {mean}");
     // The luminance scale changes the picture (the flag wins over the attribute).
     let (dim, log) = ok(
-        &data("Tree.exr"),
+        &data("Tree_crop.exr"),
         &dir.path().join("dim.png"),
         &["--luminance-scale", "0.621"],
     );
@@ -58,30 +65,22 @@ fn tree_is_read_at_its_absolute_scale() {
 fn negative_pixels_and_every_half_value_give_valid_images() {
     let dir = tempfile::tempdir().unwrap();
     for (name, w, h) in [
-        ("Desk.exr", 644, 874),
-        ("badvalues/AllHalfValues.exr", 256, 256),
-        ("badvalues/BrightRingsNanInf.exr", 800, 800),
+        ("Desk_crop.exr", 320, 320),
+        ("AllHalfValues.exr", 256, 256),
+        ("BrightRingsNanInf.exr", 800, 800),
     ] {
         for kernel in ["reference", "auto"] {
-            let out = dir
-                .path()
-                .join(format!("{}-{kernel}.png", name.replace('/', "_")));
+            let out = dir.path().join(format!("{name}-{kernel}.png"));
             let (img, _) = ok(&data(name), &out, &["--kernel", kernel]);
             assert_eq!(img.dimensions(), (w, h), "{name}");
         }
         // The fast kernel stays close to the reference on these inputs too.
-        let a = image::open(
-            dir.path()
-                .join(format!("{}-reference.png", name.replace('/', "_"))),
-        )
-        .unwrap()
-        .into_rgb8();
-        let b = image::open(
-            dir.path()
-                .join(format!("{}-auto.png", name.replace('/', "_"))),
-        )
-        .unwrap()
-        .into_rgb8();
+        let a = image::open(dir.path().join(format!("{name}-reference.png")))
+            .unwrap()
+            .into_rgb8();
+        let b = image::open(dir.path().join(format!("{name}-auto.png")))
+            .unwrap()
+            .into_rgb8();
         let mut de: Vec<f64> = adaptone::metrics::delta_e_values8(
             &a.pixels().map(|p| p.0).collect::<Vec<_>>(),
             &b.pixels().map(|p| p.0).collect::<Vec<_>>(),
@@ -104,7 +103,7 @@ fn missing_truncated_and_wrong_inputs_fail_clearly() {
     let missing = still(&[dir.path().join("nope.exr").as_os_str(), out.as_os_str()]);
     assert_eq!(missing.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.exr"));
-    let bytes = std::fs::read(data("Tree.exr")).unwrap();
+    let bytes = std::fs::read(data("Tree_crop.exr")).unwrap();
     let cut = dir.path().join("cut.exr");
     std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
     let truncated = still(&[cut.as_os_str(), out.as_os_str()]);
@@ -121,14 +120,14 @@ fn missing_truncated_and_wrong_inputs_fail_clearly() {
     assert_eq!(wrong.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&wrong.stderr).contains(".txt"));
     let bad_scale = still(&[
-        data("Tree.exr").as_os_str(),
+        data("Tree_crop.exr").as_os_str(),
         out.as_os_str(),
         "--luminance-scale".as_ref(),
         "-1".as_ref(),
     ]);
     assert_eq!(bad_scale.status.code(), Some(2));
     let not_png = still(&[
-        data("Tree.exr").as_os_str(),
+        data("Tree_crop.exr").as_os_str(),
         dir.path().join("x.jpg").as_os_str(),
     ]);
     assert_eq!(not_png.status.code(), Some(2));

@@ -39,9 +39,10 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Folder of the real test images (Tree.exr, Desk.exr, StillLife.exr,
-    /// badvalues/AllHalfValues.exr).
-    #[arg(long, value_name = "DIR", default_value = "../shared/data")]
-    pub data: PathBuf,
+    /// badvalues/AllHalfValues.exr). Default: ../shared/data, or the crops
+    /// of the source tree's tests/data/ when that folder has none of them.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
     /// Timed repetitions per measurement (median reported); default 5 (quick: 3).
     #[arg(long)]
     pub reps: Option<usize>,
@@ -211,17 +212,35 @@ pub fn run(args: Args) -> CliResult {
         peak: d.peak,
         black: d.black,
     };
-    let real = scenes::real_scenes(&args.data);
+    let data = match args.data.clone() {
+        Some(dir) => dir,
+        None => {
+            let full = PathBuf::from("../shared/data");
+            if full.join("Tree.exr").exists() {
+                full
+            } else {
+                let crops = scenes::test_data_dir();
+                eprintln!(
+                    "adaptone bench: no full images in {} (Tree.exr, Desk.exr, StillLife.exr); \
+                     using the small crops of {} (figures not comparable with PERFORMANCE.md)",
+                    full.display(),
+                    crops.display()
+                );
+                crops
+            }
+        }
+    };
+    let real = scenes::real_scenes(&data);
     if real.is_empty() {
         return Err(super::Failure::usage(anyhow::anyhow!(
             "no test images in {} (Tree.exr, Desk.exr, StillLife.exr); pass --data DIR",
-            args.data.display()
+            data.display()
         )));
     }
     let step = if args.quick { 16 } else { 1 };
     let (sw, sh) = if args.quick { (240, 135) } else { (480, 270) };
     let mut hard = scenes::synthetic_scenes(sw, sh);
-    hard.extend(scenes::all_half_values(&args.data));
+    hard.extend(scenes::all_half_values(&data));
     // Reference outputs, once.
     tracing::info!(
         "reference outputs for {} real and {} synthetic scenes",

@@ -1,5 +1,6 @@
 //! The scenes the fast strategies are measured on (issue 5, item 4): the real
-//! OpenEXR images of the project's shared data folder at stated luminance
+//! OpenEXR images (the full sample images of the project's shared data
+//! folder, or the committed crops of `tests/data/`) at stated luminance
 //! scales, synthetic hard cases generated here, and the adaptation states they
 //! are shown in.
 
@@ -8,7 +9,7 @@ use crate::io::PixelSpace;
 use crate::io::exr::read_exr;
 use crate::model::statistic::frame_statistic;
 use crate::model::{AdaptationState, DisplayParams, FrameParams, ModelParams};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One test image: linear pixels in absolute cd/m².
 #[derive(Clone, Debug)]
@@ -24,30 +25,48 @@ pub struct Scene {
     pub note: String,
 }
 
-/// The real images and their luminance scales (cd/m² per file unit).
-/// `Tree.exr` carries `whiteLuminance = 621`; the others are relative and are
-/// given scales that make their content plausible: Desk, a desk lit by a
-/// stained-glass window, as an indoor scene (1 unit = 150 cd/m²); StillLife,
-/// an interior lit by two oil lamps, as a dim interior (1 unit = 30 cd/m²) and
-/// as a night scene (1 unit = 0.3 cd/m²).
+/// The real images and their luminance scales (cd/m² per file unit): scene
+/// name, file stem, scale. `Tree.exr` carries `whiteLuminance = 621`; the
+/// others are relative and are given scales that make their content
+/// plausible: Desk, a desk lit by a stained-glass window, as an indoor scene
+/// (1 unit = 150 cd/m²); StillLife, an interior lit by two oil lamps, as a dim
+/// interior (1 unit = 30 cd/m²) and as a night scene (1 unit = 0.3 cd/m²).
 pub const REAL: [(&str, &str, f64); 4] = [
-    ("Tree", "Tree.exr", 621.0),
-    ("Desk", "Desk.exr", 150.0),
-    ("StillLife", "StillLife.exr", 30.0),
-    ("StillLife-night", "StillLife.exr", 0.3),
+    ("Tree", "Tree", 621.0),
+    ("Desk", "Desk", 150.0),
+    ("StillLife", "StillLife", 30.0),
+    ("StillLife-night", "StillLife", 0.3),
 ];
 
-/// Loads the real images found in `dir` (missing files are skipped).
+/// The committed crops of the real images and the two small test patterns
+/// (`tests/data/` of this source tree; `tests/data/SOURCES.md`).
+pub fn test_data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+/// Loads the real images found in `dir`: `STEM.exr` (the full image), else
+/// `STEM_crop.exr` (a committed crop; its scene is named `STEM-crop`…).
+/// Missing files are skipped.
 pub fn real_scenes(dir: &Path) -> Vec<Scene> {
     let mut out = Vec::new();
-    for (name, file, scale) in REAL {
-        let path = dir.join(file);
-        let Ok(img) = read_exr(&path) else { continue };
+    for (name, stem, scale) in REAL {
+        let (file, crop) = if dir.join(format!("{stem}.exr")).exists() {
+            (format!("{stem}.exr"), false)
+        } else {
+            (format!("{stem}_crop.exr"), true)
+        };
+        let Ok(img) = read_exr(&dir.join(&file)) else {
+            continue;
+        };
         let space = img.space;
         let (width, height) = (img.width, img.height);
         let img = img.scaled(scale);
         out.push(Scene {
-            name: name.into(),
+            name: if crop {
+                name.replacen(stem, &format!("{stem}-crop"), 1)
+            } else {
+                name.into()
+            },
             width,
             height,
             space,
@@ -60,9 +79,13 @@ pub fn real_scenes(dir: &Path) -> Vec<Scene> {
 }
 
 /// `AllHalfValues.exr` (every f16 bit pattern: NaN, ±Inf, denormals,
-/// negatives, 65504) read as-is, 1 unit = 1 cd/m².
+/// negatives, 65504) read as-is, 1 unit = 1 cd/m²; from `dir/badvalues/`
+/// (the shared data folder's layout) or `dir/` (`tests/data/`).
 pub fn all_half_values(dir: &Path) -> Option<Scene> {
-    let path = dir.join("badvalues").join("AllHalfValues.exr");
+    let (path, note) = ["badvalues/AllHalfValues.exr", "AllHalfValues.exr"]
+        .into_iter()
+        .map(|f| (dir.join(f), f))
+        .find(|(p, _)| p.exists())?;
     let img = read_exr(&path).ok()?;
     Some(Scene {
         name: "AllHalfValues".into(),
@@ -71,7 +94,7 @@ pub fn all_half_values(dir: &Path) -> Option<Scene> {
         space: img.space,
         pixels: img.pixels,
         real: false,
-        note: "badvalues/AllHalfValues.exr × 1 cd/m² per unit".into(),
+        note: format!("{note} × 1 cd/m² per unit"),
     })
 }
 
