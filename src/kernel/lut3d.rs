@@ -25,7 +25,7 @@
 //! interpolated values.
 //!
 //! **Build** (every frame, from the frame's parameters only — never from
-//! earlier frames): nodes decoded by [`super::yuv::DecodeTable`] (or the
+//! earlier frames): nodes decoded by [`DecodeTable`] (or the
 //! `f64` reference decode for HLG, whose OOTF mixes the channels — a 3-D
 //! table does not care), tone-mapped by the `simd` strategy
 //! ([`super::fast::block_linear`] with [`super::fast::Direct`]; L_d within
@@ -41,8 +41,8 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
+use super::decode::{DecodeTable, Decoder};
 use super::fast::{self, Consts, Direct, Encoders, LANES};
-use super::yuv::DecodeTable;
 use crate::colour::mat3_vec;
 use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
 use crate::io::PixelSpace;
@@ -224,12 +224,12 @@ pub struct YuvLut3d {
     pub direct_cells: usize,
     /// The direct evaluation of flagged cells.
     pub(crate) consts: Consts,
-    pub(crate) decoder: super::yuv::Decoder,
+    pub(crate) decoder: Decoder,
     /// Wall time of the build (ms), for reports.
     pub build_ms: f64,
 }
 
-/// Codes → normalised non-linear R'G'B', as [`super::yuv::Decoder`] does it.
+/// Codes → normalised non-linear R'G'B', as [`Decoder`] does it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Norm {
     scale: [f32; 3],
@@ -373,7 +373,7 @@ impl YuvLut3d {
             pairs,
             direct_cells,
             consts,
-            decoder: super::yuv::Decoder::new(signal),
+            decoder: Decoder::new(signal),
             build_ms: t0.elapsed().as_secs_f64() * 1e3,
         }
     }

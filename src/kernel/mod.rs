@@ -8,6 +8,7 @@
 
 pub mod approx;
 pub mod auto;
+pub mod decode;
 pub mod fast;
 pub mod lut;
 pub mod lut3d;

@@ -12,7 +12,6 @@
 
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
-use super::run::scene_white;
 use crate::colour::Xy;
 use crate::io::Timestamp;
 use crate::model::{Adaptation, DisplayParams, FrameParams, FrameStatistic, TimeError};
@@ -20,6 +19,11 @@ use crate::trace::TraceRow;
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::sync::Arc;
+
+/// The scene white of a frame: the configured one, else the source's, else D65.
+pub fn scene_white(configured: Option<Xy>, frame: Option<Xy>) -> Xy {
+    configured.or(frame).unwrap_or(crate::colour::D65)
+}
 
 /// A frame's statistic, on its way to the actor.
 pub struct Stated<P> {

@@ -12,8 +12,8 @@
 
 use super::actor::{self, ActorSettings, Stated};
 use super::control::{Control, Stage, StageError};
+use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
-use crate::colour::{Primaries, Xy};
 use crate::io::{
     Chroma, Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
     SinkSummary, YuvPlanes,
@@ -709,9 +709,4 @@ impl ProgressSink {
             b.finish_and_clear();
         }
     }
-}
-
-/// The scene white of a frame: the configured one, else the source's, else D65.
-pub fn scene_white(configured: Option<Xy>, frame: Option<Xy>) -> Xy {
-    configured.or(frame).unwrap_or(crate::colour::D65)
 }

@@ -1,0 +1,195 @@
+//! The `f32` decode of Y'CbCr codes to linear RGB shared by the fused
+//! passes ([`super::yuv`], [`super::lut3d`]): the transfer's EOTF as a table
+//! ([`DecodeTable`]) and the whole decode of a signal's codes ([`Decoder`]).
+
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
+use super::fast::LANES;
+use crate::colour::ycbcr::{Signal, Transfer, YuvRange};
+
+/// The transfer decode table covers signals from 2^-DECODE_OCTAVES to 1.
+pub const DECODE_OCTAVES: i32 = 24;
+/// Mantissa bits of the decode table index (256 nodes per octave of signal).
+const DBITS: u32 = 8;
+
+/// A separable transfer's EOTF (signal in [0, 1] → cd/m²) as a table indexed
+/// by the bits of the `f32` signal (256 nodes per octave, 2⁻²⁴ … 1) with
+/// linear interpolation, so that the relative accuracy holds down to the
+/// darkest codes (tested through the statistic and the fused pass); `None`
+/// for HLG, whose OOTF mixes the channels (decoded with the `f64` reference
+/// instead).
+#[derive(Clone, Debug)]
+pub struct DecodeTable {
+    base: f32,
+    base_bits: u32,
+    v: Vec<f32>,
+}
+
+impl DecodeTable {
+    pub fn new(t: Transfer) -> Option<Self> {
+        if matches!(t, Transfer::Hlg { .. }) {
+            return None;
+        }
+        let base = 2f32.powi(-DECODE_OCTAVES);
+        let base_bits = base.to_bits();
+        let n = (1.0f32.to_bits() - base_bits) >> (23 - DBITS);
+        let v = (0..=n)
+            .map(|i| {
+                let s = f32::from_bits(base_bits + (i << (23 - DBITS))) as f64;
+                t.decode([s, s, s])[0] as f32
+            })
+            .collect();
+        Some(DecodeTable { base, base_bits, v })
+    }
+
+    #[inline(always)]
+    pub fn decode(&self, s: f32) -> f32 {
+        let x = s.min(1.0);
+        let above = x >= self.base;
+        let d = if above {
+            x.to_bits().wrapping_sub(self.base_bits)
+        } else {
+            0
+        };
+        let last = (self.v.len() - 2) as u32;
+        let j = (d >> (23 - DBITS)).min(last) as usize;
+        let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
+        // SAFETY: j ≤ last = len − 2, so j + 1 < len. (Unchecked and without
+        // branches, so that `decode_block` vectorises, with gathers where the
+        // ISA has them.)
+        let (a, b) = unsafe { (*self.v.get_unchecked(j), *self.v.get_unchecked(j + 1)) };
+        let r = (b - a).mul_add(w, a);
+        // Below the table: linear towards 0 (NaN and negative → 0). `base` is
+        // a power of two, so the division is exact.
+        if above {
+            r
+        } else {
+            self.v[0] * (x.max(0.0) / self.base)
+        }
+    }
+
+    /// [`Self::decode`] of a block.
+    #[inline(always)]
+    pub fn decode_block(&self, s: &[f32; LANES]) -> [f32; LANES] {
+        let mut out = [0f32; LANES];
+        for i in 0..LANES {
+            out[i] = self.decode(s[i]);
+        }
+        out
+    }
+}
+
+/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its primaries.
+#[derive(Clone, Debug)]
+pub struct Decoder {
+    signal: Signal,
+    table: Option<DecodeTable>,
+    /// normalised = code·scale + bias, per component.
+    scale: [f32; 3],
+    bias: [f32; 3],
+    /// R = Y + cr_r·Cr; G = Y + cb_g·Cb + cr_g·Cr; B = Y + cb_b·Cb.
+    cr_r: f32,
+    cb_g: f32,
+    cr_g: f32,
+    cb_b: f32,
+}
+
+impl Decoder {
+    pub fn new(signal: Signal) -> Self {
+        let bits = signal.bits;
+        let s = (1u32 << (bits - 8)) as f64;
+        let (scale, bias) = match signal.range {
+            YuvRange::Limited => (
+                [1.0 / (219.0 * s), 1.0 / (224.0 * s), 1.0 / (224.0 * s)],
+                [-16.0 / 219.0, -128.0 / 224.0, -128.0 / 224.0],
+            ),
+            YuvRange::Full => {
+                let max = ((1u32 << bits) - 1) as f64;
+                let mid = (1u32 << (bits - 1)) as f64;
+                ([1.0 / max; 3], [0.0, -mid / max, -mid / max])
+            }
+        };
+        let (kr, kb) = signal.matrix.coefficients();
+        let kg = 1.0 - kr - kb;
+        Decoder {
+            signal,
+            table: DecodeTable::new(signal.transfer),
+            scale: scale.map(|v| v as f32),
+            bias: bias.map(|v| v as f32),
+            cr_r: (2.0 * (1.0 - kr)) as f32,
+            cb_g: (-kb * 2.0 * (1.0 - kb) / kg) as f32,
+            cr_g: (-kr * 2.0 * (1.0 - kr) / kg) as f32,
+            cb_b: (2.0 * (1.0 - kb)) as f32,
+        }
+    }
+
+    /// Linear RGB of one pixel's codes.
+    #[inline(always)]
+    pub fn decode(&self, code: [u16; 3]) -> [f32; 3] {
+        match &self.table {
+            Some(t) => {
+                let n: [f32; 3] =
+                    std::array::from_fn(|i| (code[i] as f32).mul_add(self.scale[i], self.bias[i]));
+                let r = self.cr_r.mul_add(n[2], n[0]);
+                let g = self.cb_g.mul_add(n[1], self.cr_g.mul_add(n[2], n[0]));
+                let b = self.cb_b.mul_add(n[1], n[0]);
+                [t.decode(r), t.decode(g), t.decode(b)]
+            }
+            None => self.signal.decode(code).map(|v| v as f32),
+        }
+    }
+}
+
+impl Decoder {
+    /// [`Self::decode`] of a block of code triples (normalisation and matrix
+    /// vectorise; only the table loads are scalar).
+    #[inline(always)]
+    pub fn decode_block(
+        &self,
+        y: &[u16; LANES],
+        u: &[u16; LANES],
+        v: &[u16; LANES],
+    ) -> [[f32; 3]; LANES] {
+        let p = self.decode_block_planar(y, u, v);
+        let mut out = [[0.0f32; 3]; LANES];
+        for i in 0..LANES {
+            out[i] = [p[0][i], p[1][i], p[2][i]];
+        }
+        out
+    }
+
+    /// [`Self::decode_block`], planar: `[R, G, B]` each over the lanes.
+    #[inline(always)]
+    pub fn decode_block_planar(
+        &self,
+        y: &[u16; LANES],
+        u: &[u16; LANES],
+        v: &[u16; LANES],
+    ) -> [[f32; LANES]; 3] {
+        let Some(t) = &self.table else {
+            let mut out = [[0.0f32; LANES]; 3];
+            for i in 0..LANES {
+                let d = self.signal.decode([y[i], u[i], v[i]]);
+                for c in 0..3 {
+                    out[c][i] = d[c] as f32;
+                }
+            }
+            return out;
+        };
+        let mut sig = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            let ny = (y[i] as f32).mul_add(self.scale[0], self.bias[0]);
+            let nu = (u[i] as f32).mul_add(self.scale[1], self.bias[1]);
+            let nv = (v[i] as f32).mul_add(self.scale[2], self.bias[2]);
+            sig[0][i] = self.cr_r.mul_add(nv, ny);
+            sig[1][i] = self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny));
+            sig[2][i] = self.cb_b.mul_add(nu, ny);
+        }
+        [
+            t.decode_block(&sig[0]),
+            t.decode_block(&sig[1]),
+            t.decode_block(&sig[2]),
+        ]
+    }
+}
