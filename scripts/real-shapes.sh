@@ -12,7 +12,7 @@
 set -euo pipefail
 
 SHAPES=(
-  movie-hdr10-mkvmerge   # HEVC PQ + mastering SEI (x265 CLI), 24000/1001, AC-3 5.1 + AAC stereo, SRT, chapters (mkvmerge)
+  movie-hdr10-mkvmerge   # HEVC PQ + mastering SEI (x265 CLI), 24000/1001, AC-3 5.1 + AAC stereo, SRT, chapters, a font (mkvmerge)
   hdr10-aac-ffmpeg-mkv   # HEVC PQ MKV + AAC, remuxed by ffmpeg (the false "truncated" of issue 14)
   mp4-aac                # HEVC PQ MP4 + AAC written by ffmpeg (edit list, AAC priming)
   mp4-aac-faststart      # the same with +faststart
@@ -26,6 +26,7 @@ SHAPES=(
   av1-10bit              # AV1 10-bit PQ (SVT-AV1) + Opus in MKV
   dnxhr-hqx              # DNxHR HQX 10-bit 4:2:2 MOV + PCM
   sdr-h264               # plain 8-bit SDR BT.709 H.264 MP4 + AAC
+  rotated                # SDR H.264 MP4 shot in portrait: a 90° display matrix
   multi-audio            # HEVC PQ MKV with three AAC tracks (eng, fre, ger) by ffmpeg
 )
 
@@ -66,7 +67,10 @@ make_one() {
     ff $(sine 3 600) -ac 2 -c:a aac "$work/st.m4a"
     printf '1\n00:00:00,500 --> 00:00:01,500\nHello\n\n2\n00:00:02,000 --> 00:00:02,800\nWorld\n' >"$work/s.srt"
     printf 'CHAPTER01=00:00:00.000\nCHAPTER01NAME=Start\nCHAPTER02=00:00:01.500\nCHAPTER02NAME=Middle\n' >"$work/ch.txt"
+    # A font attachment, as fansub and Blu-ray remuxes carry (content is not parsed).
+    printf 'OTTO-not-a-real-font' >"$work/Subs Font.ttf"
     mkvmerge -q -o "$out/$name.mkv" --title "Test movie" --chapters "$work/ch.txt" \
+      --attachment-mime-type font/ttf --attach-file "$work/Subs Font.ttf" \
       --default-duration 0:24000/1001p --language 0:und "$work/v.hevc" \
       --language 0:eng --track-name 0:"Surround 5.1" "$work/a51.ac3" \
       --language 0:fre --default-track-flag 0:0 "$work/st.m4a" \
@@ -131,6 +135,12 @@ make_one() {
   sdr-h264)
     ff -f lavfi -i "testsrc2=size=${W}x${H}:rate=25:duration=2" $(sine 2) -c:v libx264 -preset ultrafast \
       -pix_fmt yuv420p -color_primaries bt709 -color_trc bt709 -colorspace bt709 -c:a aac "$out/$name.mp4"
+    ;;
+  rotated)
+    ff -f lavfi -i "testsrc2=size=${W}x${H}:rate=25:duration=1" $(sine 1) -c:v libx264 -preset ultrafast \
+      -pix_fmt yuv420p -color_primaries bt709 -color_trc bt709 -colorspace bt709 -c:a aac "$work/r.mp4"
+    # FFmpeg 5.1 writes the display matrix of a "rotate" tag on stream copy only.
+    ff -i "$work/r.mp4" -c copy -metadata:s:v:0 rotate=90 -metadata:s:v:0 language=eng "$out/$name.mp4"
     ;;
   multi-audio)
     ff $(src10 25 2) $(sine 2 300) $(sine 2 500) $(sine 2 700) -map 0 -map 1 -map 2 -map 3 \

@@ -275,7 +275,7 @@ fn start_min(info: &Value) -> f64 {
             // (remux::MAX_PRIMING_S).
             let t = num(&s["start_time"])?;
             let audio = s["codec_type"] == "audio";
-            Some(if audio && t < 0.0 && t >= -0.1 {
+            Some(if audio && (-0.1..0.0).contains(&t) {
                 0.0
             } else {
                 t
@@ -297,6 +297,12 @@ fn hdr10_movie_with_surround_stereo_subtitles_and_chapters() {
     assert_eq!(aac["disposition"]["default"], 0, "flags are copied");
     let srt = s.iter().find(|s| s["codec_name"] == "subrip").unwrap();
     assert_eq!(srt["disposition"]["forced"], 1, "flags are copied");
+    let font = s
+        .iter()
+        .find(|s| s["codec_type"] == "attachment")
+        .expect("the font attachment is copied");
+    assert_eq!(font["tags"]["filename"], "Subs Font.ttf");
+    assert_eq!(font["tags"]["mimetype"], "font/ttf");
     let v = &s[0];
     assert_eq!(v["codec_name"], "h264");
     assert_eq!(v["color_transfer"], "bt709");
@@ -425,8 +431,20 @@ fn a_stream_the_container_cannot_hold_is_refused_before_any_frame() {
         "{}",
         c.stderr
     );
-    // Dropping the subtitles is one of the two ways out.
+    // Without the subtitles, the font is next: MP4 holds no attachment.
     let r = tone_map(&movie, &out, &["streams.subtitles=none"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("attachment") && r.stderr.contains("streams.attachments"),
+        "{}",
+        r.stderr
+    );
+    // Dropping both is one of the two ways out.
+    let r = tone_map(
+        &movie,
+        &out,
+        &["streams.subtitles=none", "streams.attachments=none"],
+    );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let o = others(&streams(&out));
     assert_eq!(o.len(), 2, "{o:?}");
@@ -676,4 +694,16 @@ fn a_sequence_output_that_would_overwrite_input_frames_is_refused() {
     let r = go(elsewhere.to_str().unwrap(), &[]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert_eq!(snapshot(&frames), before);
+}
+
+#[test]
+fn rotation_and_the_video_streams_language_are_kept() {
+    let b = check_shape("rotated", "mp4");
+    let v = &b["streams"][0];
+    assert_eq!(v["tags"]["language"], "eng");
+    let rotation = v["side_data_list"]
+        .as_array()
+        .and_then(|l| l.iter().find_map(|d| d["rotation"].as_f64()))
+        .unwrap_or_else(|| panic!("no display matrix: {v}"));
+    assert_eq!(rotation.abs(), 90.0, "{v}");
 }

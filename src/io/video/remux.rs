@@ -343,11 +343,22 @@ pub fn plan(
         let medium = par.medium();
         let tags = s.metadata();
         let language = tags.get("language").map(str::to_string);
-        let title = tags.get("title").map(str::to_string);
+        let title = tags
+            .get("title")
+            .or_else(|| {
+                (medium == media::Type::Attachment)
+                    .then(|| tags.get("filename"))
+                    .flatten()
+            })
+            .map(str::to_string);
+        let codec = match (medium, tags.get("mimetype")) {
+            (media::Type::Attachment, Some(m)) => m.to_string(),
+            _ => codec_name(par.id()),
+        };
         let planned = PlannedStream {
             index: s.index(),
             kind: kind_name(medium),
-            codec: codec_name(par.id()),
+            codec,
             language: language.clone(),
             title,
         };
@@ -388,16 +399,30 @@ pub fn plan(
             ));
             continue;
         }
-        // SAFETY: a registered muxer and any codec id.
-        let storable = unsafe {
-            ffi::avformat_query_codec(ofmt, par.id().into(), ffi::FF_COMPLIANCE_NORMAL as i32)
+        let storable = if medium == media::Type::Attachment {
+            // Matroska keeps any file with its name and MIME type (the codec
+            // id is only a guess from the MIME type); MP4 and MOV keep none.
+            container == super::Container::Matroska
+                && tags.get("filename").is_some()
+                && tags.get("mimetype").is_some()
+        } else {
+            // SAFETY: a registered muxer and any codec id.
+            let q = unsafe {
+                ffi::avformat_query_codec(ofmt, par.id().into(), ffi::FF_COMPLIANCE_NORMAL)
+            };
+            q == 1 || q < 0
         };
-        if storable != 1 && !(storable < 0 && medium != media::Type::Attachment) {
+        if !storable {
+            let other_way = if container == super::Container::Matroska {
+                "give it a file name and MIME type"
+            } else {
+                "write a .mkv file"
+            };
             return Err(IoError::Streams {
                 path: output.to_path_buf(),
                 reason: format!(
                     "{planned} of {} cannot be stored in {label}: drop it \
-                     (streams.{}: none, or a list without {}) or write a .mkv file",
+                     (streams.{}: none, or a list without {}) or {other_way}",
                     input.display(),
                     selector_key(medium),
                     s.index()
@@ -713,7 +738,7 @@ impl Passthrough {
                         self.done = true;
                         return Ok(());
                     }
-                    Err(e) if e == ffmpeg::Error::InvalidData => continue,
+                    Err(ffmpeg::Error::InvalidData) => continue,
                     Err(e) => {
                         tracing::warn!(
                             "{}: reading the other streams stopped: {e}",
@@ -789,7 +814,7 @@ unsafe fn copy_side_data(
             }
             let dst = ffi::av_stream_new_side_data(to, sd.type_, sd.size as _);
             if !dst.is_null() {
-                std::ptr::copy_nonoverlapping(sd.data, dst, sd.size as usize);
+                std::ptr::copy_nonoverlapping(sd.data, dst, sd.size);
             }
         }
     }
