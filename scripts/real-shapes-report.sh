@@ -15,9 +15,9 @@ bin=$root/target/release/adaptone
 [ -x "$bin" ] || (cd "$root" && cargo build --release --locked -q)
 [ -n "$(ls -A "$work/in")" ] || "$root/scripts/real-shapes.sh" "$work/in"
 
-frames() { ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames -of csv=p=0 "$1"; }
+frames() { ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=nb_read_frames -of csv=p=0 "$1" | grep -m1 . | cut -d, -f1; }
 others() { ffprobe -v error -show_entries stream=codec_type,codec_name:stream_tags=language -of csv=p=0 "$1" \
-  | awk -F, '$1!="video"{printf "%s%s:%s", (n++?" ":""), $2, ($3==""?"und":$3)}'; }
+  | awk -F, '$2!="video"{printf "%s%s:%s", (n++?" ":""), $1, ($3==""?"und":$3)}'; }
 start() { ffprobe -v error -select_streams "$2" -show_entries stream=start_time -of csv=p=0 "$1" | head -1; }
 offset() { local a v; a=$(start "$1" a:0); v=$(start "$1" v:0)
   if [ -n "$a" ] && [ "$a" != N/A ]; then awk -v a="$a" -v v="$v" 'BEGIN{printf "%+.3f", a-v}'; else echo "-"; fi; }
