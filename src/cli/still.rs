@@ -43,6 +43,14 @@ pub struct Args {
     /// Error budget of `--kernel auto|lut`: ΔE₀₀ against the f64 reference.
     #[arg(long, default_value_t = KernelConfig::default().max_delta_e)]
     pub max_delta_e: f32,
+    /// OpenEXR: the part of a multi-part file to read, by name or index
+    /// from 0. Default: the first part with colour channels.
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub part: Option<String>,
+    /// OpenEXR: the view of a multi-view (stereo) file to read, e.g. left.
+    /// Default: the file's default view.
+    #[arg(long, value_name = "VIEW")]
+    pub view: Option<String>,
 }
 
 /// `--kernel` values.
@@ -78,10 +86,23 @@ pub fn run(args: Args) -> CliResult {
         )));
     }
 
-    let img = io::read_still(&args.input).map_err(|e| match e {
-        io::IoError::Unsupported { .. } => Failure::usage(e),
+    let select = io::exr::ExrSelect {
+        part: args.part.clone(),
+        view: args.view.clone(),
+    };
+    let img = io::read_still_with(&args.input, &select).map_err(|e| match e {
+        io::IoError::Unsupported { .. } | io::IoError::Select { .. } => Failure::usage(e),
         e => Failure::processing(e),
     })?;
+    if let Some(s) = &img.selection {
+        tracing::warn!(
+            "{}: reading {s}; choose with --part / --view",
+            args.input.display()
+        );
+    }
+    for note in &img.notes {
+        tracing::warn!("{}: {note}", args.input.display());
+    }
     let is_hdr = matches!(
         args.input
             .extension()

@@ -65,20 +65,85 @@ impl Primaries {
         white: D65,
     };
 
+    /// ACES2065-1 (SMPTE ST 2065-1, "AP0"): imaginary green and blue
+    /// primaries (green y = 1, blue y < 0) that enclose the spectral locus;
+    /// ACES white (x 0.32168, y 0.33767, near D60).
+    pub const ACES_AP0: Primaries = Primaries {
+        red: Xy::new(0.7347, 0.2653),
+        green: Xy::new(0.0, 1.0),
+        blue: Xy::new(0.0001, -0.0770),
+        white: Xy::new(0.32168, 0.33767),
+    };
+    /// ACEScg (SMPTE S-2014-004, "AP1"), ACES white.
+    pub const ACES_AP1: Primaries = Primaries {
+        red: Xy::new(0.713, 0.293),
+        green: Xy::new(0.165, 0.830),
+        blue: Xy::new(0.128, 0.044),
+        white: Xy::new(0.32168, 0.33767),
+    };
+    /// The OpenEXR convention for pixels that are CIE XYZ: red (1, 0),
+    /// green (0, 1), blue (0, 0), so that R, G, B are X, Y, Z; equal-energy
+    /// white (⅓, ⅓), which then maps RGB (1, 1, 1) to XYZ (1, 1, 1).
+    pub const XYZ: Primaries = Primaries {
+        red: Xy::new(1.0, 0.0),
+        green: Xy::new(0.0, 1.0),
+        blue: Xy::new(0.0, 0.0),
+        white: Xy::new(1.0 / 3.0, 1.0 / 3.0),
+    };
+
     /// The matrix from linear RGB in these primaries to CIE XYZ, normalised
     /// so that RGB (1, 1, 1) maps to the white with `Y = 1`.
+    ///
+    /// Each column is a primary's `(x, y, 1 − x − y)` times a scale chosen so
+    /// that the columns add up to the white, so no primary's `y` is divided
+    /// by: imaginary primaries with `y ≤ 0` (ACES AP0's blue, the XYZ
+    /// convention's red and blue) work like real ones. Only the white needs
+    /// `y > 0`. Primaries whose chromaticities are collinear have no such
+    /// matrix (see [`try_rgb_to_xyz`](Self::try_rgb_to_xyz)); for them this
+    /// returns the unscaled chromaticity columns, which are not a colour
+    /// space's matrix (readers reject such primaries first).
     pub fn rgb_to_xyz(&self) -> Mat3 {
-        let col = |c: Xy| c.to_xyz_unit_y();
+        self.try_rgb_to_xyz()
+            .unwrap_or_else(|| self.columns_scaled_by([1.0; 3]))
+    }
+
+    /// [`rgb_to_xyz`](Self::rgb_to_xyz), or `None` when it does not exist as
+    /// a finite, invertible matrix (collinear primaries, a white with
+    /// `y ≤ 0`, a white on the edge of the primaries' triangle, non-finite
+    /// coordinates).
+    pub fn try_rgb_to_xyz(&self) -> Option<Mat3> {
+        let m = self.columns_scaled_by([1.0; 3]);
+        if !(self.white.y > 0.0) {
+            return None;
+        }
+        // det(m) is twice the signed area of the primaries' triangle in xy:
+        // 0 when they are collinear (about 0.11 for BT.709).
+        let inv = mat3_inverse(&m)?;
+        let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+        if !(det.abs() > 1e-9) {
+            return None;
+        }
+        // Solve m·s = w for the per-primary scales s.
+        let s = mat3_vec(&inv, self.white.to_xyz_unit_y());
+        if s.iter().any(|v| !(v.abs() > 1e-9 && v.is_finite())) {
+            return None;
+        }
+        let out = self.columns_scaled_by(s);
+        let ok = out.iter().flatten().all(|v| v.is_finite())
+            && mat3_inverse(&out).is_some_and(|i| i.iter().flatten().all(|v| v.is_finite()));
+        ok.then_some(out)
+    }
+
+    /// The matrix whose column k is primary k's `(x, y, 1 − x − y)` times `s[k]`.
+    fn columns_scaled_by(&self, s: [f64; 3]) -> Mat3 {
+        let col = |c: Xy| [c.x, c.y, 1.0 - c.x - c.y];
         let (r, g, b) = (col(self.red), col(self.green), col(self.blue));
-        let m = [[r[0], g[0], b[0]], [r[1], g[1], b[1]], [r[2], g[2], b[2]]];
-        let w = self.white.to_xyz_unit_y();
-        // Solve m·s = w for the per-primary scales s. The three chromaticities
-        // of real primaries are never collinear, so m is invertible.
-        let s = mat3_vec(&mat3_inverse(&m).unwrap_or(matrix::IDENTITY), w);
         [
-            [m[0][0] * s[0], m[0][1] * s[1], m[0][2] * s[2]],
-            [m[1][0] * s[0], m[1][1] * s[1], m[1][2] * s[2]],
-            [m[2][0] * s[0], m[2][1] * s[1], m[2][2] * s[2]],
+            [r[0] * s[0], g[0] * s[1], b[0] * s[2]],
+            [r[1] * s[0], g[1] * s[1], b[1] * s[2]],
+            [r[2] * s[0], g[2] * s[1], b[2] * s[2]],
         ]
     }
 
@@ -134,6 +199,73 @@ mod tests {
             [0.0, 0.0280727, 1.0609851],
         ];
         assert!(close(&m, &expect, 6e-8), "{m:?}");
+    }
+
+    /// SMPTE ST 2065-1 (ACES2065-1) publishes the AP0 → XYZ matrix to 10
+    /// digits; AP0's blue has y < 0 and its green y = 1.
+    #[test]
+    fn aces_ap0_matrix_matches_st_2065_1() {
+        let m = Primaries::ACES_AP0.rgb_to_xyz();
+        let expect = [
+            [0.9525523959, 0.0000000000, 0.0000936786],
+            [0.3439664498, 0.7281660966, -0.0721325464],
+            [0.0000000000, 0.0000000000, 1.0088251844],
+        ];
+        assert!(close(&m, &expect, 1e-9), "{m:?}");
+        assert_eq!(Primaries::ACES_AP0.try_rgb_to_xyz(), Some(m));
+    }
+
+    /// The ACEScg (AP1) matrix of the ACES documentation (S-2014-004).
+    #[test]
+    fn aces_ap1_matrix_matches_s_2014_004() {
+        let m = Primaries::ACES_AP1.rgb_to_xyz();
+        let expect = [
+            [0.6624541811, 0.1340042065, 0.1561876870],
+            [0.2722287168, 0.6740817658, 0.0536895174],
+            [-0.0055746495, 0.0040607335, 1.0103391003],
+        ];
+        assert!(close(&m, &expect, 1e-9), "{m:?}");
+    }
+
+    /// The XYZ convention (red (1,0), green (0,1), blue (0,0), white E)
+    /// has two primaries with y = 0 and gives the identity.
+    #[test]
+    fn xyz_convention_gives_the_identity() {
+        let m = Primaries::XYZ.try_rgb_to_xyz().unwrap();
+        assert!(close(&m, &matrix::IDENTITY, 1e-15), "{m:?}");
+    }
+
+    #[test]
+    fn no_matrix_for_collinear_primaries_or_an_unreal_white() {
+        let line = Primaries {
+            red: Xy::new(0.6, 0.3),
+            green: Xy::new(0.4, 0.4),
+            blue: Xy::new(0.2, 0.5),
+            white: D65,
+        };
+        assert_eq!(line.try_rgb_to_xyz(), None);
+        for white in [
+            Xy::new(0.3, 0.0),
+            Xy::new(0.3, -0.1),
+            Xy::new(f64::NAN, 0.3),
+        ] {
+            let p = Primaries {
+                white,
+                ..Primaries::BT709
+            };
+            assert_eq!(p.try_rgb_to_xyz(), None, "{white:?}");
+        }
+        // A white on an edge of the triangle gives a zero scale: singular.
+        let p = Primaries {
+            white: Xy::new(0.47, 0.3),
+            ..Primaries::BT709
+        };
+        assert!(p.try_rgb_to_xyz().is_some());
+        let edge = Primaries {
+            white: Xy::new(0.47, 0.465),
+            ..Primaries::BT709
+        };
+        assert_eq!(edge.try_rgb_to_xyz(), None);
     }
 
     #[test]

@@ -151,6 +151,14 @@ pub enum IoError {
     /// An option (of a source, sink or scene) with a value that cannot be used.
     #[error("option '{field}': {reason}")]
     Options { field: &'static str, reason: String },
+    /// The part or view asked for (`field`: `part` or `view`) is not in a
+    /// multi-part or multi-view file; `reason` lists what is.
+    #[error("{}: {field}: {reason}", path.display())]
+    Select {
+        path: PathBuf,
+        field: &'static str,
+        reason: String,
+    },
 }
 
 /// "0.5 s (12 × 1/24 s)".

@@ -36,5 +36,7 @@ pub fn read_hdr(path: &Path) -> Result<HdrImage, IoError> {
         white_luminance: None,
         white: None,
         frames_per_second: None,
+        selection: None,
+        notes: Vec::new(),
     })
 }

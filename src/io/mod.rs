@@ -102,12 +102,27 @@ use std::path::Path;
 
 /// Reads an HDR still by extension: `.exr` (OpenEXR) or `.hdr`/`.pic` (Radiance).
 pub fn read_still(path: &Path) -> Result<exr::HdrImage, IoError> {
+    read_still_with(path, &exr::ExrSelect::default())
+}
+
+/// [`read_still`], reading the part and view `select` asks for from an
+/// OpenEXR file (asking for one from a Radiance file is an error).
+pub fn read_still_with(path: &Path, select: &exr::ExrSelect) -> Result<exr::HdrImage, IoError> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     match ext.as_str() {
-        "exr" => exr::read_exr(path),
+        "exr" => exr::read_exr_with(path, select),
+        "hdr" | "pic" | "rgbe" if !select.is_automatic() => Err(IoError::Select {
+            path: path.to_path_buf(),
+            field: if select.part.is_some() {
+                "part"
+            } else {
+                "view"
+            },
+            reason: "a Radiance file has one image: part and view are for OpenEXR".into(),
+        }),
         "hdr" | "pic" | "rgbe" => hdr::read_hdr(path),
         _ => Err(IoError::Unsupported {
             path: path.to_path_buf(),

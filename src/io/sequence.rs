@@ -37,10 +37,13 @@
 //! 100 cd/m² per unit for OpenEXR ([`DEFAULT_EXR_SCALE`]) and 179 for Radiance
 //! ([`RADIANCE_EFFICACY`]). RGB keeps the file's primaries (the
 //! `chromaticities` attribute, else BT.709); XYZ and Y-only files give XYZ.
+//! In multi-part and multi-view OpenEXR frames, `part` and `view` choose
+//! what is read (rules in [`exr`](super::exr)); without them the reader's
+//! automatic choice is reported in the source's notes.
 //! Non-finite and negative values are passed through unchanged, for the
 //! model's sanitiser, and counted ([`SequenceSource::bad_pixels`]).
 
-use super::exr::HdrImage;
+use super::exr::{ExrSelect, HdrImage};
 use super::hdr::RADIANCE_EFFICACY;
 use super::pattern::FramePattern;
 use super::timestamps::{FrameRate, MonotonicCheck, read_timestamps_csv, seconds_text};
@@ -88,6 +91,16 @@ pub struct SequenceSourceOptions {
     /// time). Default: false, an error.
     #[serde(default)]
     pub allow_duplicate_timestamps: bool,
+    /// OpenEXR: the part of multi-part frames to read, by its `name`
+    /// attribute or its index from 0. Default: the first part with colour
+    /// channels (reported as a note and a warning when there are several).
+    #[serde(default)]
+    pub part: Option<String>,
+    /// OpenEXR: the view of multi-view (stereo) frames to read, e.g. `left`.
+    /// Default: the file's default view (the first of its `multiView`
+    /// attribute), else the first part's.
+    #[serde(default)]
+    pub view: Option<String>,
 }
 
 impl SequenceSourceOptions {
@@ -96,6 +109,14 @@ impl SequenceSourceOptions {
         SequenceSourceOptions {
             pattern: pattern.into(),
             ..Default::default()
+        }
+    }
+
+    /// The part and view to read from OpenEXR frames.
+    pub fn exr_select(&self) -> ExrSelect {
+        ExrSelect {
+            part: self.part.clone(),
+            view: self.view.clone(),
         }
     }
 
@@ -150,6 +171,7 @@ pub struct SequenceSource {
     count: u64,
     timing: Timing,
     scale_override: Option<f64>,
+    select: ExrSelect,
     width: usize,
     height: usize,
     next: u64,
@@ -197,6 +219,12 @@ impl SequenceSource {
         }
         if opts.count == Some(0) {
             return Err(IoError::options("count", "must be at least 1"));
+        }
+        if format == Format::Hdr && (opts.part.is_some() || opts.view.is_some()) {
+            return Err(IoError::options(
+                if opts.part.is_some() { "part" } else { "view" },
+                "part and view choose within OpenEXR files; Radiance .hdr frames have one image",
+            ));
         }
 
         let found = pattern.scan()?;
@@ -256,6 +284,7 @@ impl SequenceSource {
             count,
             timing: Timing::List(Vec::new()),
             scale_override: opts.luminance_scale,
+            select: opts.exr_select(),
             width: 0,
             height: 0,
             next: 0,
@@ -366,6 +395,17 @@ impl SequenceSource {
             frame_count: Some(count),
             notes: vec![format!("luminance: {scale_text}")],
         };
+        // What the reader chose or assumed, from the first frame (the other
+        // frames are read the same way; saying it once is enough).
+        if let Some(sel) = &img.selection {
+            let note = format!("reading {sel} of each frame; choose with input.part / input.view");
+            tracing::warn!("{}: {note}", first_path.display());
+            src.info.notes.push(note);
+        }
+        for note in &img.notes {
+            tracing::warn!("{}: {note}", first_path.display());
+            src.info.notes.push(note.clone());
+        }
         let frame = src.make_frame(0, &first_path, img)?;
         src.pending = Some(frame);
         Ok(src)
@@ -425,7 +465,7 @@ impl SequenceSource {
 
     fn read_image(&self, path: &Path) -> Result<HdrImage, IoError> {
         match self.format {
-            Format::Exr => super::exr::read_exr(path),
+            Format::Exr => super::exr::read_exr_with(path, &self.select),
             Format::Hdr => super::hdr::read_hdr(path),
         }
     }

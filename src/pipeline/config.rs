@@ -875,6 +875,9 @@ fn sequence_input(f: SequenceInputFile, name: &str, base: &Path) -> Result<Input
         timestamps,
         luminance_scale,
         allow_duplicate_timestamps: f.allow_duplicate_timestamps.unwrap_or(false),
+        // Not in the YAML yet (input.part / input.view): the lead wires them.
+        part: None,
+        view: None,
     }))
 }
 
