@@ -117,12 +117,14 @@ impl Primaries {
             return None;
         }
         // det(m) is twice the signed area of the primaries' triangle in xy:
-        // 0 when they are collinear (about 0.11 for BT.709).
+        // 0 when they are collinear, about 0.11 for BT.709. Below 1e-6 (a
+        // triangle of sides about 1e-3) they are collinear but for the
+        // rounding of the 32-bit floats that files store them in.
         let inv = mat3_inverse(&m)?;
         let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
             - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-        if !(det.abs() > 1e-9) {
+        if !(det.abs() > 1e-6) {
             return None;
         }
         // Solve m·s = w for the per-primary scales s.

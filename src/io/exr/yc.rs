@@ -26,7 +26,8 @@ use super::decode::Plane;
 use crate::colour::Mat3;
 
 /// The interpolation filter's weights for the neighbours at distance 1, 3,
-/// 5, …, 13 (each applied to both sides); they sum to ½ per side.
+/// 5, …, 13 (each applied to both sides); they sum to ½ per side (to the
+/// six digits OpenEXR gives them).
 pub(super) const TAPS: [f32; 7] = [
     0.627123, -0.186077, 0.087929, -0.043159, 0.019597, -0.007540, 0.002128,
 ];
@@ -192,7 +193,7 @@ mod tests {
     #[test]
     fn taps_sum_to_one_half_per_side() {
         let s: f32 = TAPS.iter().sum();
-        assert!((s - 0.5).abs() < 1e-6, "{s}");
+        assert!((s - 0.5).abs() < 2e-6, "{s}");
     }
 
     /// Constant chroma stays exactly itself everywhere (the taps sum to 1),
