@@ -566,7 +566,7 @@ fn yc_pattern(x0: i32, y0: i32, w: usize, h: usize) -> Yc {
 }
 
 /// BT.709 luminance weights (no chromaticities attribute).
-const YW: [f32; 3] = [0.2126390, 0.7151687, 0.0721923];
+const YW: [f32; 3] = [0.212639, 0.7151687, 0.0721923];
 
 #[test]
 fn luminance_chroma_files_are_reconstructed() {

@@ -296,7 +296,7 @@ fn decode_block(
             "{compression} compression with subsampled channels is not supported"
         ));
     }
-    if area == 0 || raw_size % area != 0 {
+    if area == 0 || !raw_size.is_multiple_of(area) {
         return Err("this combination of channel samplings is not supported".into());
     }
     let mut fake = h.clone();

@@ -288,7 +288,7 @@ fn find_part(headers: &[Header], asked: &str) -> Result<usize, ChooseError> {
         h.own_attributes
             .layer_name
             .as_ref()
-            .is_some_and(|n| n.to_string() == asked)
+            .is_some_and(|n| n == asked)
     });
     by_name
         .or_else(|| {
