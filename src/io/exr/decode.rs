@@ -29,6 +29,7 @@ use exr::math::Vec2;
 use exr::meta::MetaData;
 use exr::meta::attribute::{ChannelDescription, ChannelList, IntegerBounds, SampleType};
 use exr::meta::header::Header;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// One channel's samples at its own resolution (data-window size divided by
@@ -325,18 +326,49 @@ fn decode_block(
     Ok(out)
 }
 
+/// Counts the bytes read through it.
+struct Counted<R> {
+    inner: R,
+    read: u64,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+/// `n` bytes at `at`, checked against the file's length first (a corrupt
+/// offset or size must not make us allocate for it).
+fn read_at(f: &mut (impl Read + Seek), len: u64, at: u64, n: usize) -> Result<Vec<u8>, String> {
+    if at.checked_add(n as u64).is_none_or(|end| end > len) {
+        return Err("the file is cut short".into());
+    }
+    f.seek(SeekFrom::Start(at)).map_err(|e| e.to_string())?;
+    let mut buf = vec![0u8; n];
+    f.read_exact(&mut buf).map_err(|e| e.to_string())?;
+    Ok(buf)
+}
+
 /// The channels `wanted` of flat scanline part `part`, read chunk by chunk
-/// from the file's bytes (see the module docs).
+/// (see the module docs).
 pub(super) fn read_scanline_part(
     path: &Path,
     part: usize,
     wanted: &[usize],
 ) -> Result<Vec<Plane>, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let mut rest: &[u8] = &bytes;
-    let meta = MetaData::read_from_buffered(&mut rest, false).map_err(|e| e.to_string())?;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let file_len = file.metadata().map_err(|e| e.to_string())?.len();
+    let mut counted = Counted {
+        inner: std::io::BufReader::new(file),
+        read: 0,
+    };
+    let meta = MetaData::read_from_buffered(&mut counted, false).map_err(|e| e.to_string())?;
     // The offset tables follow the headers, one per part.
-    let table_start = bytes.len() - rest.len();
+    let table_start = counted.read;
+    let mut f = counted.inner;
     let h = meta.headers.get(part).ok_or("no such part")?;
     if h.deep || h.blocks.has_tiles() {
         return Err("only flat scanline parts can be read this way".into());
@@ -368,18 +400,18 @@ pub(super) fn read_scanline_part(
             h.chunk_count
         ));
     }
-    let before: usize = meta.headers[..part].iter().map(|h| h.chunk_count).sum();
-    let table = before
-        .checked_mul(8)
-        .and_then(|b| b.checked_add(table_start))
-        .filter(|&t| {
-            chunks
-                .checked_mul(8)
-                .and_then(|n| n.checked_add(t))
-                .is_some_and(|end| end <= bytes.len())
-        })
-        .ok_or("the offset table is cut short")?;
+    let before: u64 = meta.headers[..part]
+        .iter()
+        .map(|h| h.chunk_count as u64)
+        .sum();
+    let table = read_at(&mut f, file_len, table_start + 8 * before, 8 * chunks)?;
     let multi = meta.requirements.is_multilayer();
+    let row_bytes: usize = h
+        .channels
+        .list
+        .iter()
+        .map(|c| w / c.sampling.x() * bytes_per_sample(c.sample_type))
+        .sum();
 
     let mut is_wanted = vec![false; h.channels.list.len()];
     for &i in wanted {
@@ -400,23 +432,18 @@ pub(super) fn read_scanline_part(
     let mut seen = vec![false; chunks];
     for k in 0..chunks {
         let bad = |what: &str| format!("chunk {k}: {what}");
-        let mut at = le_u64(&bytes, table + 8 * k)
-            .and_then(|o| usize::try_from(o).ok())
-            .ok_or_else(|| bad("bad offset"))?;
-        if multi {
-            let p = le_i32(&bytes, at).ok_or_else(|| bad("cut short"))?;
-            if usize::try_from(p).ok() != Some(part) {
+        let at = le_u64(&table, 8 * k).ok_or_else(|| bad("bad offset"))?;
+        let head =
+            read_at(&mut f, file_len, at, if multi { 12 } else { 8 }).map_err(|e| bad(&e))?;
+        let head = if multi {
+            if usize::try_from(le_i32(&head, 0).unwrap_or(-1)).ok() != Some(part) {
                 return Err(bad("belongs to another part"));
             }
-            at += 4;
-        }
-        let y = le_i32(&bytes, at).ok_or_else(|| bad("cut short"))?;
-        let len = le_i32(&bytes, at + 4)
-            .and_then(|l| usize::try_from(l).ok())
-            .ok_or_else(|| bad("bad size"))?;
-        let data = bytes
-            .get(at + 8..at + 8 + len)
-            .ok_or_else(|| bad("cut short"))?;
+            &head[4..]
+        } else {
+            &head[..]
+        };
+        let y = le_i32(head, 0).ok_or_else(|| bad("cut short"))?;
         let rel = y as i64 - y0 as i64;
         if rel < 0 || rel % lpb as i64 != 0 || rel as usize / lpb >= chunks {
             return Err(bad(&format!("scan line {y} is not a block start")));
@@ -426,7 +453,15 @@ pub(super) fn read_scanline_part(
             return Err(bad(&format!("scan line {y} appears twice")));
         }
         let lines = lpb.min(hh - rel as usize);
-        let samples = decode_block(h, data, y, lines, &is_wanted).map_err(|e| bad(&e))?;
+        // Compressed data is at most a little larger than raw (writers
+        // store a block raw when compressing does not pay).
+        let len = le_i32(head, 4)
+            .and_then(|l| usize::try_from(l).ok())
+            .filter(|&l| l <= 2 * row_bytes * lines + 4096)
+            .ok_or_else(|| bad("bad size"))?;
+        let data_at = at + if multi { 12 } else { 8 };
+        let data = read_at(&mut f, file_len, data_at, len).map_err(|e| bad(&e))?;
+        let samples = decode_block(h, &data, y, lines, &is_wanted).map_err(|e| bad(&e))?;
         for (plane, &i) in planes.iter_mut().zip(wanted) {
             let c = &h.channels.list[i];
             let (first, n) = sampled_rows(y, lines, c.sampling.y());
