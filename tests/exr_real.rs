@@ -295,15 +295,22 @@ fn sequences_take_part_and_view() {
         ..opts.clone()
     });
     assert_eq!(v[0], scale(&expect[0].0));
+    // The view narrows the parts to two; the first with colours is read.
     assert!(
-        !notes.iter().any(|n| n.contains("input.part"))
-            || notes.iter().any(|n| n.contains("view 'left'"))
+        notes
+            .iter()
+            .any(|n| n.contains("part 2 'rgb.left' (view 'left') of 3")),
+        "{notes:?}"
     );
-    let (v, _) = frames(&SequenceSourceOptions {
+    let (v, notes) = frames(&SequenceSourceOptions {
         part: Some("rgb.left".into()),
         ..opts.clone()
     });
     assert_eq!(v[1], scale(&expect[1].0));
+    assert!(
+        !notes.iter().any(|n| n.contains("choose with")),
+        "{notes:?}"
+    );
     let e = SequenceSource::open(&SequenceSourceOptions {
         part: Some("nope".into()),
         ..opts

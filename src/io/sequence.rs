@@ -398,7 +398,8 @@ impl SequenceSource {
         // What the reader chose or assumed, from the first frame (the other
         // frames are read the same way; saying it once is enough).
         if let Some(sel) = &img.selection {
-            let note = format!("reading {sel} of each frame; choose with input.part / input.view");
+            let note =
+                format!("reading {sel}, in every frame; choose with input.part / input.view");
             tracing::warn!("{}: {note}", first_path.display());
             src.info.notes.push(note);
         }
