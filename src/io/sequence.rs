@@ -94,7 +94,7 @@ pub struct SequenceSourceOptions {
     /// OpenEXR: the part of multi-part frames to read, by its `name`
     /// attribute or its index from 0. Default: the first part with colour
     /// channels (reported as a note and a warning when there are several).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exr::part_name")]
     pub part: Option<String>,
     /// OpenEXR: the view of multi-view (stereo) frames to read, e.g. `left`.
     /// Default: the file's default view (the first of its `multiView`
@@ -556,5 +556,27 @@ impl FrameSource for SequenceSource {
         let path = self.frame_path(k);
         let img = self.read_image(&path)?;
         self.make_frame(k, &path, img).map(Some)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `part` takes a name or an index; `view` a name; both default to none.
+    #[test]
+    fn part_and_view_keys() {
+        let o: SequenceSourceOptions =
+            serde_saphyr::from_str("pattern: f_%04d.exr\npart: 4\nview: left\n").unwrap();
+        assert_eq!(o.part.as_deref(), Some("4"));
+        assert_eq!(o.view.as_deref(), Some("left"));
+        let o: SequenceSourceOptions =
+            serde_saphyr::from_str("pattern: f_%04d.exr\npart: rgba_left\n").unwrap();
+        assert_eq!(o.exr_select().part.as_deref(), Some("rgba_left"));
+        let o: SequenceSourceOptions = serde_saphyr::from_str("pattern: f_%04d.exr\n").unwrap();
+        assert!(o.exr_select().is_automatic());
+        assert!(
+            serde_saphyr::from_str::<SequenceSourceOptions>("pattern: x\npart: [1]\n").is_err()
+        );
     }
 }

@@ -27,7 +27,7 @@ mod decode;
 mod parts;
 mod yc;
 
-pub use parts::ExrSelect;
+pub use parts::{ExrSelect, part_name};
 
 use super::IoError;
 use super::frame::PixelSpace;

@@ -30,11 +30,27 @@ use std::collections::BTreeMap;
 pub struct ExrSelect {
     /// A part of a multi-part file: its `name` attribute, or its index from 0
     /// (a name is matched first).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "part_name")]
     pub part: Option<String>,
     /// A view of a multi-view file, e.g. `left`.
     #[serde(default)]
     pub view: Option<String>,
+}
+
+/// A part as a configuration file gives it: a name, or an index (YAML
+/// `part: 4` is a number, `part: rgba_left` a string). For
+/// `deserialize_with` on `Option<String>` fields.
+pub fn part_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Key {
+        Index(u64),
+        Name(String),
+    }
+    Ok(Option::<Key>::deserialize(d)?.map(|k| match k {
+        Key::Index(i) => i.to_string(),
+        Key::Name(n) => n,
+    }))
 }
 
 impl ExrSelect {
