@@ -658,6 +658,40 @@ fn luminance_chroma_of_xyz_primaries() {
     }
 }
 
+/// Luminance/chroma needs G back from Y: primaries whose green adds no
+/// luminance (here X, Z, Y as "R, G, B") cannot give it, and say so.
+#[test]
+fn luminance_chroma_without_green_luminance_is_an_error() {
+    let d = tmp();
+    let p = d.path().join("xzy_yc.exr");
+    let xzy = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 / 3.0, 1.0 / 3.0];
+    yc_pattern(0, 0, 4, 4).write(&p, Compression::Uncompressed, Some(xzy));
+    let e = read_exr(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("xzy_yc.exr") && e.contains("chromaticities") && e.contains("green"),
+        "{e}"
+    );
+    // The same primaries are fine for RGB pixels.
+    let rgb = Primaries {
+        red: Xy::new(1.0, 0.0),
+        green: Xy::new(0.0, 0.0),
+        blue: Xy::new(0.0, 1.0),
+        white: Xy::new(1.0 / 3.0, 1.0 / 3.0),
+    };
+    let q = d.path().join("xzy.exr");
+    let o = ExrWriteOptions {
+        space: PixelSpace::LinearRgb(rgb),
+        ..Default::default()
+    };
+    write_exr(&q, 4, 2, &pattern(4, 2, 1.0), &o).unwrap();
+    let img = read_exr(&q).unwrap();
+    let xyz = mat3_vec(&img.space.to_xyz(), [1.0, 2.0, 3.0]);
+    assert!(
+        (xyz[0] - 1.0).abs() < 1e-6 && (xyz[1] - 3.0).abs() < 1e-6 && (xyz[2] - 2.0).abs() < 1e-6,
+        "{xyz:?}"
+    );
+}
+
 /// Grey (both chroma 0) is exactly R = G = B = Y, whatever the primaries.
 #[test]
 fn zero_chroma_is_exact_grey() {

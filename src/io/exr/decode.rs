@@ -371,7 +371,11 @@ pub(super) fn read_scanline_part(
     let mut f = counted.inner;
     let h = meta.headers.get(part).ok_or("no such part")?;
     if h.deep || h.blocks.has_tiles() {
-        return Err("only flat scanline parts can be read this way".into());
+        return Err(
+            "the file has deep or subsampled parts, which the exr crate does not read, and \
+             this part is tiled: only scanline parts of such files are read"
+                .into(),
+        );
     }
     let dw = h.data_window();
     let (x0, y0) = (dw.position.x(), dw.position.y());

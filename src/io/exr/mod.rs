@@ -172,12 +172,18 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
         Err(_) => return Err(decode("the decoder failed on this file".into())),
     };
     let (width, height) = (header.layer_size.width(), header.layer_size.height());
-    let (space, pixels) =
-        pixels_of(&plan.set, &planes, &attrs).map_err(|reason| IoError::Attribute {
-            path: path.to_path_buf(),
-            field: "chromaticities",
-            reason,
-        })?;
+    let (space, pixels) = match std::panic::catch_unwind(|| pixels_of(&plan.set, &planes, &attrs)) {
+        Ok(Ok(p)) => p,
+        Ok(Err(PixelsError::Weights(reason))) => {
+            return Err(IoError::Attribute {
+                path: path.to_path_buf(),
+                field: "chromaticities",
+                reason,
+            });
+        }
+        Ok(Err(PixelsError::Chroma(reason))) => return Err(decode(reason)),
+        Err(_) => return Err(decode("the luminance/chroma conversion failed".into())),
+    };
     debug_assert_eq!(pixels.len(), width * height);
     Ok(HdrImage {
         width,
@@ -276,12 +282,19 @@ impl Attributes {
     }
 }
 
+enum PixelsError {
+    /// The chromaticities give no luminance weights for Y, RY, BY.
+    Weights(String),
+    /// The chroma planes do not fit the luminance.
+    Chroma(String),
+}
+
 /// The image's pixels from the planes of `set` (in its channel order).
 fn pixels_of(
     set: &ColourSet,
     planes: &[Plane],
     attrs: &Attributes,
-) -> Result<(PixelSpace, Vec<[f32; 3]>), String> {
+) -> Result<(PixelSpace, Vec<[f32; 3]>), PixelsError> {
     let zip3 = |p: &[Plane]| -> Vec<[f32; 3]> {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         (0..a.len()).map(|i| [a[i], b[i], c[i]]).collect()
@@ -302,9 +315,12 @@ fn pixels_of(
         }
         ColourSet::Yc { .. } => {
             let space = attrs.rgb_space();
-            let yw = yc::luminance_weights(&space.to_xyz())
-                .ok_or("its luminance weights cannot give green back from Y, RY, BY".to_string())?;
-            (space, yc::to_rgb(&planes[0], &planes[1], &planes[2], yw)?)
+            let yw = yc::luminance_weights(&space.to_xyz()).ok_or(PixelsError::Weights(
+                "its luminance weights cannot give green back from Y, RY, BY".to_string(),
+            ))?;
+            let rgb =
+                yc::to_rgb(&planes[0], &planes[1], &planes[2], yw).map_err(PixelsError::Chroma)?;
+            (space, rgb)
         }
     })
 }

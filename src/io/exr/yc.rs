@@ -88,7 +88,7 @@ pub(super) fn to_rgb(
             .map(|i| yca_to_rgb(y.data[i], [ry.data[i], by.data[i]], yw))
             .collect());
     }
-    if w % 2 != 0 || h % 2 != 0 || dims(ry) != (w / 2, h / 2) || w == 0 {
+    if w % 2 != 0 || h % 2 != 0 || dims(ry) != (w / 2, h / 2) || w == 0 || h == 0 {
         return Err(format!(
             "chroma of {}×{} for a {w}×{h} image (only full or half resolution both ways is read)",
             ry.width, ry.height
