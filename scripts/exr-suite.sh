@@ -28,7 +28,7 @@ while IFS= read -r -d '' f; do
   timeout "$limit" "$bin" still "$f" "$png" >"$log" 2>&1
   rc=$?
   # The first line that says something (warnings included), without ANSI colour.
-  msg=$(sed -e 's/\x1b\[[0-9;]*m//g' "$log" | grep -v '^[[:space:]]*$' | head -n 1 | cut -c1-160)
+  msg=$(sed -e 's/\x1b\[[0-9;]*m//g' "$log" | grep -v '^[[:space:]]*$' | head -n 1)
   rm -f "$log"
   printf '%-48s %4s  %s\n' "$rel" "$rc" "$msg"
   if [ "$rc" = 0 ]; then ok=$((ok + 1)); else fail=$((fail + 1)); fi
