@@ -24,8 +24,8 @@
 //! the decoders run under `catch_unwind`: no input makes the reader panic.
 
 mod decode;
-mod parts;
-mod yc;
+pub mod parts;
+pub mod yc;
 
 pub use parts::{ExrSelect, part_name};
 
@@ -47,7 +47,8 @@ pub struct HdrImage {
     pub pixels: Vec<[f32; 3]>,
     /// cd/m² of one file unit when the file says so (EXR `whiteLuminance`).
     pub white_luminance: Option<f64>,
-    /// The scene's neutral (EXR `adoptedNeutral`, else the primaries' white).
+    /// The scene's neutral (EXR `adoptedNeutral`, else the primaries' white
+    /// unless the pixels are XYZ; `None`: unknown, D65 is assumed).
     pub white: Option<Xy>,
     /// EXR `framesPerSecond` (numerator, denominator).
     pub frames_per_second: Option<(i64, i64)>,

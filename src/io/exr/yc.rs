@@ -28,7 +28,7 @@ use crate::colour::Mat3;
 /// The interpolation filter's weights for the neighbours at distance 1, 3,
 /// 5, …, 13 (each applied to both sides); they sum to ½ per side (to the
 /// six digits OpenEXR gives them).
-pub(super) const TAPS: [f32; 7] = [
+pub const TAPS: [f32; 7] = [
     0.627123, -0.186077, 0.087929, -0.043159, 0.019597, -0.007540, 0.002128,
 ];
 
