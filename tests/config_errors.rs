@@ -139,3 +139,57 @@ fn a_good_file_checks_and_set_overrides_are_validated() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("no-such-pipeline.yaml"));
 }
+
+/// `input.part` / `input.view` reach the sequence source (a number or a
+/// name), `streams:` and `output.keep_start_time` reach the video output,
+/// and `streams:` is refused where it means nothing.
+#[test]
+fn part_view_streams_and_keep_start_time_are_parsed() {
+    use adaptone::io::video::{Pick, StreamKey};
+    use adaptone::pipeline::config::{InputSpec, OutputSpec, parse};
+    let base = std::path::Path::new(".");
+    let seq = "input: {kind: exr-sequence, path: f_%04d.exr, fps: 24, part: 3, view: left}\n\
+               output: {kind: null}\n";
+    let spec = parse(seq, "p.yaml", base, &[]).unwrap();
+    let InputSpec::Sequence(o) = &spec.input else {
+        panic!("{:?}", spec.input)
+    };
+    assert_eq!(
+        (o.part.as_deref(), o.view.as_deref()),
+        (Some("3"), Some("left"))
+    );
+    let named = parse(seq, "p.yaml", base, &["input.part=rgba_right".into()]).unwrap();
+    let InputSpec::Sequence(o) = &named.input else {
+        panic!()
+    };
+    assert_eq!(o.part.as_deref(), Some("rgba_right"));
+
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("in.mkv");
+    std::fs::write(&clip, b"x").unwrap();
+    let video = format!(
+        "input: {{kind: video, path: {}}}\noutput: {{kind: video, path: out.mkv, keep_start_time: true}}\n\
+         streams: {{audio: [1, eng], subtitles: none, chapters: false}}\n",
+        clip.display()
+    );
+    let spec = parse(&video, "v.yaml", base, &[]).unwrap();
+    assert_eq!(
+        spec.streams.audio,
+        Pick::Only(vec![StreamKey::Index(1), StreamKey::Language("eng".into())])
+    );
+    assert_eq!(spec.streams.subtitles, Pick::None);
+    assert!(!spec.streams.chapters && spec.streams.metadata);
+    let OutputSpec::Video { options, .. } = &spec.output else {
+        panic!()
+    };
+    assert!(options.keep_start_time);
+    let set = parse(&video, "v.yaml", base, &["streams.audio=none".into()]).unwrap();
+    assert_eq!(set.streams.audio, Pick::None);
+    let e = parse(&video, "v.yaml", base, &["streams.audio=some".into()]).unwrap_err();
+    assert!(e.to_string().contains("all"), "{e}");
+    let e = parse(&video, "v.yaml", base, &["streams.video=all".into()]).unwrap_err();
+    assert!(e.to_string().contains("video"), "{e}");
+    let bad = seq.to_string() + "streams: {audio: none}\n";
+    let e = parse(&bad, "p.yaml", base, &[]).unwrap_err().to_string();
+    assert!(e.contains("streams") && e.contains("video input"), "{e}");
+}

@@ -111,6 +111,13 @@ pub(super) fn sequence_input(
         timestamps,
         luminance_scale,
         allow_duplicate_timestamps: f.allow_duplicate_timestamps.unwrap_or(false),
+        part: f.part.filter(|p| !p.is_empty()),
+        view: match f.view {
+            Some(v) if v.value.trim().is_empty() => {
+                return Err(ConfigError::at(name, &v, "input.view: empty view name"));
+            }
+            v => v.map(|v| v.value),
+        },
     }))
 }
 

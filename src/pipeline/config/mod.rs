@@ -246,6 +246,12 @@ pub struct SequenceInputFile {
     /// cd/m² per unit for relative data.
     pub luminance_scale: Option<Spanned<f64>>,
     pub allow_duplicate_timestamps: Option<bool>,
+    /// OpenEXR multi-part frames: the part, by name or index (`part: 4`,
+    /// `part: rgba_left`).
+    #[serde(default, deserialize_with = "crate::io::exr::part_name")]
+    pub part: Option<String>,
+    /// OpenEXR multi-view frames: the view, e.g. `left`.
+    pub view: Option<Spanned<String>>,
 }
 
 /// `input: { kind: synthetic, scene: tunnel | dark-room, … }`
