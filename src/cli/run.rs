@@ -29,6 +29,7 @@ fn load(file: &std::path::Path, sets: &[String]) -> Result<PipelineSpec, Failure
 
 pub fn check(args: CheckArgs) -> CliResult {
     let spec = load(&args.file, &args.sets)?;
+    let pre = pl::build::preflight(&spec).map_err(Failure::usage)?;
     println!("{}: ok", args.file.display());
     println!("  input:   {}", spec.input.describe());
     let init = match spec.model.init {
@@ -47,7 +48,6 @@ pub fn check(args: CheckArgs) -> CliResult {
         spec.display.peak, spec.display.flare, spec.display.adaptation
     );
     println!("  output:  {}", spec.output.describe());
-    let pre = pl::build::preflight(&spec).map_err(Failure::usage)?;
     if let Some(plan) = &pre.streams {
         println!("  streams: {}", plan.describe());
         if let Some(w) = plan.dropped_warning() {
