@@ -70,6 +70,11 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     } else {
         Progress::Log
     };
+    // The plot is drawn after the run: claim its name for the whole run too.
+    let _plot_claim = match &spec.plot {
+        Some(p) => Some(adaptone::io::lock::OutputLock::claim(p).map_err(Failure::processing)?),
+        None => None,
+    };
     let result = pl::run_spec(&spec, progress, true, |info| {
         if !quiet {
             tracing::info!(
@@ -92,15 +97,20 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
         )) => Some(report.as_ref()),
         Err(PipelineError::Open(_) | PipelineError::Preflight(_)) => None,
     };
-    if let (Some(plot), Some(trace)) = (&spec.plot, report.and_then(|r| r.trace.as_ref())) {
-        draw_plot(trace, plot, &spec.source, quiet);
-    }
+    let plot_error = match (&spec.plot, report.and_then(|r| r.trace.as_ref())) {
+        (Some(plot), Some(trace)) => draw_plot(trace, plot, &spec.source, quiet).err(),
+        _ => None,
+    };
     match result {
         Ok(r) => {
             if !quiet {
                 summary(&r, "done");
             }
-            Ok(())
+            match plot_error {
+                // The other outputs are complete; the plot asked for is not.
+                Some(e) => Err(Failure::processing(anyhow::anyhow!("{e}"))),
+                None => Ok(()),
+            }
         }
         Err(PipelineError::Preflight(e)) => Err(Failure::usage(e)),
         Err(PipelineError::Open(e)) => Err(Failure::processing(e)),
@@ -118,8 +128,14 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     }
 }
 
-/// Plots the run's trace (a failed plot is a warning: the run's outputs stand).
-fn draw_plot(trace: &std::path::Path, plot: &std::path::Path, title: &str, quiet: bool) {
+/// Plots the run's trace. A failed plot is an error naming the plot (the
+/// run's other outputs stand, complete); nothing is left at its name.
+fn draw_plot(
+    trace: &std::path::Path,
+    plot: &std::path::Path,
+    title: &str,
+    quiet: bool,
+) -> Result<(), String> {
     use adaptone::trace::{Trace, plot};
     let drawn = Trace::read(trace).map_err(|e| e.to_string()).and_then(|t| {
         let spec = plot::PlotSpec {
@@ -132,9 +148,16 @@ fn draw_plot(trace: &std::path::Path, plot: &std::path::Path, title: &str, quiet
         plot::write_png(&spec, plot).map_err(|e| e.to_string())
     });
     match drawn {
-        Ok(()) if !quiet => tracing::info!("plot: {}", plot.display()),
-        Ok(()) => {}
-        Err(e) => tracing::warn!("no plot: {e}"),
+        Ok(()) => {
+            if !quiet {
+                tracing::info!("plot: {}", plot.display());
+            }
+            Ok(())
+        }
+        Err(e) => {
+            tracing::warn!("no plot: {e}");
+            Err(format!("no plot: {e}"))
+        }
     }
 }
 

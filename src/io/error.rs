@@ -73,6 +73,19 @@ pub enum IoError {
     /// stream-selection problem found before any frame is processed.
     #[error("{}: {reason}", path.display())]
     Streams { path: PathBuf, reason: String },
+    /// Another run is writing the same output (it holds the output's lock
+    /// file `.NAME.lock`).
+    #[error(
+        "{}: another run (process {}) is writing this output (it holds {}); wait for it to finish or choose another name",
+        path.display(),
+        pid.map(|p| p.to_string()).unwrap_or_else(|| "unknown".into()),
+        lock.display()
+    )]
+    InUse {
+        path: PathBuf,
+        lock: PathBuf,
+        pid: Option<u32>,
+    },
     /// The output would overwrite the input (or one of its frames).
     #[error("{}: {reason}", path.display())]
     WouldOverwriteInput { path: PathBuf, reason: String },

@@ -8,6 +8,7 @@ pub mod exr_write;
 pub mod frame;
 pub mod guard;
 pub mod hdr;
+pub mod lock;
 pub mod pattern;
 pub mod png;
 pub mod sequence;

@@ -2,6 +2,7 @@
 
 use super::config::{InputSpec, OutputSpec, PipelineSpec};
 use crate::io::guard::{self, Inputs};
+use crate::io::lock::OutputLock;
 use crate::io::sequence::SequenceSource;
 use crate::io::sequence_sink::{ExrSequenceSink, ExrValues, PngSequenceSink};
 use crate::io::timestamps::FrameRate;
@@ -101,6 +102,37 @@ pub fn preflight(spec: &PipelineSpec) -> Result<Preflight, IoError> {
         OutputSpec::Null => {}
     }
     Ok(Preflight { streams })
+}
+
+/// The names a run writes, each to be claimed for the run's duration (see
+/// [`crate::io::lock`]): the video file, or a sequence's pattern and its
+/// timestamps CSV; and the trace.
+pub fn output_names(spec: &PipelineSpec) -> Vec<std::path::PathBuf> {
+    let mut names = Vec::new();
+    match &spec.output {
+        OutputSpec::Video { path, .. } => names.push(path.clone()),
+        OutputSpec::ExrSequence(o) => {
+            names.push(std::path::PathBuf::from(&o.pattern));
+            names.push(sequence_timestamps(&o.pattern, &o.timestamps));
+        }
+        OutputSpec::PngSequence(o) => {
+            names.push(std::path::PathBuf::from(&o.pattern));
+            names.push(sequence_timestamps(&o.pattern, &o.timestamps));
+        }
+        OutputSpec::Null => {}
+    }
+    if let Some(t) = &spec.trace {
+        names.push(t.clone());
+    }
+    names
+}
+
+/// Claims every output of a run ([`output_names`]): fails with
+/// [`IoError::InUse`] naming the other run's process when one of them is
+/// being written by another run, before anything is touched.
+pub fn claim_outputs(spec: &PipelineSpec) -> Result<Vec<OutputLock>, IoError> {
+    let names = output_names(spec);
+    crate::io::lock::claim_all(names.iter().map(|p| p.as_path()))
 }
 
 /// The container tags every video output gets: the tool and its settings.

@@ -40,6 +40,8 @@ pub fn run_spec(
     if let Some(w) = pre.warning() {
         tracing::warn!("{w}");
     }
+    // Held until the run is over: a second run on the same output fails here.
+    let _claims = build::claim_outputs(spec)?;
     let opened = build::open_source(spec)?;
     on_open(&opened.info);
     let sink = build::create_sink(spec, &opened, pre.streams)?;
