@@ -66,8 +66,17 @@ impl OutputLock {
         if let Some(dir) = lock.parent()
             && !dir.as_os_str().is_empty()
         {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| IoError::write(dir, format!("cannot create the folder: {e}")))?;
+            std::fs::create_dir_all(dir).map_err(|e| {
+                // Name the regular file the folder's path goes through.
+                let file = dir.ancestors().find(|a| a.is_file());
+                match file {
+                    Some(f) => IoError::write(
+                        dir,
+                        format!("cannot create the folder: {} is a file, not a folder", f.display()),
+                    ),
+                    None => IoError::write(dir, format!("cannot create the folder: {e}")),
+                }
+            })?;
         }
         let cannot = |e: std::io::Error| {
             IoError::write(

@@ -153,7 +153,19 @@ impl SequenceWriter {
 
     /// Writes the timestamps CSV; returns its path and the frame count.
     pub fn finish(self) -> Result<SinkSummary, IoError> {
-        write_timestamps_csv(&self.timestamps, &self.rows)?;
+        if let Err(e) = write_timestamps_csv(&self.timestamps, &self.rows) {
+            // Every frame is complete; keep their timing as partial if we can.
+            let partial = partial_path(&self.timestamps);
+            if write_timestamps_csv(&partial, &self.rows).is_ok() {
+                tracing::warn!(
+                    "{}: {} complete frames; their timestamps are in {}",
+                    self.pattern,
+                    self.rows.len(),
+                    partial.display()
+                );
+            }
+            return Err(e);
+        }
         let _ = std::fs::remove_file(partial_path(&self.timestamps));
         tracing::info!(
             "{}: {} frames, timestamps in {}",

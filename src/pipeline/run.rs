@@ -221,7 +221,8 @@ pub fn run(
         });
 
         let frames_read = source_handle.join().unwrap_or(0);
-        let (summary, frames_written, trace) = sink_handle.join().unwrap_or((None, 0, None));
+        let (summary, frames_written, trace, completed) =
+            sink_handle.join().unwrap_or((None, 0, None, false));
         progress.finish();
         let nonfinite = match trace_result {
             Ok(t) => t.nonfinite,
@@ -240,7 +241,7 @@ pub fn run(
             frames_written,
             output: summary,
             trace,
-            interrupted: control.stopping() && !control.failed(),
+            interrupted: control.stopping() && !control.failed() && !completed,
             elapsed: started.elapsed(),
             peak_rss_kib: peak_rss_kib(),
             nonfinite,
@@ -250,7 +251,10 @@ pub fn run(
                 error,
                 report: Box::new(report),
             })
-        } else if control.stopping() {
+        } else if control.stopping() && !completed {
+            // A stop that came after the sink completed every output (while
+            // it wrote the trailer or renamed) changes nothing: the run is
+            // complete, and says so (exit 0).
             Err(RunError::Interrupted {
                 report: Box::new(report),
             })
@@ -563,7 +567,7 @@ fn sink_stage(
     rx: cb::Receiver<Written>,
     c: &Control,
     progress: &ProgressSink,
-) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>) {
+) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>, bool) {
     let mut pending: BTreeMap<u64, Written> = BTreeMap::new();
     let mut next = 0u64;
     let mut written = 0u64;
@@ -638,7 +642,8 @@ fn sink_stage(
             }
         }
     });
-    (summary, written, trace_path)
+    let completed = complete && summary.is_some() && !c.failed();
+    (summary, written, trace_path, completed)
 }
 
 /// Peak resident set size of this process in KiB (Linux), if known.

@@ -144,16 +144,20 @@ impl TraceFile {
         } else {
             crate::io::atomic::partial_path(&self.path)
         };
-        let done = self
+        let flushed = self
             .writer
             .finish()
             .and_then(|b| b.into_inner().map_err(|e| e.into_error()))
-            .and_then(|f| f.sync_all())
-            .and_then(|_| std::fs::rename(&tmp, &target));
-        match done {
+            .and_then(|f| f.sync_all());
+        match flushed.and_then(|_| std::fs::rename(&tmp, &target)) {
             Ok(()) => Ok(target),
             Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
+                // Never at the final name; what reached the disk (whole rows
+                // and perhaps the start of one) is kept as the partial trace.
+                let partial = crate::io::atomic::partial_path(&self.path);
+                if std::fs::rename(&tmp, &partial).is_err() {
+                    let _ = std::fs::remove_file(&tmp);
+                }
                 Err(e)
             }
         }
