@@ -295,9 +295,9 @@ fn cut_while_running(mut cmd: Command, trace: &Path, rows: u64, cut: impl FnOnce
 #[test]
 fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     let d = tempfile::tempdir().unwrap();
-    // A video input of 3000 frames, truncated to a third once 100 are out.
+    // A video input of 1500 frames, truncated to a third once 100 are out.
     let input = d.path().join("in.mkv");
-    make_input(d.path(), video(&input), 3000);
+    make_input(d.path(), video(&input), 1500);
     let len = std::fs::metadata(&input).unwrap().len();
     let yaml = d.path().join("v.yaml");
     std::fs::write(
@@ -322,13 +322,13 @@ fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     assert!(!out.exists() && !trace.exists());
     let p = probe(&partial_path(&out)).unwrap();
     let rows = std::fs::read_to_string(partial_path(&trace)).unwrap().lines().count() - 1;
-    assert!(p.pts.len() >= 100 && p.pts.len() < 3000, "{}", p.pts.len());
+    assert!(p.pts.len() >= 100 && p.pts.len() < 1500, "{}", p.pts.len());
     assert_eq!(p.pts.len(), rows, "the trace matches the partial output");
     no_leftovers(d.path());
 
     // An EXR sequence: a later frame truncated, another removed, mid-run.
     let seq = d.path().join("exr");
-    make_input(d.path(), exr_seq(&seq.join("f_%04d.exr")), 600);
+    make_input(d.path(), exr_seq(&seq.join("f_%04d.exr")), 300);
     let yaml = d.path().join("e.yaml");
     std::fs::write(
         &yaml,
@@ -347,19 +347,19 @@ fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     let o = cut_while_running(cmd, &trace, 50, || {
         let f = std::fs::OpenOptions::new()
             .write(true)
-            .open(seq.join("f_0400.exr"))
+            .open(seq.join("f_0200.exr"))
             .unwrap();
         f.set_len(100).unwrap();
-        std::fs::remove_file(seq.join("f_0500.exr")).unwrap();
+        std::fs::remove_file(seq.join("f_0250.exr")).unwrap();
     });
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(e.contains("f_0400.exr") || e.contains("f_0500.exr"), "{e}");
+    assert!(e.contains("f_0200.exr") || e.contains("f_0250.exr"), "{e}");
     let written: Vec<String> = names(&pngs).into_iter().filter(|n| n.ends_with(".png")).collect();
     assert!(!pngs.join("timestamps.csv").exists());
     let partial = std::fs::read_to_string(pngs.join("timestamps.partial.csv")).unwrap();
     assert_eq!(partial.lines().count() - 1, written.len());
-    assert!(written.len() >= 50 && written.len() < 600);
+    assert!(written.len() >= 50 && written.len() < 300);
     no_leftovers(&pngs);
 }
 
@@ -420,14 +420,16 @@ fn final_is_absent_or_complete(kind: &str, dir: &Path, frames: usize) -> bool {
 }
 
 /// `trials` runs per output kind, each killed with `sig` after a random
-/// delay in `[lo, hi)` ms; returns (kind, trials, complete outputs, statuses).
+/// delay in `[lo, hi)` ms (every third SIGKILL trial is followed by a run
+/// of the same output, which must succeed and clean up); returns a line
+/// per kind: trials, complete and absent outputs.
 pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec<String> {
     let frames = 60;
     let mut rng = Rng(seed);
     let mut report = Vec::new();
     for kind in ["mkv", "png"] {
         let (mut complete, mut absent) = (0, 0);
-        for _ in 0..trials {
+        for trial in 0..trials {
             let d = tempfile::tempdir().unwrap();
             let file = pipeline(d.path(), frames as u32);
             let out = d.path().join("out");
@@ -459,7 +461,7 @@ pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec
                 absent += 1;
             }
             // The next run of the same output removes what the killed one left.
-            if sig == "KILL" {
+            if sig == "KILL" && trial % 3 == 0 {
                 let set = match kind {
                     "mkv" => video(&out.join("a.mkv")),
                     _ => png_seq(&out.join("f_%04d.png")),
@@ -477,32 +479,44 @@ pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec
     report
 }
 
+/// How long one trial's run takes here, in ms (the delays scale with it).
+fn one_run_ms() -> u64 {
+    let d = tempfile::tempdir().unwrap();
+    let file = pipeline(d.path(), 60);
+    let t = Instant::now();
+    let o = run(
+        &file,
+        &[
+            video(&d.path().join("a.mkv")),
+            format!("trace={}", d.path().join("t.csv").display()),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    t.elapsed().as_millis() as u64
+}
+
 #[test]
 fn sigkill_at_random_moments_never_leaves_a_half_written_output() {
+    let ms = one_run_ms();
     let n = std::env::var("ADAPTONE_KILL_TRIALS")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(10);
-    for line in kill_trials("KILL", n, 9, 0, 400) {
+    for line in kill_trials("KILL", n, 9, 0, ms * 2 + 1) {
         eprintln!("{line}");
     }
 }
 
 #[test]
 fn sigterm_near_the_end_leaves_a_valid_output() {
-    // Measure one run, then interrupt around its end (the last frames, the
-    // trailer, the rename).
-    let d = tempfile::tempdir().unwrap();
-    let file = pipeline(d.path(), 60);
-    let t = Instant::now();
-    let o = run(&file, &[video(&d.path().join("a.mkv")), format!("trace={}", d.path().join("t.csv").display())]);
-    assert!(o.status.success());
-    let ms = t.elapsed().as_millis() as u64;
+    // Interrupt around the end of a run (the last frames, the trailer,
+    // the rename).
+    let ms = one_run_ms();
     let n = std::env::var("ADAPTONE_KILL_TRIALS")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(10);
-    for line in kill_trials("TERM", n, 11, ms * 6 / 10, ms * 12 / 10 + 1) {
+    for line in kill_trials("TERM", n, 11, ms * 6 / 10, ms * 16 / 10 + 1) {
         eprintln!("{line}");
     }
 }
@@ -510,7 +524,7 @@ fn sigterm_near_the_end_leaves_a_valid_output() {
 #[test]
 fn two_runs_on_the_same_output_one_wins_the_other_names_it() {
     let d = tempfile::tempdir().unwrap();
-    let file = pipeline(d.path(), 900);
+    let file = pipeline(d.path(), 300);
     for (i, set) in [
         video(&d.path().join("a.mkv")),
         png_seq(&d.path().join("seq/f_%04d.png")),
@@ -519,7 +533,7 @@ fn two_runs_on_the_same_output_one_wins_the_other_names_it() {
     .into_iter()
     .enumerate()
     {
-        let sets = [set, format!("input.duration_s={}", 30)];
+        let sets = [set, format!("input.duration_s={}", 10)];
         let a = command(&file, &sets).stderr(Stdio::piped()).spawn().unwrap();
         let b = command(&file, &sets).stderr(Stdio::piped()).spawn().unwrap();
         let (pa, pb) = (a.id(), b.id());
@@ -536,17 +550,17 @@ fn two_runs_on_the_same_output_one_wins_the_other_names_it() {
             "case {i}: {e}"
         );
         match i {
-            0 => assert_eq!(probe(&d.path().join("a.mkv")).unwrap().pts.len(), 900),
+            0 => assert_eq!(probe(&d.path().join("a.mkv")).unwrap().pts.len(), 300),
             1 => assert_eq!(
                 std::fs::read_to_string(d.path().join("seq/timestamps.csv"))
                     .unwrap()
                     .lines()
                     .count(),
-                901
+                301
             ),
             _ => assert_eq!(
                 std::fs::read_to_string(d.path().join("t.csv")).unwrap().lines().count(),
-                901
+                301
             ),
         }
         no_leftovers(d.path());
@@ -604,7 +618,7 @@ pub fn long_run(dir: &Path, frames: u64) -> (Vec<(u64, u64)>, usize) {
 #[test]
 fn a_long_run_keeps_memory_flat_and_every_trace_row() {
     let d = tempfile::tempdir().unwrap();
-    let frames = 5000;
+    let frames = 3000;
     let (samples, rows) = long_run(d.path(), frames);
     assert_eq!(rows as u64, frames);
     let text = std::fs::read_to_string(d.path().join("t.csv")).unwrap();

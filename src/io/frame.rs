@@ -53,16 +53,23 @@ impl Timestamp {
     /// once (so equal timestamps give exactly 0, whatever their bases).
     pub fn since(&self, earlier: &Timestamp) -> Seconds {
         let (a, b) = (self, earlier);
-        // a.ticks·a.num/a.den − b.ticks·b.num/b.den over a common denominator.
-        let num = a.ticks as i128 * a.base.num as i128 * b.base.den as i128
-            - b.ticks as i128 * b.base.num as i128 * a.base.den as i128;
-        let den = a.base.den as i128 * b.base.den as i128;
-        Seconds(ratio_to_f64(num, den))
+        // a.ticks·a.num/a.den − b.ticks·b.num/b.den over a common denominator
+        // (the triple products fit in i128 unless both bases are huge; then
+        // each side is rounded on its own).
+        let exact = (|| {
+            let l = (a.ticks as i128 * a.base.num as i128).checked_mul(b.base.den as i128)?;
+            let r = (b.ticks as i128 * b.base.num as i128).checked_mul(a.base.den as i128)?;
+            Some((l.checked_sub(r)?, a.base.den as i128 * b.base.den as i128))
+        })();
+        match exact {
+            Some((num, den)) => Seconds(ratio_to_f64(num, den)),
+            None => Seconds(a.seconds() - b.seconds()),
+        }
     }
 
     /// The same instant in another time base, if it is exactly representable.
     pub fn rescale_exact(&self, to: TimeBase) -> Option<Timestamp> {
-        let num = self.ticks as i128 * self.base.num as i128 * to.den as i128;
+        let num = (self.ticks as i128 * self.base.num as i128).checked_mul(to.den as i128)?;
         let den = self.base.den as i128 * to.num as i128;
         (num % den == 0)
             .then(|| i64::try_from(num / den).ok())
@@ -72,9 +79,35 @@ impl Timestamp {
 
     /// Exact ordering across time bases.
     pub fn cmp_exact(&self, other: &Timestamp) -> std::cmp::Ordering {
-        let l = self.ticks as i128 * self.base.num as i128 * other.base.den as i128;
-        let r = other.ticks as i128 * other.base.num as i128 * self.base.den as i128;
-        l.cmp(&r)
+        cmp_fractions(
+            self.ticks as i128 * self.base.num as i128,
+            self.base.den as i128,
+            other.ticks as i128 * other.base.num as i128,
+            other.base.den as i128,
+        )
+    }
+}
+
+/// `a/b` against `c/d` (`b`, `d` > 0), exactly, without overflow: by cross
+/// products when they fit, else by the continued-fraction expansion.
+fn cmp_fractions(a: i128, b: i128, c: i128, d: i128) -> std::cmp::Ordering {
+    use std::cmp::Ordering;
+    if let (Some(l), Some(r)) = (a.checked_mul(d), c.checked_mul(b)) {
+        return l.cmp(&r);
+    }
+    // Integer parts first (floor division), then the reciprocals of the
+    // fractional parts, in reverse order.
+    let (qa, ra) = (a.div_euclid(b), a.rem_euclid(b));
+    let (qc, rc) = (c.div_euclid(d), c.rem_euclid(d));
+    if qa != qc {
+        return qa.cmp(&qc);
+    }
+    match (ra == 0, rc == 0) {
+        (true, true) => Ordering::Equal,
+        (true, false) => Ordering::Less,
+        (false, true) => Ordering::Greater,
+        // ra/b vs rc/d ⇔ d/rc vs b/ra.
+        (false, false) => cmp_fractions(d, rc, b, ra),
     }
 }
 
@@ -245,6 +278,62 @@ impl Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const MPEG: TimeBase = TimeBase { num: 1, den: 90_000 };
+
+    #[test]
+    fn a_day_at_1_over_90000_stays_frame_exact() {
+        // 30000/1001 fps: 3003 ticks a frame; 24 h is 2 589 408 frames.
+        let frames = 24 * 3600 * 30_000 / 1001;
+        let rate = TimeBase::from_fps(30_000, 1001).unwrap();
+        let interval = 1001.0 / 30_000.0;
+        for k in (0..frames).step_by(9973).chain(frames - 3..frames) {
+            let t = Timestamp::new(k * 3003, MPEG);
+            let next = Timestamp::new((k + 1) * 3003, MPEG);
+            assert_eq!(next.since(&t).0, interval, "frame {k}");
+            assert_eq!(t.rescale_exact(rate), Some(Timestamp::new(k, rate)));
+            assert!(t.cmp_exact(&next).is_lt());
+            assert!(t.cmp_exact(&Timestamp::new(k, rate)).is_eq());
+            // One rounding of the exact value.
+            assert_eq!(t.seconds(), (k * 3003) as f64 / 90_000.0);
+        }
+        let end = Timestamp::new(frames * 3003, MPEG);
+        assert!((end.seconds() - 86_400.0).abs() < interval);
+    }
+
+    #[test]
+    fn ticks_near_the_limits_of_i64_neither_overflow_nor_panic() {
+        let half = i64::MAX / 2;
+        let t = Timestamp::new(half, MPEG);
+        let u = Timestamp::new(half + 1, MPEG);
+        assert_eq!(u.since(&t).0, 1.0 / 90_000.0);
+        assert!(t.cmp_exact(&u).is_lt() && u.cmp_exact(&t).is_gt());
+        assert!((t.seconds() - half as f64 / 90_000.0).abs() <= t.seconds() * f64::EPSILON);
+        // ×2 fits (i64::MAX − 1), ×3 does not: None, not a wrapped value.
+        let fine = TimeBase { num: 1, den: 180_000 };
+        assert_eq!(t.rescale_exact(fine), Some(Timestamp::new(2 * half, fine)));
+        assert_eq!(t.rescale_exact(TimeBase { num: 1, den: 270_000 }), None);
+        assert_eq!(
+            Timestamp::new(i64::MIN, MPEG).rescale_exact(fine),
+            None,
+            "below i64::MIN"
+        );
+        // Huge time bases: the cross products exceed i128.
+        let big = TimeBase { num: i64::MAX, den: i64::MAX - 1 };
+        let other = TimeBase { num: i64::MAX - 2, den: i64::MAX - 3 };
+        let (a, b) = (Timestamp::new(i64::MAX, big), Timestamp::new(i64::MAX, other));
+        // (M/(M−1)) vs ((M−2)/(M−3)): the second is larger.
+        assert!(a.cmp_exact(&b).is_lt() && b.cmp_exact(&a).is_gt());
+        assert!(a.cmp_exact(&a).is_eq());
+        assert!(Timestamp::new(-i64::MAX, big).cmp_exact(&b).is_lt());
+        assert!(b.since(&a).0.is_finite());
+        assert_eq!(a.rescale_exact(other), None);
+        // Equal instants in different huge bases compare equal.
+        let c = Timestamp::new(2, TimeBase { num: i64::MAX, den: 3 });
+        let e = Timestamp::new(4, TimeBase { num: i64::MAX, den: 6 });
+        assert!(c.cmp_exact(&e).is_eq());
+        assert_eq!(c.since(&e).0, 0.0);
+    }
 
     #[test]
     fn exact_differences_across_bases() {
