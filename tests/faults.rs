@@ -165,7 +165,12 @@ fn a_full_disk_fails_naming_the_file_and_keeps_what_was_written() {
         let out = full.join(format!("a.{ext}"));
         let o = run(&file, &[video(&out), none[0].clone(), none[1].clone()]);
         failed_naming(&o, &format!("a.{ext}"));
-        assert_eq!(names(&full), vec![format!("a.partial.{ext}")], "{}", stderr(&o));
+        assert_eq!(
+            names(&full),
+            vec![format!("a.partial.{ext}")],
+            "{}",
+            stderr(&o)
+        );
     }
     // Sequences: every frame written before the disk filled is kept, whole.
     for (set, ext) in [
@@ -174,7 +179,16 @@ fn a_full_disk_fails_naming_the_file_and_keeps_what_was_written() {
     ] {
         clear();
         let big = format!("input.width={}", 320);
-        let o = run(&file, &[set, big, "input.height=180".into(), none[0].clone(), none[1].clone()]);
+        let o = run(
+            &file,
+            &[
+                set,
+                big,
+                "input.height=180".into(),
+                none[0].clone(),
+                none[1].clone(),
+            ],
+        );
         failed_naming(&o, &full.display().to_string());
         let frames: Vec<String> = names(&full)
             .into_iter()
@@ -310,18 +324,22 @@ fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     .unwrap();
     let out = d.path().join("out.mkv");
     let trace = d.path().join("t.csv");
-    let cmd = command(
-        &yaml,
-        &[video(&out), format!("trace={}", trace.display())],
-    );
+    let cmd = command(&yaml, &[video(&out), format!("trace={}", trace.display())]);
     let o = cut_while_running(cmd, &trace, 100, || {
-        let f = std::fs::OpenOptions::new().write(true).open(&input).unwrap();
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&input)
+            .unwrap();
         f.set_len(len / 3).unwrap();
     });
     failed_naming(&o, "in.mkv");
     assert!(!out.exists() && !trace.exists());
     let p = probe(&partial_path(&out)).unwrap();
-    let rows = std::fs::read_to_string(partial_path(&trace)).unwrap().lines().count() - 1;
+    let rows = std::fs::read_to_string(partial_path(&trace))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
     assert!(p.pts.len() >= 100 && p.pts.len() < 1500, "{}", p.pts.len());
     assert_eq!(p.pts.len(), rows, "the trace matches the partial output");
     no_leftovers(d.path());
@@ -342,7 +360,10 @@ fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     let pngs = d.path().join("png");
     let cmd = command(
         &yaml,
-        &[png_seq(&pngs.join("o_%04d.png")), format!("trace={}", trace.display())],
+        &[
+            png_seq(&pngs.join("o_%04d.png")),
+            format!("trace={}", trace.display()),
+        ],
     );
     let o = cut_while_running(cmd, &trace, 50, || {
         let f = std::fs::OpenOptions::new()
@@ -355,7 +376,10 @@ fn an_input_cut_while_it_is_read_fails_naming_it_and_keeps_the_frames_before() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("f_0200.exr") || e.contains("f_0250.exr"), "{e}");
-    let written: Vec<String> = names(&pngs).into_iter().filter(|n| n.ends_with(".png")).collect();
+    let written: Vec<String> = names(&pngs)
+        .into_iter()
+        .filter(|n| n.ends_with(".png"))
+        .collect();
     assert!(!pngs.join("timestamps.csv").exists());
     let partial = std::fs::read_to_string(pngs.join("timestamps.partial.csv")).unwrap();
     assert_eq!(partial.lines().count() - 1, written.len());
@@ -437,10 +461,13 @@ pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec
                 "mkv" => video(&out.join("a.mkv")),
                 _ => png_seq(&out.join("f_%04d.png")),
             };
-            let mut child = command(&file, &[set, format!("trace={}", out.join("t.csv").display())])
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap();
+            let mut child = command(
+                &file,
+                &[set, format!("trace={}", out.join("t.csv").display())],
+            )
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
             let delay = lo + rng.below(hi - lo);
             std::thread::sleep(Duration::from_millis(delay));
             signal(child.id(), sig);
@@ -451,7 +478,9 @@ pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec
                 // (or killed by the signal before its handler was installed).
                 match status.code() {
                     Some(0) => assert!(done, "exit 0 with an incomplete output"),
-                    Some(130) | None => assert!(!done, "exit {:?} with a complete output", status.code()),
+                    Some(130) | None => {
+                        assert!(!done, "exit {:?} with a complete output", status.code())
+                    }
                     c => panic!("exit {c:?} after SIGTERM"),
                 }
             }
@@ -466,7 +495,10 @@ pub fn kill_trials(sig: &str, trials: usize, seed: u64, lo: u64, hi: u64) -> Vec
                     "mkv" => video(&out.join("a.mkv")),
                     _ => png_seq(&out.join("f_%04d.png")),
                 };
-                let o = run(&file, &[set, format!("trace={}", out.join("t.csv").display())]);
+                let o = run(
+                    &file,
+                    &[set, format!("trace={}", out.join("t.csv").display())],
+                );
                 assert!(o.status.success(), "{}", stderr(&o));
                 assert!(final_is_absent_or_complete(kind, &out, frames));
                 no_leftovers(&out);
@@ -534,8 +566,14 @@ fn two_runs_on_the_same_output_one_wins_the_other_names_it() {
     .enumerate()
     {
         let sets = [set, format!("input.duration_s={}", 10)];
-        let a = command(&file, &sets).stderr(Stdio::piped()).spawn().unwrap();
-        let b = command(&file, &sets).stderr(Stdio::piped()).spawn().unwrap();
+        let a = command(&file, &sets)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let b = command(&file, &sets)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
         let (pa, pb) = (a.id(), b.id());
         let (oa, ob) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
         let (win, lose, winner) = match (oa.status.code(), ob.status.code()) {
@@ -559,7 +597,10 @@ fn two_runs_on_the_same_output_one_wins_the_other_names_it() {
                 301
             ),
             _ => assert_eq!(
-                std::fs::read_to_string(d.path().join("t.csv")).unwrap().lines().count(),
+                std::fs::read_to_string(d.path().join("t.csv"))
+                    .unwrap()
+                    .lines()
+                    .count(),
                 301
             ),
         }

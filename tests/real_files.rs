@@ -275,7 +275,7 @@ fn start_min(info: &Value) -> f64 {
             // (remux::MAX_PRIMING_S).
             let t = num(&s["start_time"])?;
             let audio = s["codec_type"] == "audio";
-            Some(if audio && t < 0.0 && t >= -0.1 {
+            Some(if audio && (-0.1..0.0).contains(&t) {
                 0.0
             } else {
                 t

@@ -279,7 +279,10 @@ impl Frame {
 mod tests {
     use super::*;
 
-    const MPEG: TimeBase = TimeBase { num: 1, den: 90_000 };
+    const MPEG: TimeBase = TimeBase {
+        num: 1,
+        den: 90_000,
+    };
 
     #[test]
     fn a_day_at_1_over_90000_stays_frame_exact() {
@@ -310,18 +313,36 @@ mod tests {
         assert!(t.cmp_exact(&u).is_lt() && u.cmp_exact(&t).is_gt());
         assert!((t.seconds() - half as f64 / 90_000.0).abs() <= t.seconds() * f64::EPSILON);
         // ×2 fits (i64::MAX − 1), ×3 does not: None, not a wrapped value.
-        let fine = TimeBase { num: 1, den: 180_000 };
+        let fine = TimeBase {
+            num: 1,
+            den: 180_000,
+        };
         assert_eq!(t.rescale_exact(fine), Some(Timestamp::new(2 * half, fine)));
-        assert_eq!(t.rescale_exact(TimeBase { num: 1, den: 270_000 }), None);
+        assert_eq!(
+            t.rescale_exact(TimeBase {
+                num: 1,
+                den: 270_000
+            }),
+            None
+        );
         assert_eq!(
             Timestamp::new(i64::MIN, MPEG).rescale_exact(fine),
             None,
             "below i64::MIN"
         );
         // Huge time bases: the cross products exceed i128.
-        let big = TimeBase { num: i64::MAX, den: i64::MAX - 1 };
-        let other = TimeBase { num: i64::MAX - 2, den: i64::MAX - 3 };
-        let (a, b) = (Timestamp::new(i64::MAX, big), Timestamp::new(i64::MAX, other));
+        let big = TimeBase {
+            num: i64::MAX,
+            den: i64::MAX - 1,
+        };
+        let other = TimeBase {
+            num: i64::MAX - 2,
+            den: i64::MAX - 3,
+        };
+        let (a, b) = (
+            Timestamp::new(i64::MAX, big),
+            Timestamp::new(i64::MAX, other),
+        );
         // (M/(M−1)) vs ((M−2)/(M−3)): the second is larger.
         assert!(a.cmp_exact(&b).is_lt() && b.cmp_exact(&a).is_gt());
         assert!(a.cmp_exact(&a).is_eq());
@@ -329,8 +350,20 @@ mod tests {
         assert!(b.since(&a).0.is_finite());
         assert_eq!(a.rescale_exact(other), None);
         // Equal instants in different huge bases compare equal.
-        let c = Timestamp::new(2, TimeBase { num: i64::MAX, den: 3 });
-        let e = Timestamp::new(4, TimeBase { num: i64::MAX, den: 6 });
+        let c = Timestamp::new(
+            2,
+            TimeBase {
+                num: i64::MAX,
+                den: 3,
+            },
+        );
+        let e = Timestamp::new(
+            4,
+            TimeBase {
+                num: i64::MAX,
+                den: 6,
+            },
+        );
         assert!(c.cmp_exact(&e).is_eq());
         assert_eq!(c.since(&e).0, 0.0);
     }

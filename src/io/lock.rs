@@ -72,7 +72,10 @@ impl OutputLock {
                 match file {
                     Some(f) => IoError::write(
                         dir,
-                        format!("cannot create the folder: {} is a file, not a folder", f.display()),
+                        format!(
+                            "cannot create the folder: {} is a file, not a folder",
+                            f.display()
+                        ),
                     ),
                     None => IoError::write(dir, format!("cannot create the folder: {e}")),
                 }

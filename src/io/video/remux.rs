@@ -389,6 +389,7 @@ pub fn plan(
             continue;
         }
         // SAFETY: a registered muxer and any codec id.
+        #[allow(clippy::unnecessary_cast)] // the constant's type differs between FFmpeg versions
         let storable = unsafe {
             ffi::avformat_query_codec(ofmt, par.id().into(), ffi::FF_COMPLIANCE_NORMAL as i32)
         };
@@ -713,7 +714,7 @@ impl Passthrough {
                         self.done = true;
                         return Ok(());
                     }
-                    Err(e) if e == ffmpeg::Error::InvalidData => continue,
+                    Err(ffmpeg::Error::InvalidData) => continue,
                     Err(e) => {
                         tracing::warn!(
                             "{}: reading the other streams stopped: {e}",
@@ -789,6 +790,7 @@ unsafe fn copy_side_data(
             }
             let dst = ffi::av_stream_new_side_data(to, sd.type_, sd.size as _);
             if !dst.is_null() {
+                #[allow(clippy::unnecessary_cast)] // int or size_t, by FFmpeg version
                 std::ptr::copy_nonoverlapping(sd.data, dst, sd.size as usize);
             }
         }

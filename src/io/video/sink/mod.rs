@@ -21,7 +21,7 @@ use super::remux::{Passthrough, StreamPlan};
 pub use timebase::MP4_MAX_TIMESCALE;
 use timebase::reduce;
 #[cfg(test)]
-use timebase::{movie_timescale, mp4_track_base};
+use timebase::mp4_track_base;
 
 /// The encoder.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
