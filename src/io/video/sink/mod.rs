@@ -19,9 +19,9 @@ mod timebase;
 use super::remux::{Passthrough, StreamPlan};
 #[allow(unused_imports)] // named by the docs of `Container`
 pub use timebase::MP4_MAX_TIMESCALE;
-use timebase::reduce;
 #[cfg(test)]
 use timebase::mp4_track_base;
+use timebase::reduce;
 
 /// The encoder.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
