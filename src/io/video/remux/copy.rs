@@ -297,7 +297,8 @@ unsafe fn copy_side_data(
             }
             let dst = ffi::av_stream_new_side_data(to, sd.type_, sd.size as _);
             if !dst.is_null() {
-                std::ptr::copy_nonoverlapping(sd.data, dst, sd.size);
+                #[allow(clippy::unnecessary_cast)] // int or size_t, by FFmpeg version
+                std::ptr::copy_nonoverlapping(sd.data, dst, sd.size as usize);
             }
         }
     }

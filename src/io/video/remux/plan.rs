@@ -222,8 +222,10 @@ pub fn plan(
                 && tags.get("mimetype").is_some()
         } else {
             // SAFETY: a registered muxer and any codec id.
+            #[allow(clippy::unnecessary_cast)]
+            // the constant's type differs between FFmpeg versions
             let q = unsafe {
-                ffi::avformat_query_codec(ofmt, par.id().into(), ffi::FF_COMPLIANCE_NORMAL)
+                ffi::avformat_query_codec(ofmt, par.id().into(), ffi::FF_COMPLIANCE_NORMAL as i32)
             };
             q == 1 || q < 0
         };
