@@ -10,6 +10,11 @@ use std::path::Path;
 /// cd/m² = 179 × radiance. The default scale for `.hdr` files.
 pub const RADIANCE_EFFICACY: f64 = 179.0;
 
+/// The largest image [`read_hdr`] decodes: the same 2²⁶ pixels as
+/// [`MAX_EXR_PIXELS`](super::exr::MAX_EXR_PIXELS) (e.g. 8192 × 8192). The
+/// header's size is checked before any pixel is allocated.
+pub const MAX_HDR_PIXELS: usize = super::exr::MAX_EXR_PIXELS;
+
 /// Reads a Radiance `.hdr` file. Values are in the file's radiance units;
 /// primaries are taken as BT.709 (the `image` crate does not read the
 /// PRIMARIES header line).
@@ -20,10 +25,17 @@ pub fn read_hdr(path: &Path) -> Result<HdrImage, IoError> {
         format: "Radiance HDR",
         reason,
     };
-    let reader =
-        image::ImageReader::with_format(std::io::BufReader::new(file), image::ImageFormat::Hdr);
-    let img = reader
-        .decode()
+    use image::ImageDecoder;
+    let decoder = image::codecs::hdr::HdrDecoder::new(std::io::BufReader::new(file))
+        .map_err(|e| decode(e.to_string()))?;
+    let (w, h) = decoder.dimensions();
+    if (w as usize).saturating_mul(h as usize) > MAX_HDR_PIXELS {
+        return Err(decode(format!(
+            "the header claims a {w}×{h} image, more than this reader accepts \
+             ({MAX_HDR_PIXELS} pixels, MAX_HDR_PIXELS)"
+        )));
+    }
+    let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| decode(e.to_string()))?
         .into_rgb32f();
     let (w, h) = (img.width() as usize, img.height() as usize);

@@ -1,10 +1,44 @@
-//! PNG output (8- or 16-bit RGB) via the `image` crate, written atomically.
+//! PNG output (8- or 16-bit RGB) via the `image` crate, written atomically,
+//! and PNG input for the trace tools ([`read_png_rgb8`]).
 //! The pixel values are written as given (already encoded, e.g. sRGB); no
 //! colour chunk is added, and PNG viewers assume sRGB.
 
 use super::IoError;
 use super::atomic::write_atomically;
 use std::path::Path;
+
+/// The largest PNG [`read_png_rgb8`] decodes: 2²⁶ pixels, as for EXR and
+/// Radiance input. The header's size is checked before decoding.
+pub const MAX_PNG_PIXELS: usize = super::exr::MAX_EXR_PIXELS;
+
+/// Reads a PNG file as 8-bit RGB (for comparing and showing frames).
+pub fn read_png_rgb8(path: &Path) -> Result<image::RgbImage, IoError> {
+    use image::ImageDecoder;
+    let file = std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
+    let decode = |reason: String| IoError::Decode {
+        path: path.to_path_buf(),
+        format: "PNG",
+        reason,
+    };
+    let mut decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(file))
+        .map_err(|e| decode(e.to_string()))?;
+    let (w, h) = decoder.dimensions();
+    if (w as usize).saturating_mul(h as usize) > MAX_PNG_PIXELS {
+        return Err(decode(format!(
+            "the header claims a {w}×{h} image, more than this reader accepts \
+             ({MAX_PNG_PIXELS} pixels, MAX_PNG_PIXELS)"
+        )));
+    }
+    // Also bound what the decoder allocates besides the image.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(16 * MAX_PNG_PIXELS as u64);
+    decoder
+        .set_limits(limits)
+        .map_err(|e| decode(e.to_string()))?;
+    Ok(image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| decode(e.to_string()))?
+        .into_rgb8())
+}
 
 fn dims(path: &Path, width: usize, height: usize, len: usize) -> Result<(u32, u32), IoError> {
     let w = u32::try_from(width).map_err(|_| IoError::write(path, "image too wide"))?;

@@ -29,6 +29,8 @@
 //!   It is converted exactly into nanosecond ticks
 //!   ([`TimeBase::NANOS`]); digits below 1 ns are rounded to the nearest
 //!   nanosecond (halves away from zero), the only rounding anywhere.
+//! * A line may be at most [`MAX_CSV_LINE_BYTES`] long and a file may hold
+//!   at most [`MAX_CSV_ROWS`] data rows (limits against hostile input).
 
 use super::IoError;
 use super::frame::{TimeBase, Timestamp};
@@ -394,6 +396,28 @@ pub struct TimestampRow {
 /// The column every timestamps CSV file must have.
 pub const PTS_COLUMN: &str = "pts_s";
 
+/// The longest line accepted in a timestamps or trace CSV file: 64 KiB.
+/// Real lines are under 1 KiB; a longer one is refused with its line number.
+pub const MAX_CSV_LINE_BYTES: usize = 64 * 1024;
+
+/// The most data rows accepted in a timestamps or trace CSV file: 10⁸
+/// (over 11 days of frames at 100 fps). Each row costs memory, so an
+/// endless file is refused at this row instead of exhausting it.
+pub const MAX_CSV_ROWS: usize = 100_000_000;
+
+/// The error text for a line over [`MAX_CSV_LINE_BYTES`].
+pub(crate) fn line_too_long(len: usize) -> String {
+    format!(
+        "the line is {len} bytes long, more than the {MAX_CSV_LINE_BYTES} accepted \
+         (MAX_CSV_LINE_BYTES)"
+    )
+}
+
+/// The error text for a file over `max` data rows.
+pub(crate) fn too_many_rows(max: usize) -> String {
+    format!("more than {max} data rows (MAX_CSV_ROWS)")
+}
+
 /// Reads a timestamps CSV file (format in the [module docs](self)).
 pub fn read_timestamps_csv(path: &Path) -> Result<Vec<TimestampRow>, IoError> {
     let bytes = std::fs::read(path).map_err(|e| IoError::open(path, e))?;
@@ -410,6 +434,15 @@ pub fn read_timestamps_csv(path: &Path) -> Result<Vec<TimestampRow>, IoError> {
 
 /// Parses the text of a timestamps CSV file; `path` is for messages.
 pub fn parse_timestamps_csv(text: &str, path: &Path) -> Result<Vec<TimestampRow>, IoError> {
+    parse_timestamps_csv_limited(text, path, MAX_CSV_ROWS)
+}
+
+/// [`parse_timestamps_csv`] with at most `max_rows` data rows.
+pub(crate) fn parse_timestamps_csv_limited(
+    text: &str,
+    path: &Path,
+    max_rows: usize,
+) -> Result<Vec<TimestampRow>, IoError> {
     let err = |line: usize, reason: String| IoError::Timestamps {
         path: path.to_path_buf(),
         line,
@@ -420,6 +453,9 @@ pub fn parse_timestamps_csv(text: &str, path: &Path) -> Result<Vec<TimestampRow>
     let mut rows = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
+        if raw.len() > MAX_CSV_LINE_BYTES {
+            return Err(err(line, line_too_long(raw.len())));
+        }
         let trimmed = raw.trim();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
@@ -471,6 +507,9 @@ pub fn parse_timestamps_csv(text: &str, path: &Path) -> Result<Vec<TimestampRow>
                         ),
                     )
                 })?;
+                if rows.len() == max_rows {
+                    return Err(err(line, too_many_rows(max_rows)));
+                }
                 rows.push(TimestampRow { line, pts });
             }
         }

@@ -148,9 +148,7 @@ impl Frames {
                 };
                 let t = times.get(*next).copied().unwrap_or(f64::NAN);
                 *next += 1;
-                let img = image::open(p)
-                    .map_err(|e| format!("{}: {e}", p.display()))?
-                    .into_rgb8();
+                let img = crate::io::png::read_png_rgb8(p).map_err(|e| e.to_string())?;
                 Ok(Some(Picture {
                     t,
                     width: img.width() as usize,

@@ -10,6 +10,8 @@ mod write;
 
 pub use write::{COLUMNS, TraceFile, TraceRow, TraceWriter};
 
+pub use crate::io::timestamps::{MAX_CSV_LINE_BYTES, MAX_CSV_ROWS};
+use crate::io::timestamps::{line_too_long, too_many_rows};
 use std::path::{Path, PathBuf};
 
 /// A trace that cannot be read.
@@ -50,17 +52,27 @@ impl Trace {
         Self::parse(&s, path)
     }
 
-    /// Parses trace text (`path` is used in messages).
+    /// Parses trace text (`path` is used in messages). Lines are limited to
+    /// [`MAX_CSV_LINE_BYTES`] and data rows to [`MAX_CSV_ROWS`], like
+    /// timestamps files.
     pub fn parse(s: &str, path: &Path) -> Result<Trace, TraceError> {
+        Self::parse_limited(s, path, MAX_CSV_ROWS)
+    }
+
+    /// [`Trace::parse`] with at most `max_rows` data rows.
+    pub(crate) fn parse_limited(s: &str, path: &Path, max_rows: usize) -> Result<Trace, TraceError> {
         let err = |line: usize, reason: String| TraceError::Format {
             path: path.to_path_buf(),
             line,
             reason,
         };
         let mut lines = s.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines
+        let (h, header) = lines
             .next()
             .ok_or_else(|| err(1, "empty file: expected a header line".into()))?;
+        if header.len() > MAX_CSV_LINE_BYTES {
+            return Err(err(h + 1, line_too_long(header.len())));
+        }
         let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
         if !columns.iter().any(|c| c == "pts_s") {
             return Err(err(
@@ -71,6 +83,12 @@ impl Trace {
         let mut values = Vec::new();
         let mut text = Vec::new();
         for (i, line) in lines {
+            if line.len() > MAX_CSV_LINE_BYTES {
+                return Err(err(i + 1, line_too_long(line.len())));
+            }
+            if values.len() == max_rows {
+                return Err(err(i + 1, too_many_rows(max_rows)));
+            }
             let cells: Vec<String> = line.split(',').map(|c| c.trim().to_string()).collect();
             if cells.len() != columns.len() {
                 return Err(err(

@@ -83,13 +83,7 @@ pub fn png_tiles(dir: &Path, explicit: &[usize], count: usize) -> Result<Vec<Til
     want.iter()
         .map(|&i| {
             let p = &files[i];
-            let img = image::open(p)
-                .map_err(|e| IoError::Decode {
-                    path: p.clone(),
-                    format: "PNG",
-                    reason: e.to_string(),
-                })?
-                .into_rgb8();
+            let img = crate::io::png::read_png_rgb8(p)?;
             Ok(Tile {
                 label: format!(
                     "frame {i}  {}",

@@ -72,7 +72,9 @@ pub use remux::{Pick, StreamKey, StreamPlan, StreamsOptions};
 pub use sink::{
     Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSink, VideoSinkOptions,
 };
-pub use source::{ErrorPolicy, VideoSource, VideoSourceOptions, VideoStats};
+pub use source::{
+    ErrorPolicy, MAX_VIDEO_DIMENSION, MAX_VIDEO_PIXELS, VideoSource, VideoSourceOptions, VideoStats,
+};
 pub use tags::{Hdr10Metadata, MasteringDisplay, PrimariesName, TransferName};
 
 use super::IoError;

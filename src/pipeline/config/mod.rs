@@ -482,12 +482,56 @@ pub const MAX_QUEUE: u64 = 1024;
 /// Largest accepted `workers:`.
 pub const MAX_WORKERS: u64 = 256;
 
+/// The largest pipeline file (and `--set` value) accepted, in bytes: 1 MiB.
+/// Real pipelines are a few hundred bytes; a larger file is refused before
+/// it is parsed.
+pub const MAX_PIPELINE_BYTES: usize = 1 << 20;
+
+/// The deepest nesting of mappings and sequences accepted in a pipeline file
+/// (and in a `--set` value). The schema needs 4 levels; the limit keeps the
+/// parser's recursion, and so the stack, bounded on hostile input.
+pub const MAX_PIPELINE_DEPTH: usize = 64;
+
+/// Parser options with the limits above.
+fn yaml_options() -> serde_saphyr::Options {
+    let mut budget = serde_saphyr::Budget::default();
+    budget.max_depth = MAX_PIPELINE_DEPTH;
+    budget.max_reader_input_bytes = Some(MAX_PIPELINE_BYTES);
+    let mut o = serde_saphyr::Options::default();
+    o.budget = Some(budget);
+    o
+}
+
+/// `serde_saphyr::from_str` with [`yaml_options`].
+fn yaml_from_str<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, serde_saphyr::Error> {
+    serde_saphyr::from_str_with_options(text, yaml_options())
+}
+
+/// The error for a file over [`MAX_PIPELINE_BYTES`].
+fn too_large(name: &str, len: usize) -> ConfigError {
+    ConfigError {
+        file: name.to_string(),
+        line: 0,
+        column: 0,
+        message: format!(
+            "the pipeline file is {len} bytes, more than the {MAX_PIPELINE_BYTES} bytes \
+             accepted (MAX_PIPELINE_BYTES)"
+        ),
+        snippet: None,
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Loading
 
 /// Reads, overrides (`--set key.path=value`), parses and validates a pipeline file.
 pub fn load(path: &Path, sets: &[String]) -> Result<PipelineSpec, ConfigError> {
     let name = path.display().to_string();
+    if let Ok(m) = std::fs::metadata(path)
+        && m.len() > MAX_PIPELINE_BYTES as u64
+    {
+        return Err(too_large(&name, usize::try_from(m.len()).unwrap_or(usize::MAX)));
+    }
     let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
         file: name.clone(),
         line: 0,
@@ -506,6 +550,9 @@ pub fn parse(
     base: &Path,
     sets: &[String],
 ) -> Result<PipelineSpec, ConfigError> {
+    if text.len() > MAX_PIPELINE_BYTES {
+        return Err(too_large(name, text.len()));
+    }
     if sets.is_empty() {
         return parse_text(text, name, base);
     }
@@ -513,7 +560,7 @@ pub fn parse(
     // typed parse of the result. Syntax errors of the file itself keep their
     // own locations.
     let mut tree: serde_json::Value =
-        serde_saphyr::from_str(text).map_err(|e| ConfigError::from_yaml(name, &e))?;
+        yaml_from_str(text).map_err(|e| ConfigError::from_yaml(name, &e))?;
     for s in sets {
         apply_set(&mut tree, s).map_err(|message| ConfigError {
             file: name.to_string(),
@@ -530,6 +577,9 @@ pub fn parse(
         message: format!("cannot apply --set overrides: {e}"),
         snippet: None,
     })?;
+    if new_text.len() > MAX_PIPELINE_BYTES {
+        return Err(too_large(&format!("{name} (after --set)"), new_text.len()));
+    }
     parse_text(&new_text, &format!("{name} (after --set)"), base)
 }
 
@@ -549,7 +599,13 @@ pub fn apply_set(tree: &mut serde_json::Value, assignment: &str) -> Result<(), S
     let mut value: serde_json::Value = if raw.trim().is_empty() {
         serde_json::Value::String(String::new())
     } else {
-        serde_saphyr::from_str(raw).map_err(|e| format!("bad value '{raw}': {e}"))?
+        if raw.len() > MAX_PIPELINE_BYTES {
+            return Err(format!(
+                "the value is {} bytes, more than the {MAX_PIPELINE_BYTES} accepted",
+                raw.len()
+            ));
+        }
+        yaml_from_str(raw).map_err(|e| format!("bad value '{raw}': {e}"))?
     };
     if PATH_KEYS.contains(&key)
         && let serde_json::Value::String(s) = &value
@@ -604,7 +660,7 @@ fn snippet(text: &str, name: &str, line: u64, column: u64) -> Option<String> {
 
 fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, ConfigError> {
     let yaml = |e: serde_saphyr::Error| ConfigError::from_yaml(name, &e);
-    let probe: Probe = serde_saphyr::from_str(text).map_err(yaml)?;
+    let probe: Probe = yaml_from_str(text).map_err(yaml)?;
     let ik = probe.input.kind.value;
     let ok = probe.output.kind.value;
     macro_rules! with_output {
@@ -612,17 +668,17 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
             match ok {
                 OutputKind::Video => {
                     let f: PipelineFile<$I, VideoOutputFile> =
-                        serde_saphyr::from_str(text).map_err(yaml)?;
+                        yaml_from_str(text).map_err(yaml)?;
                     build(f, name, base, $conv_in, video_output)
                 }
                 OutputKind::ExrSequence | OutputKind::PngSequence => {
                     let f: PipelineFile<$I, SequenceOutputFile> =
-                        serde_saphyr::from_str(text).map_err(yaml)?;
+                        yaml_from_str(text).map_err(yaml)?;
                     build(f, name, base, $conv_in, sequence_output)
                 }
                 OutputKind::Null => {
                     let f: PipelineFile<$I, NullOutputFile> =
-                        serde_saphyr::from_str(text).map_err(yaml)?;
+                        yaml_from_str(text).map_err(yaml)?;
                     build(f, name, base, $conv_in, |_o, _n, _b| Ok(OutputSpec::Null))
                 }
             }

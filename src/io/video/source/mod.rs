@@ -182,6 +182,30 @@ pub struct VideoSource {
     short_file: Option<(u64, u64)>,
 }
 
+/// The widest and tallest video picture accepted: 16384 samples (FFmpeg's
+/// HEVC and AV1 levels stop at 8192 × 4320 and 16384 × 8704).
+pub const MAX_VIDEO_DIMENSION: u32 = 16384;
+
+/// The most pixels in one video picture: 2²⁶, as for image files
+/// ([`MAX_EXR_PIXELS`](crate::io::exr::MAX_EXR_PIXELS)). The stream's
+/// declared size is checked before any packet is decoded, and each decoded
+/// picture's size again before it is converted.
+pub const MAX_VIDEO_PIXELS: u64 = 1 << 26;
+
+/// Why a `width`×`height` picture is refused, if it is.
+fn oversized(width: u32, height: u32) -> Option<String> {
+    (width > MAX_VIDEO_DIMENSION
+        || height > MAX_VIDEO_DIMENSION
+        || u64::from(width) * u64::from(height) > MAX_VIDEO_PIXELS)
+        .then(|| {
+            format!(
+                "the video is {width}×{height}, larger than this reader accepts (at most \
+                 {MAX_VIDEO_DIMENSION} per side, MAX_VIDEO_DIMENSION, and {MAX_VIDEO_PIXELS} \
+                 pixels, MAX_VIDEO_PIXELS)"
+            )
+        })
+}
+
 /// Consecutive decoder errors after which even `skip` gives up.
 const MAX_CONSECUTIVE_ERRORS: u32 = 64;
 
@@ -282,6 +306,15 @@ impl VideoSource {
                 codec_name(codec_id)
             ))
         })?;
+        // A hostile header can declare a huge picture: refuse it before the
+        // decoder allocates anything for it.
+        if let Some(reason) = oversized(decoder.width(), decoder.height()) {
+            return Err(IoError::Attribute {
+                path: p.clone(),
+                field: "width/height",
+                reason,
+            });
+        }
         // The container's tags, before the bitstream can override them.
         let container_tags = (
             decoder.color_space(),
@@ -420,6 +453,13 @@ impl VideoSource {
                 path,
                 format: "video",
                 reason: format!("the decoder gives {}×{} pictures", self.width, self.height),
+            });
+        }
+        if let Some(reason) = oversized(self.width, self.height) {
+            return Err(IoError::Attribute {
+                path,
+                field: "width/height",
+                reason,
             });
         }
         let plan = pixels::classify(self.pix_fmt).map_err(|found| IoError::Unsupported {
