@@ -1,5 +1,6 @@
-//! OpenEXR input (via the `exr` crate): scanline or tiled, half/float/uint,
-//! any compression the crate reads; RGB(A), XYZ or Y channels; the
+//! OpenEXR input (via the `exr` crate): scanline or tiled, half or float
+//! samples (a `uint` colour channel, EXR's type for object IDs, is refused,
+//! and so are subsampled channels), any compression the crate reads; RGB(A), XYZ or Y channels; the
 //! `chromaticities`, `whiteLuminance`, `adoptedNeutral` and
 //! `framesPerSecond` attributes. Chromaticities within 1e-4 of BT.709,
 //! BT.2020 or P3-D65 are taken as exactly that standard (the attribute
@@ -120,13 +121,42 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
         })?),
     };
 
+    // Every colour channel used must be half or float with one sample per
+    // pixel: a uint channel holds IDs, not light, and a subsampled channel
+    // (x/y sampling > 1) has fewer samples than the image has pixels.
+    let channel = |name: &str| -> std::result::Result<Option<&AnyChannel<FlatSamples>>, IoError> {
+        let Some(c) = find(name) else {
+            return Ok(None);
+        };
+        if matches!(c.sample_data, FlatSamples::U32(_)) {
+            return Err(IoError::Unsupported {
+                path: path.to_path_buf(),
+                what: "sample type of channel",
+                found: format!("{} (uint)", c.name),
+                supported: "half, float",
+            });
+        }
+        if c.sample_data.len() != n {
+            return Err(IoError::Unsupported {
+                path: path.to_path_buf(),
+                what: "subsampled channel",
+                found: format!(
+                    "{} ({} samples for {width}×{height} pixels)",
+                    c.name,
+                    c.sample_data.len()
+                ),
+                supported: "one sample per pixel",
+            });
+        }
+        Ok(Some(c))
+    };
     let (space, pixels) = match (
-        find("R"),
-        find("G"),
-        find("B"),
-        find("X"),
-        find("Y"),
-        find("Z"),
+        channel("R")?,
+        channel("G")?,
+        channel("B")?,
+        channel("X")?,
+        channel("Y")?,
+        channel("Z")?,
     ) {
         (Some(r), Some(g), Some(b), ..) => {
             let (r, g, b) = (values(r), values(g), values(b));

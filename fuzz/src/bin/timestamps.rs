@@ -1,0 +1,10 @@
+//! AFL++ target: `timestamps` (see `fuzz/targets.rs`).
+
+#[path = "../../targets.rs"]
+mod targets;
+
+fn main() {
+    afl::fuzz!(|data: &[u8]| {
+        let _ = targets::timestamps(data);
+    });
+}
