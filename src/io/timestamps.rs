@@ -651,6 +651,18 @@ pub fn write_timestamps_csv(path: &Path, rows: &[(String, Timestamp)]) -> Result
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn rows_over_the_limit_are_refused() {
+        assert_eq!(MAX_CSV_ROWS, 100_000_000);
+        let text = "pts_s\n# c\n0\n1\n\n2\n3\n";
+        let p = Path::new("rows.csv");
+        assert_eq!(parse_timestamps_csv_limited(text, p, 4).unwrap().len(), 4);
+        let e = parse_timestamps_csv_limited(text, p, 3)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "rows.csv: line 7: more than 3 data rows (MAX_CSV_ROWS)");
+    }
+
     use super::*;
 
     fn ns(text: &str) -> i64 {

@@ -60,7 +60,11 @@ impl Trace {
     }
 
     /// [`Trace::parse`] with at most `max_rows` data rows.
-    pub(crate) fn parse_limited(s: &str, path: &Path, max_rows: usize) -> Result<Trace, TraceError> {
+    pub(crate) fn parse_limited(
+        s: &str,
+        path: &Path,
+        max_rows: usize,
+    ) -> Result<Trace, TraceError> {
         let err = |line: usize, reason: String| TraceError::Format {
             path: path.to_path_buf(),
             line,
@@ -147,5 +151,19 @@ impl Trace {
         (0..self.len())
             .map(|r| self.get(r, "pts_s").unwrap_or(f64::NAN))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_over_the_limit_are_refused() {
+        let text = "pts_s,x\n0,1\n\n1,2\n2,3\n";
+        let p = Path::new("t.csv");
+        assert_eq!(Trace::parse_limited(text, p, 3).unwrap().len(), 3);
+        let e = Trace::parse_limited(text, p, 2).unwrap_err().to_string();
+        assert_eq!(e, "t.csv:5: more than 2 data rows (MAX_CSV_ROWS)");
     }
 }

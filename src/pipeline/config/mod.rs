@@ -84,6 +84,18 @@ impl ConfigError {
             .trim_start_matches(&format!("line {line} column {column}: "))
             .to_string();
         let rest: Vec<&str> = lines.collect();
+        // The parser's words for nesting over the limit (its depth budget,
+        // or its own recursion guard for flow collections): say which limit.
+        let message = if message.starts_with("budget breached: Depth")
+            || message.starts_with("recursion limit exceeded")
+        {
+            format!(
+                "the YAML nests deeper than {MAX_PIPELINE_DEPTH} levels (MAX_PIPELINE_DEPTH): \
+                 {message}"
+            )
+        } else {
+            message
+        };
         ConfigError {
             file: file.to_string(),
             line,
@@ -530,7 +542,10 @@ pub fn load(path: &Path, sets: &[String]) -> Result<PipelineSpec, ConfigError> {
     if let Ok(m) = std::fs::metadata(path)
         && m.len() > MAX_PIPELINE_BYTES as u64
     {
-        return Err(too_large(&name, usize::try_from(m.len()).unwrap_or(usize::MAX)));
+        return Err(too_large(
+            &name,
+            usize::try_from(m.len()).unwrap_or(usize::MAX),
+        ));
     }
     let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
         file: name.clone(),
@@ -667,8 +682,7 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
         ($I:ty, $conv_in:expr) => {
             match ok {
                 OutputKind::Video => {
-                    let f: PipelineFile<$I, VideoOutputFile> =
-                        yaml_from_str(text).map_err(yaml)?;
+                    let f: PipelineFile<$I, VideoOutputFile> = yaml_from_str(text).map_err(yaml)?;
                     build(f, name, base, $conv_in, video_output)
                 }
                 OutputKind::ExrSequence | OutputKind::PngSequence => {
@@ -677,8 +691,7 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
                     build(f, name, base, $conv_in, sequence_output)
                 }
                 OutputKind::Null => {
-                    let f: PipelineFile<$I, NullOutputFile> =
-                        yaml_from_str(text).map_err(yaml)?;
+                    let f: PipelineFile<$I, NullOutputFile> = yaml_from_str(text).map_err(yaml)?;
                     build(f, name, base, $conv_in, |_o, _n, _b| Ok(OutputSpec::Null))
                 }
             }
