@@ -14,7 +14,7 @@ export AFL_SKIP_CPUFREQ=1 AFL_NO_UI=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1
 export AFL_NO_AFFINITY=1 AFL_SHUFFLE_QUEUE=0
 # Timeouts: 1 s per input (video: 2 s); hangs are kept in out/TARGET/default/hangs.
 to=1000; [ "$t" = video ] && to=2000
-rm -rf "out/$t"
+rm -rf "out/$t"; mkdir -p out
 cargo afl fuzz -i "corpus/$t" -o "out/$t" -V "$secs" -t "$to" -m 4096 -- "target/release/$t" \
   > "out-$t.log" 2>&1 || true
 s="out/$t/default/fuzzer_stats"
