@@ -122,7 +122,10 @@ pub(super) fn expected_end(
     if stream.duration() > 0 && measured {
         return Some(start + Timestamp::new(stream.duration(), tb).seconds());
     }
-    if let Some(d) = stream.metadata().get("DURATION").and_then(parse_hms) {
+    if let Some(d) = stream_tag(stream, "DURATION")
+        .as_deref()
+        .and_then(parse_hms)
+    {
         if matroska_stats_stale(input, d) {
             return None;
         }
@@ -140,13 +143,14 @@ pub(super) fn matroska_frame_count(
     input: &format::context::Input,
     stream: &ffmpeg::Stream,
 ) -> Option<u64> {
-    let tags = stream.metadata();
-    tags.get("_STATISTICS_WRITING_APP")?;
-    let d = tags.get("DURATION").and_then(parse_hms)?;
+    stream_tag(stream, "_STATISTICS_WRITING_APP")?;
+    let d = stream_tag(stream, "DURATION")
+        .as_deref()
+        .and_then(parse_hms)?;
     if matroska_stats_stale(input, d) {
         return None;
     }
-    tags.get("NUMBER_OF_FRAMES")?
+    stream_tag(stream, "NUMBER_OF_FRAMES")?
         .trim()
         .parse()
         .ok()
@@ -214,6 +218,28 @@ pub(super) fn discarded(p: &ffmpeg::Packet) -> bool {
     // (ffmpeg-next's `flags()` drops the DISCARD bit it does not know.)
     unsafe { (*p.as_ptr()).flags & ffmpeg::ffi::AV_PKT_FLAG_DISCARD != 0 }
 }
+/// A stream's tag, `None` when absent or not UTF-8. ffmpeg-next's
+/// `metadata().get()` makes a `&str` of the tag's bytes without checking
+/// them, and a file's tags are whatever bytes it holds: found by fuzzing
+/// (`tests/data/fuzz/video/`), a corrupt Matroska tag then broke `str`'s
+/// invariants inside `parse_hms`.
+fn stream_tag(stream: &ffmpeg::Stream, key: &str) -> Option<String> {
+    let key = std::ffi::CString::new(key).ok()?;
+    // SAFETY: the stream's dictionary is owned by the open input; the
+    // entry's value is a NUL-terminated C string that lives as long.
+    unsafe {
+        let dict = (*stream.as_ptr()).metadata;
+        let e = ffmpeg::ffi::av_dict_get(dict, key.as_ptr(), std::ptr::null(), 0);
+        if e.is_null() || (*e).value.is_null() {
+            return None;
+        }
+        std::ffi::CStr::from_ptr((*e).value)
+            .to_str()
+            .ok()
+            .map(str::to_owned)
+    }
+}
+
 /// "HH:MM:SS.fff…" → seconds.
 pub(super) fn parse_hms(s: &str) -> Option<f64> {
     let mut parts = s.trim().split(':');
