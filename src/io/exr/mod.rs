@@ -137,6 +137,12 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
             supported: "flat scanline or tiled images; a deep image holds a list of samples \
                         per pixel: flatten (composite) it first",
         },
+        ChooseError::SampleType { channel } => IoError::Unsupported {
+            path: path.to_path_buf(),
+            what: "sample type of channel",
+            found: format!("{channel} (uint)"),
+            supported: "half, float (uint channels hold IDs, not light)",
+        },
         ChooseError::Channels { found } => IoError::Unsupported {
             path: path.to_path_buf(),
             what: "channel set",

@@ -106,7 +106,27 @@ pub(super) enum ChooseError {
     Deep { what: String },
     /// No usable channel set; `found` lists the channels.
     Channels { found: String },
+    /// A colour channel stored as `uint` (EXR's type for object IDs, not light).
+    SampleType { channel: String },
 }
+
+/// Channel names that never hold light (alpha, depth, IDs, motion): a lone
+/// channel of one of these is not read as luminance.
+const NOT_LIGHT: &[&str] = &[
+    "A",
+    "AR",
+    "AG",
+    "AB",
+    "Z",
+    "ZBack",
+    "id",
+    "objectId",
+    "materialId",
+    "depth",
+    "u",
+    "v",
+    "w",
+];
 
 fn label(index: usize, h: &Header) -> String {
     match &h.own_attributes.layer_name {
@@ -187,7 +207,9 @@ struct Found {
     notes: Vec<String>,
 }
 
-fn channel_set(h: &Header, asked: Option<&str>) -> Result<Found, ChooseError> {
+/// `part_asked`: the part was named by the user, so even a lone alpha,
+/// depth or ID channel is read (as luminance), as asked.
+fn channel_set(h: &Header, asked: Option<&str>, part_asked: bool) -> Result<Found, ChooseError> {
     let views = views(h);
     if let Some(v) = asked
         && !views.is_empty()
@@ -237,6 +259,24 @@ fn channel_set(h: &Header, asked: Option<&str>) -> Result<Found, ChooseError> {
         };
         usable.push((*layer, set));
     }
+    let is_uint = |index: usize| {
+        h.channels
+            .list
+            .get(index)
+            .is_some_and(|c| c.sample_type == exr::meta::attribute::SampleType::U32)
+    };
+    if let Some((_, set)) = usable.first() {
+        for index in set.channels() {
+            if is_uint(index) {
+                let channel = all
+                    .iter()
+                    .find(|c| c.index == index)
+                    .map(|c| c.full.clone())
+                    .unwrap_or_default();
+                return Err(ChooseError::SampleType { channel });
+            }
+        }
+    }
     let mut notes = Vec::new();
     let set = match usable.first() {
         Some(&(layer, set)) => {
@@ -249,7 +289,10 @@ fn channel_set(h: &Header, asked: Option<&str>) -> Result<Found, ChooseError> {
             }
             set
         }
-        None if selected.len() == 1 => {
+        None if selected.len() == 1
+            && !is_uint(selected[0].index)
+            && (part_asked || !NOT_LIGHT.contains(&selected[0].base.as_str())) =>
+        {
             let c = selected[0];
             notes.push(format!(
                 "'{}' is the only channel: read as luminance (a grey image)",
@@ -407,7 +450,7 @@ pub(super) fn choose(headers: &[Header], select: &ExrSelect) -> Result<Plan, Cho
         if h.deep {
             return Err(deep(index));
         }
-        let found = channel_set(h, channel_view)?;
+        let found = channel_set(h, channel_view, true)?;
         return Ok(plan(headers, index, found, false, asked_view.is_none()));
     }
     let candidates: Vec<usize> = (0..headers.len())
@@ -438,7 +481,7 @@ pub(super) fn choose(headers: &[Header], select: &ExrSelect) -> Result<Plan, Cho
         } else {
             asked_view
         };
-        match channel_set(h, channel_view) {
+        match channel_set(h, channel_view, false) {
             Ok(f) if !matches!(f.set, ColourSet::Lone(_)) => {
                 return Ok(plan(headers, i, f, true, asked_view.is_none()));
             }

@@ -284,7 +284,15 @@ fn channel_sets_in_order_of_preference() {
     assert_eq!(set(&["A", "BY", "RY", "Y"]).unwrap(), ["Y", "RY", "BY"]);
     assert_eq!(set(&["Y", "A"]).unwrap(), ["Y"]);
     assert_eq!(set(&["RY", "Y"]).unwrap(), ["Y"]);
-    assert_eq!(set(&["depth"]).unwrap(), ["depth"]);
+    assert_eq!(set(&["G"]).unwrap(), ["G"]);
+    assert_eq!(set(&["L"]).unwrap(), ["L"]);
+    // A lone channel that never holds light is not taken for luminance.
+    for lone in ["depth", "Z", "A", "id"] {
+        assert!(
+            matches!(set(&[lone]), Err(ChooseError::Channels { .. })),
+            "{lone}"
+        );
+    }
     let e = set(&["u", "v"]).unwrap_err();
     assert!(matches!(e, ChooseError::Channels { found } if found == "u,v"));
 }

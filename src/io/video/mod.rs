@@ -60,6 +60,7 @@
 //! Tags outside [`tags::SUPPORTED_TRANSFERS`], [`tags::SUPPORTED_PRIMARIES`]
 //! and [`tags::SUPPORTED_MATRICES`] are errors listing those.
 
+mod dict;
 mod pixels;
 mod probe;
 pub mod remux;
@@ -72,7 +73,9 @@ pub use remux::{Pick, StreamKey, StreamPlan, StreamsOptions};
 pub use sink::{
     Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSink, VideoSinkOptions,
 };
-pub use source::{ErrorPolicy, VideoSource, VideoSourceOptions, VideoStats};
+pub use source::{
+    ErrorPolicy, MAX_VIDEO_DIMENSION, MAX_VIDEO_PIXELS, VideoSource, VideoSourceOptions, VideoStats,
+};
 pub use tags::{Hdr10Metadata, MasteringDisplay, PrimariesName, TransferName};
 
 use super::IoError;

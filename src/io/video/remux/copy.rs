@@ -1,16 +1,16 @@
 //! The running copy of the kept streams, chapters and metadata.
 
-use super::super::ffmpeg_path;
+use super::super::{dict, ffmpeg_path};
 use super::plan::{StreamPlan, rescale_floor};
 use crate::io::frame::TimeBase;
 use ffmpeg_next as ffmpeg;
-use ffmpeg_next::{Dictionary, Rational, ffi, format};
+use ffmpeg_next::{Rational, ffi, format};
 use std::path::PathBuf;
 
 /// Stream tags that describe the input's encoding of the video (its bitrate,
 /// length, encoder), not the re-encoded output.
-fn stale_video_tag(key: &str) -> bool {
-    let k = key.to_ascii_uppercase();
+fn stale_video_tag(key: &[u8]) -> bool {
+    let k = String::from_utf8_lossy(key).to_ascii_uppercase();
     matches!(
         k.as_str(),
         "BPS" | "DURATION" | "NUMBER_OF_FRAMES" | "NUMBER_OF_BYTES" | "ENCODER" | "VENDOR_ID"
@@ -18,8 +18,8 @@ fn stale_video_tag(key: &str) -> bool {
 }
 
 /// Container tags the muxer writes itself.
-fn muxer_tag(key: &str) -> bool {
-    let k = key.to_ascii_lowercase();
+fn muxer_tag(key: &[u8]) -> bool {
+    let k = String::from_utf8_lossy(key).to_ascii_lowercase();
     matches!(
         k.as_str(),
         "encoder" | "major_brand" | "minor_version" | "compatible_brands"
@@ -69,18 +69,18 @@ impl Passthrough {
                 .unwrap_or(0)
         };
         // Container tags, then ours.
-        let mut tags = Dictionary::new();
-        if plan.metadata {
-            for (k, v) in input.metadata().iter() {
-                if !muxer_tag(k) {
-                    tags.set(k, v);
-                }
+        // SAFETY: both contexts are open; their dictionaries are theirs.
+        unsafe {
+            let o = octx.as_mut_ptr();
+            if plan.metadata {
+                dict::copy((*input.as_ptr()).metadata, &mut (*o).metadata, |k| {
+                    !muxer_tag(k)
+                });
+            }
+            for (k, v) in extra_tags {
+                dict::set(&mut (*o).metadata, k, v);
             }
         }
-        for (k, v) in extra_tags {
-            tags.set(k, v);
-        }
-        octx.set_metadata(tags);
 
         for s in plan.kept.iter() {
             let Some(ist) = input.stream(s.index) else {
@@ -107,17 +107,11 @@ impl Passthrough {
                 (*ost).avg_frame_rate = (*ip).avg_frame_rate;
                 (*ost).r_frame_rate = (*ip).r_frame_rate;
                 copy_side_data(ip, ost, |_| true);
+                if plan.metadata {
+                    dict::copy((*ip).metadata, &mut (*ost).metadata, |_| true);
+                }
                 (*ost).index as usize
             };
-            if plan.metadata {
-                let mut md = Dictionary::new();
-                for (k, v) in ist.metadata().iter() {
-                    md.set(k, v);
-                }
-                if let Some(mut ost) = octx.stream_mut(out) {
-                    ost.set_metadata(md);
-                }
-            }
             routes[s.index] = Some(Route {
                 out,
                 in_base: ist.time_base(),
@@ -128,23 +122,17 @@ impl Passthrough {
 
         // The video stream: its language, title, flags, timecode, rotation.
         if let Some(ist) = input.stream(plan.video) {
-            if plan.metadata {
-                let mut md = Dictionary::new();
-                for (k, v) in ist.metadata().iter() {
-                    if !stale_video_tag(k) {
-                        md.set(k, v);
-                    }
-                }
-                if let Some(mut ost) = octx.stream_mut(video_out) {
-                    ost.set_metadata(md);
-                }
-            }
             // SAFETY: both streams exist; the header is not written yet.
             unsafe {
                 let o = octx.as_mut_ptr();
                 if (video_out as u32) < (*o).nb_streams {
                     let ost = *(*o).streams.add(video_out);
                     let ip = ist.as_ptr();
+                    if plan.metadata {
+                        dict::copy((*ip).metadata, &mut (*ost).metadata, |k| {
+                            !stale_video_tag(k)
+                        });
+                    }
                     (*ost).disposition = (*ip).disposition;
                     copy_side_data(ip, ost, |t| {
                         t == ffi::AVPacketSideDataType::AV_PKT_DATA_DISPLAYMATRIX
@@ -159,11 +147,8 @@ impl Passthrough {
             let chapters: Vec<_> = input
                 .chapters()
                 .map(|c| {
-                    let md: Vec<(String, String)> = c
-                        .metadata()
-                        .iter()
-                        .map(|(k, v)| (k.to_string(), v.to_string()))
-                        .collect();
+                    // SAFETY: the chapter's dictionary, alive with the input.
+                    let md = unsafe { dict::entries((*c.as_ptr()).metadata) };
                     (c.id(), c.time_base(), c.start(), c.end(), md)
                 })
                 .collect();

@@ -1,7 +1,7 @@
 //! Deciding, before any frame, what goes through and whether the output
 //! container can hold it.
 
-use super::super::{ffmpeg_path, init};
+use super::super::{dict, ffmpeg_path, init};
 use super::options::StreamsOptions;
 use crate::io::IoError;
 use crate::io::frame::{TimeBase, Timestamp};
@@ -156,7 +156,9 @@ pub fn plan(
         }
         let par = s.parameters();
         let medium = par.medium();
-        let tags = s.metadata();
+        // SAFETY: the stream's dictionary, alive with the input.
+        let tags = unsafe { dict::entries((*s.as_ptr()).metadata) };
+        let tags = Tags(&tags);
         let language = tags.get("language").map(str::to_string);
         let title = tags
             .get("title")
@@ -339,4 +341,13 @@ fn output_format(name: &str) -> Option<*const ffi::AVOutputFormat> {
     // SAFETY: a NUL-terminated name; the result is a static muxer or null.
     let f = unsafe { ffi::av_guess_format(c.as_ptr(), std::ptr::null(), std::ptr::null()) };
     (!f.is_null()).then_some(f as *const _)
+}
+
+/// Case-insensitive look-ups in a stream's tags.
+struct Tags<'a>(&'a [(String, String)]);
+
+impl Tags<'_> {
+    fn get(&self, key: &str) -> Option<&str> {
+        dict::get(self.0, key)
+    }
 }
