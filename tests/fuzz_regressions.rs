@@ -38,3 +38,44 @@ fn video_tags_that_are_not_utf8_do_not_break_the_reader() {
         }
     }
 }
+
+/// AFL++ `video`, 150 s run (21 crashes, one cause): mutated Matroska
+/// files whose colour elements (MatrixCoefficients and the others) hold
+/// values outside FFmpeg's enums. ffmpeg-next's `color_space()` and the
+/// others read them as Rust enums (undefined behaviour), and the match in
+/// `tags::matrix_tag` jumped anywhere: a segmentation fault. The tags are
+/// now read as integers (`tags::context_colour_tags`/`frame_colour_tags`),
+/// and out-of-range values are unspecified (then defaulted, with a warning).
+/// Also through the pipeline's stream plan and `probe`.
+#[test]
+fn colour_tags_outside_ffmpegs_enums_do_not_crash_the_reader() {
+    for name in [
+        "video/colour-tag-out-of-enum-0.mkv",
+        "video/colour-tag-out-of-enum-1.mkv",
+    ] {
+        let path = data(name);
+        let opts = VideoSourceOptions {
+            threads: 1,
+            ..Default::default()
+        };
+        match VideoSource::open(&path, &opts) {
+            Ok(mut src) => {
+                for _ in 0..16 {
+                    match src.next_frame() {
+                        Ok(Some(_)) => {}
+                        Ok(None) | Err(_) => break,
+                    }
+                }
+            }
+            Err(e) => assert!(e.to_string().contains("colour-tag-out-of-enum"), "{e}"),
+        }
+        let _ = adaptone::io::video::probe(&path);
+        let _ = adaptone::io::video::remux::plan(
+            &path,
+            &path.with_extension("out.mkv"),
+            adaptone::io::video::Container::Matroska,
+            &Default::default(),
+            false,
+        );
+    }
+}

@@ -80,24 +80,23 @@ impl DecodeTable {
     }
 }
 
-/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its primaries.
-#[derive(Clone, Debug)]
-pub struct Decoder {
-    signal: Signal,
-    table: Option<DecodeTable>,
+/// Codes → normalised non-linear R'G'B' of one signal (its range, depth and
+/// matrix): the first step of [`Decoder`] and of the 3-D table's axes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CodeNorm {
     /// normalised = code·scale + bias, per component.
-    scale: [f32; 3],
-    bias: [f32; 3],
+    pub(crate) scale: [f32; 3],
+    pub(crate) bias: [f32; 3],
     /// R = Y + cr_r·Cr; G = Y + cb_g·Cb + cr_g·Cr; B = Y + cb_b·Cb.
-    cr_r: f32,
-    cb_g: f32,
-    cr_g: f32,
-    cb_b: f32,
+    pub(crate) cr_r: f32,
+    pub(crate) cb_g: f32,
+    pub(crate) cr_g: f32,
+    pub(crate) cb_b: f32,
 }
 
-impl Decoder {
-    pub fn new(signal: Signal) -> Self {
-        let bits = signal.bits;
+impl CodeNorm {
+    pub(crate) fn new(signal: Signal) -> Self {
+        let bits = signal.bits.clamp(8, 16);
         let s = (1u32 << (bits - 8)) as f64;
         let (scale, bias) = match signal.range {
             YuvRange::Limited => (
@@ -112,9 +111,7 @@ impl Decoder {
         };
         let (kr, kb) = signal.matrix.coefficients();
         let kg = 1.0 - kr - kb;
-        Decoder {
-            signal,
-            table: DecodeTable::new(signal.transfer),
+        CodeNorm {
             scale: scale.map(|v| v as f32),
             bias: bias.map(|v| v as f32),
             cr_r: (2.0 * (1.0 - kr)) as f32,
@@ -124,16 +121,48 @@ impl Decoder {
         }
     }
 
+    /// R'G'B' of one pixel's codes (unclipped).
+    #[inline(always)]
+    pub(crate) fn rgb(&self, y: u16, u: u16, v: u16) -> [f32; 3] {
+        let ny = (y as f32).mul_add(self.scale[0], self.bias[0]);
+        let nu = (u as f32).mul_add(self.scale[1], self.bias[1]);
+        let nv = (v as f32).mul_add(self.scale[2], self.bias[2]);
+        [
+            self.cr_r.mul_add(nv, ny),
+            self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny)),
+            self.cb_b.mul_add(nu, ny),
+        ]
+    }
+}
+
+/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its primaries.
+#[derive(Clone, Debug)]
+pub struct Decoder {
+    signal: Signal,
+    table: Option<DecodeTable>,
+    norm: CodeNorm,
+}
+
+impl Decoder {
+    pub fn new(signal: Signal) -> Self {
+        Decoder {
+            signal,
+            table: DecodeTable::new(signal.transfer),
+            norm: CodeNorm::new(signal),
+        }
+    }
+
     /// Linear RGB of one pixel's codes.
     #[inline(always)]
     pub fn decode(&self, code: [u16; 3]) -> [f32; 3] {
+        let m = &self.norm;
         match &self.table {
             Some(t) => {
                 let n: [f32; 3] =
-                    std::array::from_fn(|i| (code[i] as f32).mul_add(self.scale[i], self.bias[i]));
-                let r = self.cr_r.mul_add(n[2], n[0]);
-                let g = self.cb_g.mul_add(n[1], self.cr_g.mul_add(n[2], n[0]));
-                let b = self.cb_b.mul_add(n[1], n[0]);
+                    std::array::from_fn(|i| (code[i] as f32).mul_add(m.scale[i], m.bias[i]));
+                let r = m.cr_r.mul_add(n[2], n[0]);
+                let g = m.cb_g.mul_add(n[1], m.cr_g.mul_add(n[2], n[0]));
+                let b = m.cb_b.mul_add(n[1], n[0]);
                 [t.decode(r), t.decode(g), t.decode(b)]
             }
             None => self.signal.decode(code).map(|v| v as f32),
@@ -167,6 +196,7 @@ impl Decoder {
         u: &[u16; LANES],
         v: &[u16; LANES],
     ) -> [[f32; LANES]; 3] {
+        let m = &self.norm;
         let Some(t) = &self.table else {
             let mut out = [[0.0f32; LANES]; 3];
             for i in 0..LANES {
@@ -179,12 +209,12 @@ impl Decoder {
         };
         let mut sig = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
-            let ny = (y[i] as f32).mul_add(self.scale[0], self.bias[0]);
-            let nu = (u[i] as f32).mul_add(self.scale[1], self.bias[1]);
-            let nv = (v[i] as f32).mul_add(self.scale[2], self.bias[2]);
-            sig[0][i] = self.cr_r.mul_add(nv, ny);
-            sig[1][i] = self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny));
-            sig[2][i] = self.cb_b.mul_add(nu, ny);
+            let ny = (y[i] as f32).mul_add(m.scale[0], m.bias[0]);
+            let nu = (u[i] as f32).mul_add(m.scale[1], m.bias[1]);
+            let nv = (v[i] as f32).mul_add(m.scale[2], m.bias[2]);
+            sig[0][i] = m.cr_r.mul_add(nv, ny);
+            sig[1][i] = m.cb_g.mul_add(nu, m.cr_g.mul_add(nv, ny));
+            sig[2][i] = m.cb_b.mul_add(nu, ny);
         }
         [
             t.decode_block(&sig[0]),

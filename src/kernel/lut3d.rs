@@ -41,10 +41,11 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
+use super::decode::CodeNorm as Norm;
 use super::decode::{DecodeTable, Decoder};
 use super::fast::{self, Consts, Direct, Encoders, LANES};
 use crate::colour::mat3_vec;
-use crate::colour::ycbcr::{Signal, YuvMatrix, YuvRange};
+use crate::colour::ycbcr::{Signal, YuvMatrix};
 use crate::io::PixelSpace;
 use crate::model::{Encoding, FrameParams, output, reference_display_linear};
 
@@ -227,58 +228,6 @@ pub struct YuvLut3d {
     pub(crate) decoder: Decoder,
     /// Wall time of the build (ms), for reports.
     pub build_ms: f64,
-}
-
-/// Codes → normalised non-linear R'G'B', as [`Decoder`] does it.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Norm {
-    scale: [f32; 3],
-    bias: [f32; 3],
-    cr_r: f32,
-    cb_g: f32,
-    cr_g: f32,
-    cb_b: f32,
-}
-
-impl Norm {
-    fn new(signal: Signal) -> Self {
-        let bits = signal.bits.clamp(8, 16);
-        let s = (1u32 << (bits - 8)) as f64;
-        let (scale, bias) = match signal.range {
-            YuvRange::Limited => (
-                [1.0 / (219.0 * s), 1.0 / (224.0 * s), 1.0 / (224.0 * s)],
-                [-16.0 / 219.0, -128.0 / 224.0, -128.0 / 224.0],
-            ),
-            YuvRange::Full => {
-                let max = ((1u32 << bits) - 1) as f64;
-                let mid = (1u32 << (bits - 1)) as f64;
-                ([1.0 / max; 3], [0.0, -mid / max, -mid / max])
-            }
-        };
-        let (kr, kb) = signal.matrix.coefficients();
-        let kg = 1.0 - kr - kb;
-        Norm {
-            scale: scale.map(|v| v as f32),
-            bias: bias.map(|v| v as f32),
-            cr_r: (2.0 * (1.0 - kr)) as f32,
-            cb_g: (-kb * 2.0 * (1.0 - kb) / kg) as f32,
-            cr_g: (-kr * 2.0 * (1.0 - kr) / kg) as f32,
-            cb_b: (2.0 * (1.0 - kb)) as f32,
-        }
-    }
-
-    /// R'G'B' of one pixel's codes (unclipped).
-    #[inline(always)]
-    fn rgb(&self, y: u16, u: u16, v: u16) -> [f32; 3] {
-        let ny = (y as f32).mul_add(self.scale[0], self.bias[0]);
-        let nu = (u as f32).mul_add(self.scale[1], self.bias[1]);
-        let nv = (v as f32).mul_add(self.scale[2], self.bias[2]);
-        [
-            self.cr_r.mul_add(nv, ny),
-            self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny)),
-            self.cb_b.mul_add(nu, ny),
-        ]
-    }
 }
 
 /// The output of one input node, in 8-bit code units.

@@ -103,22 +103,7 @@ pub fn probe(path: &Path) -> Result<ProbeReport, IoError> {
         .then(|| (avg.numerator() as i64, avg.denominator() as i64));
     let nb_frames = u64::try_from(stream.frames()).ok().filter(|&n| n > 0);
     let duration = (stream.duration() > 0).then(|| stream.duration());
-    let mut hdr10 = Hdr10Metadata::default();
-    for sd in stream.side_data() {
-        use ffmpeg::codec::packet::side_data::Type as T;
-        match sd.kind() {
-            T::MasteringDisplayMetadata => {
-                hdr10.mastering = tags::parse_mastering_display(sd.data())
-            }
-            T::ContentLightLevel => {
-                if let Some((c, f)) = tags::parse_content_light(sd.data()) {
-                    hdr10.max_cll = Some(c);
-                    hdr10.max_fall = Some(f);
-                }
-            }
-            _ => {}
-        }
-    }
+    let hdr10 = Hdr10Metadata::of_stream(&stream);
     let ctx = codec::context::Context::from_parameters(stream.parameters())
         .map_err(|e| decode_err(format!("cannot set up a decoder: {e}")))?;
     let mut decoder = ctx
@@ -129,12 +114,8 @@ pub fn probe(path: &Path) -> Result<ProbeReport, IoError> {
         .codec()
         .map(|c| c.name().to_owned())
         .unwrap_or_default();
-    let stream_tags = ColourTags::of(
-        decoder.color_space(),
-        decoder.color_range(),
-        decoder.color_transfer_characteristic(),
-        decoder.color_primaries(),
-    );
+    let (sp, rg, trc, pr) = tags::context_colour_tags(&decoder);
+    let stream_tags = ColourTags::of(sp, rg, trc, pr);
     let mut report = ProbeReport {
         path: path.to_path_buf(),
         container: input.format().name().to_owned(),
@@ -165,12 +146,8 @@ pub fn probe(path: &Path) -> Result<ProbeReport, IoError> {
                         .map(|d| d.name())
                         .unwrap_or("?")
                         .to_owned();
-                    report.frame_tags = Some(ColourTags::of(
-                        picture.color_space(),
-                        picture.color_range(),
-                        picture.color_transfer_characteristic(),
-                        picture.color_primaries(),
-                    ));
+                    let (sp, rg, trc, pr) = tags::frame_colour_tags(&picture);
+                    report.frame_tags = Some(ColourTags::of(sp, rg, trc, pr));
                     let mut h = Hdr10Metadata::default();
                     if let Some(sd) =
                         picture.side_data(frame::side_data::Type::MasteringDisplayMetadata)

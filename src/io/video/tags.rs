@@ -284,6 +284,25 @@ pub struct Hdr10Metadata {
 }
 
 impl Hdr10Metadata {
+    /// The HDR10 side data of a stream (container level: MKV/MP4 boxes).
+    pub fn of_stream(stream: &ffmpeg_next::Stream) -> Self {
+        use ffmpeg_next::codec::packet::side_data::Type as T;
+        let mut hdr10 = Hdr10Metadata::default();
+        for sd in stream.side_data() {
+            match sd.kind() {
+                T::MasteringDisplayMetadata => hdr10.mastering = parse_mastering_display(sd.data()),
+                T::ContentLightLevel => {
+                    if let Some((cll, fall)) = parse_content_light(sd.data()) {
+                        hdr10.max_cll = Some(cll);
+                        hdr10.max_fall = Some(fall);
+                    }
+                }
+                _ => {}
+            }
+        }
+        hdr10
+    }
+
     /// True when nothing was found.
     pub fn is_empty(&self) -> bool {
         self.mastering.is_none() && self.max_cll.is_none() && self.max_fall.is_none()
@@ -454,6 +473,124 @@ mod tests {
         assert_eq!(
             transfer_tag(color::TransferCharacteristic::Unspecified),
             Tag::Unspecified
+        );
+    }
+}
+
+/// The four colour tags as FFmpeg's enums: matrix, range, transfer, primaries.
+pub type ColourTagSet = (
+    color::Space,
+    color::Range,
+    color::TransferCharacteristic,
+    color::Primaries,
+);
+
+/// Colour tags from their integer values, a value outside FFmpeg's enums
+/// taken as unspecified. Reading such a value as ffmpeg-next's enum (its
+/// `color_space()` and the others) is undefined behaviour: fuzzing found
+/// Matroska files whose colour elements hold such values, and the match on
+/// the enum then jumped anywhere (a crash in `matrix_tag`).
+pub fn sane_colour_tags(space: u32, range: u32, trc: u32, prim: u32) -> ColourTagSet {
+    use ffmpeg_next::ffi;
+    // SAFETY: each value is checked to be a discriminant of its
+    // `#[repr(u32)]` enum (contiguous from 0 to NB−1, primaries with the gap
+    // 13–21) before it is transmuted.
+    unsafe {
+        (
+            if space < ffi::AVColorSpace::AVCOL_SPC_NB as u32 {
+                std::mem::transmute::<u32, ffi::AVColorSpace>(space).into()
+            } else {
+                color::Space::Unspecified
+            },
+            if range < ffi::AVColorRange::AVCOL_RANGE_NB as u32 {
+                std::mem::transmute::<u32, ffi::AVColorRange>(range).into()
+            } else {
+                color::Range::Unspecified
+            },
+            if trc < ffi::AVColorTransferCharacteristic::AVCOL_TRC_NB as u32 {
+                std::mem::transmute::<u32, ffi::AVColorTransferCharacteristic>(trc).into()
+            } else {
+                color::TransferCharacteristic::Unspecified
+            },
+            if prim <= ffi::AVColorPrimaries::AVCOL_PRI_SMPTE432 as u32
+                || prim == ffi::AVColorPrimaries::AVCOL_PRI_EBU3213 as u32
+            {
+                std::mem::transmute::<u32, ffi::AVColorPrimaries>(prim).into()
+            } else {
+                color::Primaries::Unspecified
+            },
+        )
+    }
+}
+
+/// Reads an enum field as the integer it holds.
+///
+/// # Safety
+/// `field` points to a live 4-byte field.
+unsafe fn raw_u32<T>(field: *const T) -> u32 {
+    // SAFETY: forwarded; the field is 4 bytes of any value.
+    unsafe { std::ptr::read_unaligned(field as *const u32) }
+}
+
+/// The colour tags a decoder read from the container.
+pub fn context_colour_tags(ctx: &ffmpeg_next::codec::Context) -> ColourTagSet {
+    // SAFETY: the context is open and alive; its four enum fields are read
+    // as integers, never as enums.
+    unsafe {
+        let p = ctx.as_ptr();
+        sane_colour_tags(
+            raw_u32(&raw const (*p).colorspace),
+            raw_u32(&raw const (*p).color_range),
+            raw_u32(&raw const (*p).color_trc),
+            raw_u32(&raw const (*p).color_primaries),
+        )
+    }
+}
+
+/// The colour tags of a decoded picture.
+pub fn frame_colour_tags(f: &ffmpeg_next::frame::Video) -> ColourTagSet {
+    // SAFETY: as for `context_colour_tags`, on the frame.
+    unsafe {
+        let p = f.as_ptr();
+        sane_colour_tags(
+            raw_u32(&raw const (*p).colorspace),
+            raw_u32(&raw const (*p).color_range),
+            raw_u32(&raw const (*p).color_trc),
+            raw_u32(&raw const (*p).color_primaries),
+        )
+    }
+}
+
+#[cfg(test)]
+mod sane_tests {
+    use super::*;
+
+    #[test]
+    fn colour_tags_outside_ffmpegs_enums_are_unspecified() {
+        let t = sane_colour_tags(9, 1, 16, 9);
+        assert_eq!(
+            t,
+            (
+                color::Space::BT2020NCL,
+                color::Range::MPEG,
+                color::TransferCharacteristic::SMPTE2084,
+                color::Primaries::BT2020
+            )
+        );
+        let bad = sane_colour_tags(200, 7, 99, 17);
+        assert_eq!(
+            bad,
+            (
+                color::Space::Unspecified,
+                color::Range::Unspecified,
+                color::TransferCharacteristic::Unspecified,
+                color::Primaries::Unspecified
+            )
+        );
+        assert_eq!(sane_colour_tags(2, 0, 2, 22).3, color::Primaries::EBU3213);
+        assert_eq!(
+            sane_colour_tags(u32::MAX, u32::MAX, u32::MAX, u32::MAX).0,
+            color::Space::Unspecified
         );
     }
 }

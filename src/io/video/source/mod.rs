@@ -275,22 +275,7 @@ impl VideoSource {
             .filter(|&n| n > 0)
             .or_else(|| complete::matroska_frame_count(&input, &stream));
         let expected_end = expected_end(&input, &stream, time_base);
-        let mut hdr10 = Hdr10Metadata::default();
-        for sd in stream.side_data() {
-            use ffmpeg::codec::packet::side_data::Type as T;
-            match sd.kind() {
-                T::MasteringDisplayMetadata => {
-                    hdr10.mastering = tags::parse_mastering_display(sd.data())
-                }
-                T::ContentLightLevel => {
-                    if let Some((cll, fall)) = tags::parse_content_light(sd.data()) {
-                        hdr10.max_cll = Some(cll);
-                        hdr10.max_fall = Some(fall);
-                    }
-                }
-                _ => {}
-            }
-        }
+        let hdr10 = Hdr10Metadata::of_stream(&stream);
 
         let mut ctx = codec::context::Context::from_parameters(stream.parameters())
             .map_err(|e| decode_err(format!("cannot set up a decoder: {e}")))?;
@@ -316,12 +301,7 @@ impl VideoSource {
             });
         }
         // The container's tags, before the bitstream can override them.
-        let container_tags = (
-            decoder.color_space(),
-            decoder.color_range(),
-            decoder.color_transfer_characteristic(),
-            decoder.color_primaries(),
-        );
+        let container_tags = tags::context_colour_tags(&decoder);
 
         let input_format = input.format().name().to_string();
         let mut src = VideoSource {
@@ -469,18 +449,15 @@ impl VideoSource {
             supported: pixels::SUPPORTED_PIXELS,
         })?;
         // The picture's tags where it sets them, else the container's.
-        let space = pick(f.color_space(), container.0, color::Space::Unspecified);
-        let range = pick(f.color_range(), container.1, color::Range::Unspecified);
+        let own = tags::frame_colour_tags(f);
+        let space = pick(own.0, container.0, color::Space::Unspecified);
+        let range = pick(own.1, container.1, color::Range::Unspecified);
         let trc = pick(
-            f.color_transfer_characteristic(),
+            own.2,
             container.2,
             color::TransferCharacteristic::Unspecified,
         );
-        let prim = pick(
-            f.color_primaries(),
-            container.3,
-            color::Primaries::Unspecified,
-        );
+        let prim = pick(own.3, container.3, color::Primaries::Unspecified);
         let mut notes = Vec::new();
         let layout = plan.layout;
         let signal = resolve_signal(
