@@ -18,18 +18,8 @@ use adaptone::io::{
 };
 use std::path::{Path, PathBuf};
 
-/// A file of `tests/data/` (never skipped: a missing file fails the test).
-fn test_file(name: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    assert!(
-        p.is_file(),
-        "{} missing (tests/data/SOURCES.md)",
-        p.display()
-    );
-    p
-}
+mod common;
+use common::test_file;
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()

@@ -2,20 +2,11 @@
 //! `tests/data/`, see its SOURCES.md): valid PNGs, absolute scale from the
 //! file, no NaN anywhere, clear errors and exit codes for bad input.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn data(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    assert!(
-        p.is_file(),
-        "{} missing (tests/data/SOURCES.md)",
-        p.display()
-    );
-    p
-}
+mod common;
+use common::test_file as data;
 
 fn still(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_adaptone"))

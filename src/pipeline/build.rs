@@ -135,7 +135,8 @@ pub fn claim_outputs(spec: &PipelineSpec) -> Result<Vec<OutputLock>, IoError> {
     crate::io::lock::claim_all(names.iter().map(|p| p.as_path()))
 }
 
-/// The container tags every video output gets: the tool and its settings.
+/// The container tags every video output gets: the tool and its settings
+/// (the video stream's `encoder` tag is the sink's own).
 pub fn output_tags(spec: &PipelineSpec) -> Vec<(String, String)> {
     let tool = format!("adaptone {}", env!("CARGO_PKG_VERSION"));
     let file = Path::new(&spec.source)
@@ -161,7 +162,7 @@ pub fn output_tags(spec: &PipelineSpec) -> Vec<(String, String)> {
          display peak {} cd/m², adaptation {}; kernel {:?} (max ΔE00 {}); {output}",
         spec.display.peak, spec.display.adaptation, spec.kernel.mode, spec.kernel.max_delta_e
     );
-    vec![("encoder".into(), tool), ("comment".into(), comment)]
+    vec![("comment".into(), comment)]
 }
 
 /// Opens the input of a pipeline.

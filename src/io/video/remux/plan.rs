@@ -158,17 +158,16 @@ pub fn plan(
         let medium = par.medium();
         // SAFETY: the stream's dictionary, alive with the input.
         let tags = unsafe { dict::entries((*s.as_ptr()).metadata) };
-        let tags = Tags(&tags);
-        let language = tags.get("language").map(str::to_string);
-        let title = tags
-            .get("title")
+        let tag = |key: &str| dict::get(&tags, key);
+        let language = tag("language").map(str::to_string);
+        let title = tag("title")
             .or_else(|| {
                 (medium == media::Type::Attachment)
-                    .then(|| tags.get("filename"))
+                    .then(|| tag("filename"))
                     .flatten()
             })
             .map(str::to_string);
-        let codec = match (medium, tags.get("mimetype")) {
+        let codec = match (medium, tag("mimetype")) {
             (media::Type::Attachment, Some(m)) => m.to_string(),
             _ => codec_name(par.id()),
         };
@@ -195,7 +194,7 @@ pub fn plan(
                 dropped.push(format!("{planned}: {why}"));
                 continue;
             }
-            media::Type::Data if planned.codec == "timecode" || tags.get("timecode").is_some() => {
+            media::Type::Data if planned.codec == "timecode" || tag("timecode").is_some() => {
                 dropped.push(format!(
                     "{planned}: a timecode track; its start is kept as the video's timecode tag"
                 ));
@@ -220,8 +219,8 @@ pub fn plan(
             // Matroska keeps any file with its name and MIME type (the codec
             // id is only a guess from the MIME type); MP4 and MOV keep none.
             container == super::super::Container::Matroska
-                && tags.get("filename").is_some()
-                && tags.get("mimetype").is_some()
+                && tag("filename").is_some()
+                && tag("mimetype").is_some()
         } else {
             // SAFETY: a registered muxer and any codec id.
             #[allow(clippy::unnecessary_cast)]
@@ -341,13 +340,4 @@ fn output_format(name: &str) -> Option<*const ffi::AVOutputFormat> {
     // SAFETY: a NUL-terminated name; the result is a static muxer or null.
     let f = unsafe { ffi::av_guess_format(c.as_ptr(), std::ptr::null(), std::ptr::null()) };
     (!f.is_null()).then_some(f as *const _)
-}
-
-/// Case-insensitive look-ups in a stream's tags.
-struct Tags<'a>(&'a [(String, String)]);
-
-impl Tags<'_> {
-    fn get(&self, key: &str) -> Option<&str> {
-        dict::get(self.0, key)
-    }
 }

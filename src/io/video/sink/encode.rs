@@ -176,17 +176,23 @@ impl VideoSink {
             None => {}
         }
         // The video stream names its encoder (MOV/MP4 keep it as the
-        // compressor name; the container's `encoder` is libavformat's own).
-        if let Some((_, tool)) = extra.iter().find(|(k, _)| k == "encoder") {
-            let mut md = open
-                .octx
-                .stream(0)
-                .map(|s| s.metadata().to_owned())
-                .unwrap_or_default();
-            md.set("encoder", &format!("{tool} {}", opts.codec.encoder_name()));
-            if let Some(mut st) = open.octx.stream_mut(0) {
-                st.set_metadata(md);
-            }
+        // compressor name; the container's `encoder` tag is libavformat's
+        // own, which it writes over any other).
+        let mut md = open
+            .octx
+            .stream(0)
+            .map(|s| s.metadata().to_owned())
+            .unwrap_or_default();
+        md.set(
+            "encoder",
+            &format!(
+                "adaptone {} {}",
+                env!("CARGO_PKG_VERSION"),
+                opts.codec.encoder_name()
+            ),
+        );
+        if let Some(mut st) = open.octx.stream_mut(0) {
+            st.set_metadata(md);
         }
         let mut hopts = Dictionary::new();
         if self.container != Container::Matroska {

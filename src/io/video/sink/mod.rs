@@ -253,7 +253,8 @@ impl VideoSink {
         self.plan = Some(plan);
     }
 
-    /// Container tags to write (for example `encoder` and `comment`).
+    /// Container tags to write (for example `comment`; libavformat writes
+    /// its own `encoder` tag over any given here).
     pub fn set_tags(&mut self, tags: Vec<(String, String)>) {
         self.tags = tags;
     }
