@@ -30,8 +30,21 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// What `adaptone bench` measures.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq)]
+pub enum What {
+    /// Speed against error of every tone-mapping strategy (the default).
+    #[default]
+    Kernels,
+    /// How well each scene-white estimator finds the illuminant (issue 10).
+    White,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// What to measure.
+    #[arg(value_enum, default_value = "kernels")]
+    pub what: What,
     /// CI-size run: subsampled error images, 1080p speed only, 3 repetitions.
     #[arg(long)]
     pub quick: bool,
@@ -198,6 +211,16 @@ fn subsample(s: &Scene, step: usize) -> Vec<[f32; 3]> {
 }
 
 pub fn run(args: Args) -> CliResult {
+    if args.what == What::White {
+        let rows = adaptone::metrics::white::measure();
+        let table = adaptone::metrics::white::markdown(&rows);
+        print!("{table}");
+        if let Some(dir) = &args.out {
+            std::fs::create_dir_all(dir)?;
+            std::fs::write(dir.join("white.md"), &table)?;
+        }
+        return Ok(());
+    }
     let reps = args.reps.unwrap_or(if args.quick { 3 } else { 5 }).max(1);
     let threads = args
         .threads

@@ -10,7 +10,8 @@ use adaptone::io::sequence_sink::SequenceWriter;
 use adaptone::io::timestamps::{ExactSeconds, FrameRate};
 use adaptone::io::{FramePixels, FrameSource, IoError, PixelSpace};
 use adaptone::synth::{
-    DarkRoomDirection, DarkRoomParams, SCENE_PRIMARIES, SyntheticScene, TunnelParams,
+    DarkRoomDirection, DarkRoomParams, IlluminantParams, SCENE_PRIMARIES, SyntheticScene,
+    TunnelParams,
 };
 use anyhow::Context;
 use std::path::PathBuf;
@@ -24,6 +25,8 @@ pub enum SceneName {
     Tunnel,
     /// The paper's §6 protocol: daylight entered from a dark room (or the reverse).
     DarkRoom,
+    /// A grey-card room: daylight, then tungsten at the same luminance, then daylight.
+    IlluminantSwitch,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -175,6 +178,23 @@ fn scene(args: &Args) -> Result<SyntheticScene, Failure> {
             }
             SyntheticScene::DarkRoom(p)
         }
+        SceneName::IlluminantSwitch => {
+            if args.speed.is_some() || args.distance.is_some() || args.direction.is_some() {
+                return Err(usage(
+                    "--speed, --distance and --direction are not for the illuminant-switch scene",
+                ));
+            }
+            let mut p: IlluminantParams = match &yaml {
+                Some(y) => serde_saphyr::from_str(y).map_err(yaml_err)?,
+                None => IlluminantParams::default(),
+            };
+            p.width = args.width.unwrap_or(p.width);
+            p.height = args.height.unwrap_or(p.height);
+            p.fps = fps.or(p.fps);
+            p.duration_s = duration.or(p.duration_s);
+            p.timestamps_s = timestamps.or(p.timestamps_s);
+            SyntheticScene::IlluminantSwitch(p)
+        }
     })
 }
 
@@ -237,7 +257,7 @@ pub fn run(args: Args) -> CliResult {
         compression: ExrCompression::Zip,
         space,
         white_luminance: Some(1.0),
-        adopted_neutral: Some(SCENE_PRIMARIES.white),
+        adopted_neutral: source.white(),
         frames_per_second: fps,
         comments: Some(format!(
             "adaptone synthetic scene '{}': absolute luminance, cd/m² (whiteLuminance 1)",

@@ -4,7 +4,9 @@ use super::{CliResult, Failure};
 use adaptone::colour::D65;
 use adaptone::io::{self, PixelSpace};
 use adaptone::kernel::{KernelConfig, KernelMode, OutputBuffer, kernel_for};
+use adaptone::model::chromatic::{ChromaticParams, WhiteGoal, WhiteState};
 use adaptone::model::statistic::frame_statistic;
+use adaptone::pipeline::white::{SceneWhite, estimate_linear};
 use adaptone::model::{
     Adaptation, Display, DisplayParams, Encoding, FrameParams, Init, ModelParams,
 };
@@ -51,6 +53,33 @@ pub struct Args {
     /// Default: the file's default view.
     #[arg(long, value_name = "VIEW")]
     pub view: Option<String>,
+    /// The white the eye adapts to: auto (the file's, else estimated from
+    /// the image), estimate (always estimated), file (the file's, else D65:
+    /// the paper's mode), d65, or a chromaticity X,Y.
+    #[arg(long, value_name = "auto|estimate|file|d65|X,Y", default_value = "auto", value_parser = parse_scene_white)]
+    pub scene_white: SceneWhite,
+}
+
+/// `--scene-white` values.
+fn parse_scene_white(s: &str) -> Result<SceneWhite, String> {
+    match s.to_ascii_lowercase().as_str() {
+        "auto" => return Ok(SceneWhite::Auto),
+        "estimate" => return Ok(SceneWhite::Estimate),
+        "file" => return Ok(SceneWhite::File),
+        "d65" => return Ok(SceneWhite::Fixed(D65)),
+        _ => {}
+    }
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("'{s}': expected auto, estimate, file, d65 or X,Y"))?;
+    let (x, y): (f64, f64) = (
+        x.trim().parse().map_err(|_| format!("'{x}' is not a number"))?,
+        y.trim().parse().map_err(|_| format!("'{y}' is not a number"))?,
+    );
+    if !(x > 0.0 && y > 0.0 && x + y < 1.0) {
+        return Err(format!("({x}, {y}) is not a chromaticity"));
+    }
+    Ok(SceneWhite::Fixed(adaptone::colour::Xy::new(x, y)))
 }
 
 /// `--kernel` values.
@@ -121,7 +150,7 @@ pub fn run(args: Args) -> CliResult {
         (None, None) => (DEFAULT_EXR_SCALE, "relative data, default"),
     };
     let (w, h) = (img.width, img.height);
-    let white = img.white.unwrap_or(D65);
+    let stated = img.white;
     let space = img.space;
     let img = img.scaled(scale);
 
@@ -134,7 +163,18 @@ pub fn run(args: Args) -> CliResult {
     let frame = adaptation
         .advance(&stat, Seconds::ZERO)
         .context("adapting to the image")?;
-    let fp = FrameParams::new(&frame, &dp, white, &p);
+    let goal = if args.scene_white.estimates(stated) {
+        WhiteGoal::Estimated(estimate_linear(&img.pixels, w, h, space, &p))
+    } else {
+        WhiteGoal::Fixed(args.scene_white.fixed(stated))
+    };
+    let white = WhiteState::default().advance(
+        goal,
+        0.0,
+        frame.state.a_cone,
+        &ChromaticParams::default(),
+    );
+    let fp = FrameParams::new(&frame, &dp, white.rendered, &p);
 
     let config = KernelConfig {
         mode: match args.kernel {
@@ -163,9 +203,17 @@ pub fn run(args: Args) -> CliResult {
         }
     });
     io::png::write_png8(&args.output, w, h, &out)?;
+    let white_text = match goal {
+        WhiteGoal::Fixed(c) => format!("white ({:.4}, {:.4}) as given", c.x, c.y),
+        WhiteGoal::Estimated(Some(c)) => format!(
+            "white estimated ({:.4}, {:.4}), degree of adaptation {:.3}",
+            c.x, c.y, white.degree
+        ),
+        WhiteGoal::Estimated(None) => "no near-neutral pixels: white D65".into(),
+    };
     tracing::info!(
         "{} ({w}×{h}, {scale} cd/m² per unit: {why}): G_cone {:.4} cd/m², G_rod {:.4} cd/m², \
-         mapping case {}, {} non-finite pixels, kernel {:?} → {}",
+         {white_text}, mapping case {}, {} non-finite pixels, kernel {:?} → {}",
         args.input.display(),
         stat.g_cone,
         stat.g_rod,

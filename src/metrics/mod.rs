@@ -10,6 +10,7 @@
 
 pub mod ciede2000;
 pub mod scenes;
+pub mod white;
 
 pub use ciede2000::{Lab, ciede2000};
 

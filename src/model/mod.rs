@@ -30,6 +30,7 @@ pub mod output;
 pub mod params;
 pub mod pixel;
 pub mod statistic;
+pub mod white;
 
 pub use adaptation::{Adaptation, AdaptationState, AdaptedFrame, Init, TimeError};
 pub use display::{Display, DisplayParams};

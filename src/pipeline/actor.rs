@@ -12,26 +12,22 @@
 
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
-use crate::colour::Xy;
 use crate::io::Timestamp;
+use crate::model::chromatic::{WhiteGoal, WhiteState};
 use crate::model::{Adaptation, DisplayParams, FrameParams, FrameStatistic, TimeError};
 use crate::trace::TraceRow;
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-/// The scene white of a frame: the configured one, else the source's, else D65.
-pub fn scene_white(configured: Option<Xy>, frame: Option<Xy>) -> Xy {
-    configured.or(frame).unwrap_or(crate::colour::D65)
-}
-
 /// A frame's statistic, on its way to the actor.
 pub struct Stated<P> {
     pub index: u64,
     pub pts: Timestamp,
     pub stat: FrameStatistic,
-    /// The source's scene white, if any.
-    pub white: Option<Xy>,
+    /// The frame's white: fixed, or estimated from its pixels
+    /// ([`super::white::SceneWhite`] decides which, in the statistic stage).
+    pub white: WhiteGoal,
     pub payload: P,
 }
 
@@ -68,6 +64,7 @@ pub async fn run<P: Send + 'static>(
 ) -> ActorOutcome {
     let p = s.model.params;
     let mut adaptation = Adaptation::new(p, s.model.init);
+    let mut white = WhiteState::default();
     let mut pending: BTreeMap<u64, Stated<P>> = BTreeMap::new();
     let mut next = 0u64;
     let mut prev: Option<Timestamp> = None;
@@ -104,8 +101,8 @@ pub async fn run<P: Send + 'static>(
                     break 'outer;
                 }
             };
-            let white = scene_white(s.model.scene_white, m.white);
-            let params = FrameParams::new(&adapted, &s.display, white, &p);
+            let fw = white.advance(m.white, dt.get(), adapted.state.a_cone, &s.model.chromatic);
+            let params = FrameParams::new(&adapted, &s.display, fw.rendered, &p);
             out.nonfinite += m.stat.nonfinite;
             let trace = s.trace.then(|| TraceRow {
                 frame: m.index,
@@ -114,6 +111,7 @@ pub async fn run<P: Send + 'static>(
                 stat: m.stat,
                 adapted,
                 params,
+                white: fw,
                 decisions: None,
             });
             let job = Adapted {

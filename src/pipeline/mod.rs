@@ -6,6 +6,7 @@ pub mod build;
 pub mod config;
 pub mod control;
 pub mod run;
+pub mod white;
 
 pub use control::{Control, Stage, StageError};
 pub use run::{Progress, RunError, RunReport, RunSettings, frames_in_flight_bound, run};

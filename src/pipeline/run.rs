@@ -156,11 +156,12 @@ pub fn run(
 
         // 2. Statistics pool.
         let stride = settings.model.stat_stride;
+        let policy = settings.model.scene_white;
         for i in 0..workers {
             let (rx, tx, c) = (frame_rx.clone(), stat_tx.clone(), control.clone());
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
-                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride, fast))
+                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride, fast, policy))
                 .expect("spawning a statistics thread");
         }
         drop(frame_rx);
@@ -340,6 +341,7 @@ fn stats_stage(
     p: &crate::model::ModelParams,
     stride: usize,
     fast: bool,
+    policy: super::white::SceneWhite,
 ) {
     for StatMsg { mut frame } in rx {
         if c.aborted() {
@@ -366,11 +368,12 @@ fn stats_stage(
                 frame_statistic(&data, frame.width, to_xyz, stride, p)
             }
         };
+        let white = super::white::frame_goal(policy, &frame, p);
         let msg = Stated {
             index: frame.index,
             pts: frame.pts,
             stat,
-            white: frame.white,
+            white,
             payload: frame,
         };
         if tx.blocking_send(msg).is_err() {

@@ -17,6 +17,7 @@
 //! increasing.
 
 pub mod dark_room;
+pub mod illuminant;
 pub mod tunnel;
 
 use crate::colour::{Mat3, Primaries, Xy, mat3_vec};
@@ -25,6 +26,7 @@ use crate::io::{Frame, FramePixels, FrameSource, IoError, PixelSpace, SourceInfo
 use serde::Deserialize;
 
 pub use dark_room::{DarkRoomDirection, DarkRoomParams, DarkRoomScene};
+pub use illuminant::{IlluminantParams, IlluminantScene};
 pub use tunnel::{TunnelParams, TunnelScene};
 
 /// The primaries of every synthetic scene's pixels.
@@ -49,6 +51,8 @@ pub enum SyntheticScene {
     Tunnel(TunnelParams),
     /// The dark-room protocol ([`DarkRoomParams`]).
     DarkRoom(DarkRoomParams),
+    /// Daylight → tungsten → daylight at constant luminance ([`IlluminantParams`]).
+    IlluminantSwitch(IlluminantParams),
 }
 
 impl SyntheticScene {
@@ -57,14 +61,16 @@ impl SyntheticScene {
         match self {
             SyntheticScene::Tunnel(p) => TunnelScene::source(p),
             SyntheticScene::DarkRoom(p) => DarkRoomScene::source(p),
+            SyntheticScene::IlluminantSwitch(p) => IlluminantScene::source(p),
         }
     }
 
-    /// The scene's name: `tunnel` or `dark-room`.
+    /// The scene's name: `tunnel`, `dark-room` or `illuminant-switch`.
     pub fn name(&self) -> &'static str {
         match self {
             SyntheticScene::Tunnel(_) => "tunnel",
             SyntheticScene::DarkRoom(_) => "dark-room",
+            SyntheticScene::IlluminantSwitch(_) => "illuminant-switch",
         }
     }
 }
@@ -199,6 +205,11 @@ pub trait Scene: Send + Sync {
     /// Renders rows `y0 .. y0 + out.len() / width` of the picture at `t`
     /// seconds into `out` (row-major linear BT.2020 RGB, cd/m²).
     fn render_rows(&self, t: f64, y0: usize, out: &mut [[f32; 3]]);
+    /// The white the scene states (default: the pixels' D65); `None` for a
+    /// scene whose illuminant the eye has to estimate.
+    fn white(&self) -> Option<Xy> {
+        Some(SCENE_PRIMARIES.white)
+    }
 }
 
 /// A synthetic scene as a [`FrameSource`].
@@ -266,8 +277,13 @@ impl SyntheticSource {
                 space: SCENE_SPACE,
                 data,
             },
-            white: Some(SCENE_PRIMARIES.white),
+            white: self.scene.white(),
         })
+    }
+
+    /// The white the scene states ([`Scene::white`]).
+    pub fn white(&self) -> Option<Xy> {
+        self.scene.white()
     }
 }
 

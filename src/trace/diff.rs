@@ -68,7 +68,19 @@ impl Tolerance {
 }
 
 /// Columns compared only where both traces have a frame at the same time.
-const MATCHED_ONLY: &[&str] = &["dt_s", "case", "w_s", "k_s", "nonfinite", "black"];
+const MATCHED_ONLY: &[&str] = &[
+    "dt_s",
+    "case",
+    "w_s",
+    "k_s",
+    "nonfinite",
+    "black",
+    "white_goal_x",
+    "white_goal_y",
+    "white_x",
+    "white_y",
+    "white_d",
+];
 /// Columns never compared as values: the alignment keys, and the kernel's
 /// per-frame decisions (they may differ between machines with different
 /// instruction sets without the trajectory changing).

@@ -29,6 +29,11 @@ pub const COLUMNS: &[&str] = &[
     "rods",
     "von_kries",
     "lut_dims",
+    "white_goal_x",
+    "white_goal_y",
+    "white_x",
+    "white_y",
+    "white_d",
 ];
 
 /// One row of the trace.
@@ -40,6 +45,8 @@ pub struct TraceRow {
     pub stat: FrameStatistic,
     pub adapted: AdaptedFrame,
     pub params: FrameParams,
+    /// The frame's white: goal, adapted, degree, rendered (issue 10).
+    pub white: crate::model::chromatic::FrameWhite,
     /// What the kernel decided for this frame (strategy, shortcuts); `None`
     /// prints as the reference.
     pub decisions: Option<crate::kernel::KernelDecisions>,
@@ -54,7 +61,7 @@ impl TraceRow {
             .decisions
             .unwrap_or_else(crate::kernel::KernelDecisions::reference);
         format!(
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{},{:e},{:e},{},{},{},{}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{},{:e},{:e},{},{},{},{},{:e},{:e},{:e},{:e},{:e}",
             self.frame,
             self.pts_s,
             self.dt_s,
@@ -76,6 +83,11 @@ impl TraceRow {
             u8::from(d.rods),
             u8::from(d.von_kries),
             d.lut_dims,
+            self.white.goal.map_or(f64::NAN, |w| w.x),
+            self.white.goal.map_or(f64::NAN, |w| w.y),
+            self.white.adapted.x,
+            self.white.adapted.y,
+            self.white.degree,
         )
     }
 }

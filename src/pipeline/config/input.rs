@@ -173,32 +173,50 @@ pub(super) fn synthetic_input(
             }
         }};
     }
+    // A block of parameters for another scene than the one chosen.
+    let blocks = [
+        (f.tunnel.as_ref().map(pos), "tunnel", Scene::Tunnel),
+        (f.dark_room.as_ref().map(pos), "dark_room", Scene::DarkRoom),
+        (
+            f.illuminant_switch.as_ref().map(pos),
+            "illuminant_switch",
+            Scene::IlluminantSwitch,
+        ),
+    ];
+    let chosen = match f.scene.value {
+        Scene::Tunnel => "tunnel",
+        Scene::DarkRoom => "dark-room",
+        Scene::IlluminantSwitch => "illuminant-switch",
+    };
+    for (at, key, scene) in blocks {
+        if let Some(at) = at
+            && scene != f.scene.value
+        {
+            return Err(ConfigError::at_pos(
+                name,
+                at,
+                format!("input.{key}: the scene is {chosen}"),
+            ));
+        }
+    }
     let (scene, block) = match f.scene.value {
         Scene::Tunnel => {
-            if let Some(d) = &f.dark_room {
-                return Err(ConfigError::at(
-                    name,
-                    d,
-                    "input.dark_room: the scene is tunnel",
-                ));
-            }
             let at = f.tunnel.as_ref().map(pos).unwrap_or(scene_pos);
             let mut p = f.tunnel.map(|t| t.value).unwrap_or_default();
             overrides!(p);
             (SyntheticScene::Tunnel(p), at)
         }
         Scene::DarkRoom => {
-            if let Some(t) = &f.tunnel {
-                return Err(ConfigError::at(
-                    name,
-                    t,
-                    "input.tunnel: the scene is dark-room",
-                ));
-            }
             let at = f.dark_room.as_ref().map(pos).unwrap_or(scene_pos);
             let mut p = f.dark_room.map(|t| t.value).unwrap_or_default();
             overrides!(p);
             (SyntheticScene::DarkRoom(p), at)
+        }
+        Scene::IlluminantSwitch => {
+            let at = f.illuminant_switch.as_ref().map(pos).unwrap_or(scene_pos);
+            let mut p = f.illuminant_switch.map(|t| t.value).unwrap_or_default();
+            overrides!(p);
+            (SyntheticScene::IlluminantSwitch(p), at)
         }
     };
     // The scene checks its own parameters when it is opened (cheap: nothing

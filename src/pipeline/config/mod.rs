@@ -22,8 +22,10 @@ use crate::io::video::{
     ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
 };
 use crate::kernel::auto::KernelConfig;
+use crate::model::chromatic::ChromaticParams;
 use crate::model::{AdaptationState, Display, Encoding, Init, ModelParams};
-use crate::synth::{DarkRoomParams, SyntheticScene, TunnelParams};
+use crate::pipeline::white::SceneWhite;
+use crate::synth::{DarkRoomParams, IlluminantParams, SyntheticScene, TunnelParams};
 use crate::units::Seconds;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, Visitor};
@@ -153,9 +155,9 @@ impl<'de> Deserialize<'de> for Workers {
     }
 }
 
-/// A chromaticity written `[x, y]` or `d65`.
+/// `model.scene_white`: `auto`, `estimate`, `file`, `d65` or a chromaticity `[x, y]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WhitePoint(pub Xy);
+pub struct WhitePoint(pub SceneWhite);
 
 impl<'de> Deserialize<'de> for WhitePoint {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -163,12 +165,17 @@ impl<'de> Deserialize<'de> for WhitePoint {
         impl<'de> Visitor<'de> for V {
             type Value = WhitePoint;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("`d65` or a chromaticity [x, y]")
+                f.write_str("`auto`, `estimate`, `file`, `d65` or a chromaticity [x, y]")
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<WhitePoint, E> {
                 match v.to_ascii_lowercase().as_str() {
-                    "d65" => Ok(WhitePoint(crate::colour::D65)),
-                    _ => Err(E::custom(format!("'{v}': expected `d65` or [x, y]"))),
+                    "auto" => Ok(WhitePoint(SceneWhite::Auto)),
+                    "estimate" => Ok(WhitePoint(SceneWhite::Estimate)),
+                    "file" => Ok(WhitePoint(SceneWhite::File)),
+                    "d65" => Ok(WhitePoint(SceneWhite::Fixed(crate::colour::D65))),
+                    _ => Err(E::custom(format!(
+                        "'{v}': expected auto, estimate, file, d65 or [x, y]"
+                    ))),
                 }
             }
             fn visit_seq<A: de::SeqAccess<'de>>(self, mut a: A) -> Result<WhitePoint, A::Error> {
@@ -186,7 +193,7 @@ impl<'de> Deserialize<'de> for WhitePoint {
                         "[{x}, {y}] is not a chromaticity"
                     )));
                 }
-                Ok(WhitePoint(Xy::new(x, y)))
+                Ok(WhitePoint(SceneWhite::Fixed(Xy::new(x, y))))
             }
         }
         d.deserialize_any(V)
@@ -282,6 +289,8 @@ pub struct SyntheticInputFile {
     pub tunnel: Option<Spanned<TunnelParams>>,
     /// The dark room's own parameters (direction, luminances, …).
     pub dark_room: Option<Spanned<DarkRoomParams>>,
+    /// The illuminant-switch scene's own parameters (luminance, switch times).
+    pub illuminant_switch: Option<Spanned<IlluminantParams>>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -289,6 +298,7 @@ pub struct SyntheticInputFile {
 pub enum Scene {
     Tunnel,
     DarkRoom,
+    IlluminantSwitch,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -310,8 +320,10 @@ pub struct ModelFile {
     pub b_rod: Option<Spanned<f64>>,
     /// For `init: dark|given`: time from stimulus onset to the first frame, s.
     pub onset_s: Option<Spanned<f64>>,
-    /// Scene white for von Kries (default: the source's, else D65).
+    /// Scene white for von Kries (default `auto`: the source's, else estimated).
     pub scene_white: Option<Spanned<WhitePoint>>,
+    /// Chromatic adaptation over time and its degree (estimated whites only).
+    pub chromatic: Option<Spanned<ChromaticParams>>,
     /// Sample every N-th pixel of every N-th row for the statistic (default 1).
     pub stat_stride: Option<Spanned<u64>>,
     /// The model's constants (time constants, half-bleach levels, …).
@@ -423,6 +435,9 @@ impl InputSpec {
                     p.direction, p.width, p.height
                 )
             }
+            InputSpec::Synthetic(SyntheticScene::IlluminantSwitch(p)) => {
+                format!("synthetic illuminant switch {}×{}", p.width, p.height)
+            }
         }
     }
 }
@@ -466,7 +481,8 @@ pub struct ModelSpec {
     pub params: ModelParams,
     pub init: Init,
     pub onset: Seconds,
-    pub scene_white: Option<Xy>,
+    pub scene_white: SceneWhite,
+    pub chromatic: ChromaticParams,
     pub stat_stride: usize,
 }
 

@@ -94,11 +94,21 @@ pub(super) fn model_spec(f: ModelFile, name: &str) -> Result<ModelSpec, ConfigEr
             ));
         }
     };
+    let chromatic = match &f.chromatic {
+        None => ChromaticParams::default(),
+        Some(c) => {
+            c.value
+                .validate()
+                .map_err(|m| ConfigError::at(name, c, format!("model.chromatic: {m}")))?;
+            c.value
+        }
+    };
     Ok(ModelSpec {
         params,
         init,
         onset: Seconds(onset),
-        scene_white: f.scene_white.map(|w| w.value.0),
+        scene_white: f.scene_white.map(|w| w.value.0).unwrap_or_default(),
+        chromatic,
         stat_stride,
     })
 }
