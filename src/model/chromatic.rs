@@ -163,10 +163,10 @@ pub fn degree_cat16(l_a: f64) -> f64 {
 }
 
 /// The white the frame is rendered with: the adapted white `w_a` taken only
-/// to degree `d` (CAT16's `D` applied to the von Kries gains, `g = D·(w_d/w_a)
-/// + 1 − D` per cone, written as the white those gains map to the display
-/// white: `1/LMS_eff = D/LMS_a + (1 − D)/LMS_D65`). `d = 1` returns `w_a`
-/// exactly; `d = 0` returns D65.
+/// to degree `d`: CAT16's `D` applied to the von Kries gains (CIE 159 eq.
+/// 7.5, `g = D·(w_d/w_a) + 1 − D` per cone), written as the white those
+/// gains map to the display white, `1/LMS_eff = D/LMS_a + (1 − D)/LMS_D65`.
+/// `d = 1` returns `w_a` exactly; `d = 0` returns D65.
 pub fn effective_white(w_a: Xy, d: f64) -> Xy {
     if d >= 1.0 {
         return w_a;
@@ -178,24 +178,35 @@ pub fn effective_white(w_a: Xy, d: f64) -> Xy {
 }
 
 /// The adapted white over time: two exponential filters (fast, slow) of the
-/// frames' white goals in HPE LMS (unit Y), each solved exactly for a goal
-/// held over the interval (as A, S4), so any cut of a span into frames gives
-/// the same white.
+/// log von Kries gains `−ln LMS` of the frames' white goals (HPE LMS of the
+/// white with Y = 1), each solved exactly for a goal held over the interval
+/// (as A, S4), so that any cut of a span into frames gives the same white.
+///
+/// Log gains, not LMS, are filtered: von Kries is additive in log cone
+/// signals and the colour exponent of S17 scales log ratios, so the rendered
+/// log chromaticity of a fixed surface approaches its adapted value
+/// exponentially with the stated half-lives. (Filtering LMS, the output's
+/// approach was 27 % slower than stated on the illuminant-switch scene, since
+/// `1/x` is not linear; filtering gains, 13 % faster; log gains, within 6 %.)
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WhiteFilter {
+    /// Log gains `−ln LMS` of the fast component.
     pub fast: [f64; 3],
+    /// Log gains `−ln LMS` of the slow component.
     pub slow: [f64; 3],
+}
+
+/// The log von Kries gains `−ln LMS` of a white (Y = 1).
+fn gains(w: Xy) -> [f64; 3] {
+    mat3_vec(&HPE_D65, w.to_xyz_unit_y()).map(|c| -c.ln())
 }
 
 impl WhiteFilter {
     /// Fully adapted to `w`.
     pub fn steady(w: Xy) -> Self {
-        let lms = mat3_vec(&HPE_D65, w.to_xyz_unit_y());
-        WhiteFilter {
-            fast: lms,
-            slow: lms,
-        }
+        let g = gains(w);
+        WhiteFilter { fast: g, slow: g }
     }
 
     /// After `dt` ≥ 0 seconds of the goal `w`; `dt = 0` changes nothing.
@@ -203,7 +214,7 @@ impl WhiteFilter {
         if dt == 0.0 {
             return *self;
         }
-        let g = mat3_vec(&HPE_D65, w.to_xyz_unit_y());
+        let g = gains(w);
         let step = |a: [f64; 3], half: f64| -> [f64; 3] {
             let x = -dt * std::f64::consts::LN_2 / half;
             let (e, f) = (x.exp(), -x.exp_m1());
@@ -215,10 +226,11 @@ impl WhiteFilter {
         }
     }
 
-    /// The adapted white: `share·fast + (1 − share)·slow`.
+    /// The adapted white: log gains `share·fast + (1 − share)·slow`.
     pub fn white(&self, p: &ChromaticParams) -> Xy {
         let s = p.fast_share;
-        let lms: [f64; 3] = std::array::from_fn(|k| s * self.fast[k] + (1.0 - s) * self.slow[k]);
+        let lms: [f64; 3] =
+            std::array::from_fn(|k| (-(s * self.fast[k] + (1.0 - s) * self.slow[k])).exp());
         crate::model::white::xy_of_lms(lms).unwrap_or(D65)
     }
 }
@@ -364,7 +376,7 @@ mod tests {
                 f = f.advanced(ILLUM_A, 10.0 / n as f64, &p);
             }
             for k in 0..3 {
-                let r = (f.slow[k] - whole.slow[k]).abs() / whole.slow[k];
+                let r = (f.slow[k] - whole.slow[k]).abs();
                 assert!(r < 1e-12, "{n} frames: {r}");
             }
         }
@@ -375,10 +387,7 @@ mod tests {
     #[test]
     fn white_filter_half_life() {
         let p = ChromaticParams::default();
-        let (a, w) = (
-            mat3_vec(&HPE_D65, ILLUM_A.to_xyz_unit_y()),
-            mat3_vec(&HPE_D65, D65.to_xyz_unit_y()),
-        );
+        let (a, w) = (gains(ILLUM_A), gains(D65));
         let f = WhiteFilter::steady(D65).advanced(ILLUM_A, p.slow_half_life, &p);
         for k in 0..3 {
             let done = (f.slow[k] - w[k]) / (a[k] - w[k]);

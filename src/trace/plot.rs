@@ -46,7 +46,10 @@ const COLOURS: [RGBColor; 4] = [
 
 fn series(t: &Trace, col: &str, floor: f64) -> Vec<(f64, f64)> {
     (0..t.len())
-        .filter_map(|r| Some((t.get(r, "pts_s")?, t.get(r, col)?.max(floor))))
+        .filter_map(|r| {
+            let v = t.get(r, col).filter(|v| !v.is_nan())?;
+            Some((t.get(r, "pts_s")?, v.max(floor)))
+        })
         .collect()
 }
 
@@ -84,8 +87,24 @@ pub fn render(spec: &PlotSpec) -> Result<Vec<u8>, String> {
         let root = root
             .titled(&spec.title, ("sans-serif", 22))
             .map_err(|e| e.to_string())?;
-        let (top, rest) = root.split_vertically((h as f64 * 0.45) as u32);
-        let (mid, bottom) = rest.split_vertically((h as f64 * 0.30) as u32);
+        // A fourth panel for the adapted white when it changes (issue 10).
+        let white_changes = spec.traces.iter().any(|t| {
+            let v: Vec<f64> = series(t, "white_x", 0.0).iter().map(|p| p.1).collect();
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            hi - lo > 1e-6
+        });
+        let (top, rest) =
+            root.split_vertically((h as f64 * if white_changes { 0.36 } else { 0.45 }) as u32);
+        let (mid, rest) =
+            rest.split_vertically((h as f64 * if white_changes { 0.22 } else { 0.30 }) as u32);
+        let (bottom, white_area) = if white_changes {
+            let (b, w) = rest.split_vertically((h as f64 * 0.16) as u32);
+            (b, Some(w))
+        } else {
+            (rest, None)
+        };
         let t_max = spec
             .traces
             .iter()
@@ -250,6 +269,62 @@ pub fn render(spec: &PlotSpec) -> Result<Vec<u8>, String> {
                 ))
                 .map_err(|e| e.to_string())?;
             }
+        }
+        // 4. The adapted white's chromaticity, and the frames' goals.
+        if let Some(area) = white_area {
+            let cols = ["white_x", "white_y", "white_goal_x", "white_goal_y"];
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for t in &spec.traces {
+                for c in cols {
+                    for (_, v) in series(t, c, 0.0) {
+                        lo = lo.min(v);
+                        hi = hi.max(v);
+                    }
+                }
+            }
+            let pad = ((hi - lo) * 0.1).max(0.005);
+            let (lo, hi) = (lo - pad, hi + pad);
+            let mut c = ChartBuilder::on(&area)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..t_max, lo..hi)
+                .map_err(|e| e.to_string())?;
+            c.configure_mesh()
+                .y_desc("white x, y")
+                .x_desc("time, s")
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (i, t) in spec.traces.iter().enumerate() {
+                for (col, colour, label, width) in [
+                    ("white_goal_x", COLOURS[2], "goal x", 1),
+                    ("white_goal_y", COLOURS[3], "goal y", 1),
+                    ("white_x", COLOURS[0], "adapted white x", 2),
+                    ("white_y", COLOURS[1], "adapted white y", 2),
+                ] {
+                    let pts = series(t, col, 0.0);
+                    let style = colour.stroke_width(width);
+                    let drawn = if i == 0 {
+                        c.draw_series(LineSeries::new(pts, style))
+                            .map_err(|e| e.to_string())?
+                    } else {
+                        c.draw_series(DashedLineSeries::new(pts, 6, 4, style))
+                            .map_err(|e| e.to_string())?
+                    };
+                    if i == 0 {
+                        drawn.label(label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 18, y)], style)
+                        });
+                    }
+                }
+            }
+            c.configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| e.to_string())?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
