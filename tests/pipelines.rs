@@ -589,3 +589,82 @@ fn a_truncated_video_fails_naming_the_frame_and_keeps_every_frame_before_it() {
         "every frame before the failure: {err}"
     );
 }
+
+/// CIELAB C*ab of the mean display colour of the grey card's middle (its
+/// sRGB PNG decoded with the sRGB EOTF).
+fn card_chroma(png: &Path) -> f64 {
+    let img = image::open(png).unwrap().into_rgb8();
+    let (w, h) = img.dimensions();
+    let (mut sum, mut n) = ([0.0f64; 3], 0.0);
+    for y in (h * 3 / 10)..(h * 7 / 10) {
+        for x in (w / 2)..(w * 3 / 4) {
+            let p = img.get_pixel(x, y);
+            for k in 0..3 {
+                sum[k] += adaptone::colour::transfer::srgb_decode(p[k] as f64 / 255.0);
+            }
+            n += 1.0;
+        }
+    }
+    let lab = adaptone::metrics::linear_rgb_to_lab(sum.map(|v| v / n));
+    lab[1].hypot(lab[2])
+}
+
+/// Issue 10: the grey card is neutral under daylight, tinted right after
+/// the switch to tungsten, re-balances with the stated half-life, and ends
+/// where the degree of adaptation leaves it; in the paper's mode it stays
+/// tinted. The trace carries the adapted white.
+#[test]
+fn illuminant_switch_rebalances_with_the_stated_half_life() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str, white: &str| -> (Vec<f64>, PathBuf) {
+        let trace = dir.path().join(format!("{name}.csv"));
+        run_ok(
+            &pipeline("illuminant-switch.yaml"),
+            &[
+                "input.width=96".into(),
+                "input.height=54".into(),
+                format!("model.scene_white={white}"),
+                set("output.path", dir.path().join(name).join("f_%04d.png")),
+                set("trace", &trace),
+                set("plot", dir.path().join(format!("{name}.png"))),
+            ],
+        );
+        let c = pngs(&dir.path().join(name))
+            .iter()
+            .map(|p| card_chroma(p))
+            .collect();
+        (c, trace)
+    };
+    let (c, trace) = render("auto", "auto");
+    // 5 frames/s: frame k at k/5 s; tungsten from 10 s (frame 50) to 190 s.
+    assert_eq!(c.len(), 1250);
+    let (daylight, after, adapted) = (c[49], c[50], c[949]);
+    assert!(daylight <= 3.0, "daylight C*ab {daylight}");
+    assert!(after >= 10.0, "right after the switch C*ab {after}");
+    assert!(adapted <= 12.0, "adapted to A C*ab {adapted}");
+    // Half-life of the excess chroma, interpolated between frames.
+    let half = 0.5 * (after - adapted);
+    let k = (50..949).find(|&k| c[k] - adapted <= half).unwrap();
+    let (a, b) = (c[k - 1] - adapted, c[k] - adapted);
+    let t = (k - 1) as f64 / 5.0 + (a - half) / (a - b) / 5.0 - 10.0;
+    let stated = adaptone::model::chromatic::ChromaticParams::default().slow_half_life;
+    assert!(
+        (t - stated).abs() <= 0.1 * stated,
+        "measured half-life {t} s, stated {stated} s"
+    );
+    // Back in daylight: tinted again (blue), then neutral.
+    assert!(c[950] >= 10.0 && c[1249] < c[950], "{} {}", c[950], c[1249]);
+    // The trace's adapted white lags the goal and reaches illuminant A.
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let rows = trace_rows(&trace);
+    let wx = |r: usize| rows[r][col("white_x")].parse::<f64>().unwrap();
+    assert!((wx(49) - 0.3127).abs() < 0.01, "{}", wx(49));
+    assert!(wx(50) < wx(150) && wx(150) < wx(949), "the white lags");
+    assert!((wx(949) - 0.4476).abs() < 0.01, "{}", wx(949));
+    // The paper's mode (the file's white, else D65): no re-balancing.
+    let (p, _) = render("file", "file");
+    assert!(p[949] > 20.0 && (p[949] - p[51]).abs() < 0.5, "{} {}", p[51], p[949]);
+}
+

@@ -123,3 +123,54 @@ fn missing_truncated_and_wrong_inputs_fail_clearly() {
     ]);
     assert_eq!(not_png.status.code(), Some(2));
 }
+
+/// Issue 10: `--scene-white`. On a file that states no white (the
+/// StillLife crop, lit by oil lamps), `file` and `d65` are the paper's mode
+/// (identical bytes), and `auto` estimates a warm white and renders the
+/// bright near-neutral pixels less coloured; on a file that states its white
+/// (Tree), `auto` uses it: the same bytes as `file`.
+#[test]
+fn scene_white_auto_estimates_only_when_the_file_states_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = |n: &str| dir.path().join(format!("{n}.png"));
+    let sl = data("StillLife_crop.exr");
+    let (file, _) = ok(&sl, &out("file"), &["--scene-white", "file"]);
+    let (d65, _) = ok(&sl, &out("d65"), &["--scene-white", "d65"]);
+    let (auto, log) = ok(&sl, &out("auto"), &["--scene-white", "auto"]);
+    assert_eq!(file.as_raw(), d65.as_raw());
+    assert_ne!(file.as_raw(), auto.as_raw());
+    let x: f64 = log
+        .split("white estimated (")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no estimate in: {log}"));
+    assert!(x > 0.38, "a warm white, x = {x}");
+    // Mean C*ab of bright pixels (L* 50–97) drops.
+    let chroma = |img: &image::RgbImage| {
+        let (mut s, mut n) = (0.0, 0.0);
+        for p in img.pixels() {
+            let lin = p.0.map(|v| adaptone::colour::transfer::srgb_decode(v as f64 / 255.0));
+            let lab = adaptone::metrics::linear_rgb_to_lab(lin);
+            if (50.0..97.0).contains(&lab[0]) {
+                s += lab[1].hypot(lab[2]);
+                n += 1.0;
+            }
+        }
+        s / n
+    };
+    let (cf, ca) = (chroma(&file), chroma(&auto));
+    assert!(ca < 0.8 * cf, "C*ab {cf} → {ca}");
+    let tree = data("Tree_crop.exr");
+    let (a, _) = ok(&tree, &out("ta"), &["--scene-white", "auto"]);
+    let (f, _) = ok(&tree, &out("tf"), &["--scene-white", "file"]);
+    assert_eq!(a.as_raw(), f.as_raw());
+    let o = still(&[
+        tree.as_os_str(),
+        out("bad").as_os_str(),
+        "--scene-white".as_ref(),
+        "0.9,0.5".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+}
+

@@ -148,8 +148,8 @@ struct NeutralGrid {
     cells: Vec<bool>,
 }
 
-const GRID_U: (f64, f64, usize) = (0.12, 0.42, 600);
-const GRID_V: (f64, f64, usize) = (0.24, 0.40, 320);
+const GRID_U: (f64, f64, usize) = (0.12, 0.42, 300);
+const GRID_V: (f64, f64, usize) = (0.24, 0.40, 160);
 
 impl NeutralGrid {
     fn get() -> &'static NeutralGrid {
@@ -169,7 +169,7 @@ impl NeutralGrid {
         })
     }
 
-    /// Whether a chromaticity (as uv) is near the locus (to a cell, 5·10⁻⁴).
+    /// Whether a chromaticity (as uv) is near the locus (to a cell, 10⁻³).
     fn contains(&self, uv: [f64; 2]) -> bool {
         let fi = (uv[0] - GRID_U.0) / (GRID_U.1 - GRID_U.0) * GRID_U.2 as f64;
         let fj = (uv[1] - GRID_V.0) / (GRID_V.1 - GRID_V.0) * GRID_V.2 as f64;
@@ -472,5 +472,44 @@ mod tests {
             assert!(w.div_ceil(s) * h.div_ceil(s) <= MAX_SAMPLES + w + h, "{w}×{h}: {s}");
             assert!(s == 1 || (w * h).div_ceil((s - 1) * (s - 1)) > MAX_SAMPLES);
         }
+    }
+
+    /// A red wall filling 80 % of a D65-lit frame, with grey and coloured
+    /// objects in the rest: the estimate stays within 0.005 (u′v′) of D65,
+    /// while grey world is pulled far towards red.
+    #[test]
+    fn a_red_wall_keeps_its_colour() {
+        let chart = crate::metrics::white::chart_xyz();
+        let mut s = WhiteSamples::default();
+        let mut k = 0u32;
+        let mut px = |xyz: [f64; 3], n: usize, s: &mut WhiteSamples| {
+            for _ in 0..n {
+                k = k.wrapping_mul(1664525).wrapping_add(1013904223);
+                let shade = 20.0 + 80.0 * (k >> 8) as f64 / (1u32 << 24) as f64;
+                s.push(xyz.map(|c| c * shade), 1e-6);
+            }
+        };
+        px(chart[14], 8000, &mut s); // red
+        for i in [18, 19, 20, 21, 22, 2, 3, 10] {
+            px(chart[i], 250, &mut s);
+        }
+        let w = s.estimate(Estimator::USED).unwrap();
+        assert!(delta_uv_prime(w, D65) < 0.005, "{w:?}: {}", delta_uv_prime(w, D65));
+        let g = s.estimate(Estimator::GreyWorld).unwrap();
+        assert!(delta_uv_prime(g, D65) > 0.03, "grey world {g:?}");
+    }
+
+    /// The measurement that chose the estimator: its figures hold.
+    #[test]
+    fn chosen_estimator_beats_grey_world_on_the_synthetic_scenes() {
+        let rows = crate::metrics::white::measure();
+        let get = |e: Estimator| rows.iter().find(|r| r.estimator == e).unwrap();
+        let (used, grey) = (get(Estimator::USED), get(Estimator::GreyWorld));
+        assert!(used.median < 2.0 && used.median < grey.median, "{used:?}");
+        assert!(used.mean < grey.mean, "{used:?} {grey:?}");
+        assert!(used.dominated_median < 0.01, "{used:?}");
+        assert!(grey.dominated_median > 0.03, "{grey:?}");
+        // Every estimate is a plausible white.
+        assert!(crate::metrics::white::assume_d65_median() > 5.0);
     }
 }
