@@ -152,6 +152,51 @@ fn auto_respects_max_delta_e() {
     assert!(used_lut >= 10, "tables chosen only {used_lut} times");
 }
 
+/// Issue 10: the white changes per frame and the kernels take it as a
+/// frame parameter; with a tungsten white (von Kries on) the auto mode still
+/// keeps its budget, and every strategy says it applied von Kries.
+#[test]
+fn auto_respects_max_delta_e_with_a_tungsten_white() {
+    let d = display();
+    let white = adaptone::model::chromatic::effective_white(
+        adaptone::colour::Xy::new(0.44757, 0.40745),
+        0.85,
+    );
+    for s in &all_scenes()[..4] {
+        let px = sample(s, 29);
+        for kind in StateKind::ALL {
+            let base = scenes::frame_params(s, kind, &d);
+            let frame = adaptone::model::AdaptedFrame {
+                state: base.state,
+                exposure: adaptone::units::Seconds(f64::INFINITY),
+                black: false,
+            };
+            let fp = FrameParams::new(&frame, &d, white, &base.model);
+            assert!(fp.von_kries.is_some());
+            let r = linear(&Reference, &fp, s, &px);
+            for budget in [0.5f32, 2.0] {
+                let auto = Auto {
+                    max_delta_e: budget,
+                    lut_only: false,
+                };
+                let prepared = auto.prepare(&fp, &s.space);
+                let dec = prepared.decisions();
+                assert!(dec.von_kries, "{dec:?}");
+                let mut out = vec![[0.0f32; 3]; px.len()];
+                prepared.map(&px, OutputBuffer::DisplayLinear(&mut out));
+                let e = compare(&r, &out);
+                assert!(
+                    e.max_de <= budget as f64,
+                    "{} {} budget {budget}: {} chose {dec:?}",
+                    s.name,
+                    kind.name(),
+                    e.max_de
+                );
+            }
+        }
+    }
+}
+
 /// Scene rods are dropped in daylight (B_rod ≈ 4·10⁻⁵) and kept in mesopic
 /// states; von Kries is skipped for a D65 scene.
 #[test]

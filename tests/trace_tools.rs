@@ -30,6 +30,7 @@ fn write_trace(path: &Path, fps: f64, secs: f64, p: ModelParams) {
             stat,
             adapted,
             params,
+            white: adaptone::model::chromatic::FrameWhite::fixed(D65),
             decisions: None,
         })
         .unwrap();

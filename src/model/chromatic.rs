@@ -257,6 +257,19 @@ pub struct FrameWhite {
     pub rendered: Xy,
 }
 
+impl FrameWhite {
+    /// A white applied as given (the paper's S19): goal, adapted and
+    /// rendered white all `w`, degree 1.
+    pub fn fixed(w: Xy) -> Self {
+        FrameWhite {
+            goal: Some(w),
+            adapted: w,
+            degree: 1.0,
+            rendered: w,
+        }
+    }
+}
+
 /// The actor's chromatic state: the filter of estimated whites.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WhiteState {
@@ -274,12 +287,7 @@ impl WhiteState {
         p: &ChromaticParams,
     ) -> FrameWhite {
         match goal {
-            WhiteGoal::Fixed(w) => FrameWhite {
-                goal: Some(w),
-                adapted: w,
-                degree: 1.0,
-                rendered: w,
-            },
+            WhiteGoal::Fixed(w) => FrameWhite::fixed(w),
             WhiteGoal::Estimated(est) => {
                 // Without evidence the eye keeps the white it is adapted to.
                 let target = est
