@@ -665,6 +665,10 @@ fn illuminant_switch_rebalances_with_the_stated_half_life() {
     assert!((wx(949) - 0.4476).abs() < 0.01, "{}", wx(949));
     // The paper's mode (the file's white, else D65): no re-balancing.
     let (p, _) = render("file", "file");
-    assert!(p[949] > 20.0 && (p[949] - p[51]).abs() < 0.5, "{} {}", p[51], p[949]);
+    assert!(
+        p[949] > 20.0 && (p[949] - p[51]).abs() < 0.5,
+        "{} {}",
+        p[51],
+        p[949]
+    );
 }
-

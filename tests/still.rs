@@ -150,7 +150,8 @@ fn scene_white_auto_estimates_only_when_the_file_states_none() {
     let chroma = |img: &image::RgbImage| {
         let (mut s, mut n) = (0.0, 0.0);
         for p in img.pixels() {
-            let lin = p.0.map(|v| adaptone::colour::transfer::srgb_decode(v as f64 / 255.0));
+            let lin =
+                p.0.map(|v| adaptone::colour::transfer::srgb_decode(v as f64 / 255.0));
             let lab = adaptone::metrics::linear_rgb_to_lab(lin);
             if (50.0..97.0).contains(&lab[0]) {
                 s += lab[1].hypot(lab[2]);
@@ -171,6 +172,10 @@ fn scene_white_auto_estimates_only_when_the_file_states_none() {
         "--scene-white".as_ref(),
         "0.9,0.5".as_ref(),
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
-

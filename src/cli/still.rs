@@ -6,10 +6,10 @@ use adaptone::io::{self, PixelSpace};
 use adaptone::kernel::{KernelConfig, KernelMode, OutputBuffer, kernel_for};
 use adaptone::model::chromatic::{ChromaticParams, WhiteGoal, WhiteState};
 use adaptone::model::statistic::frame_statistic;
-use adaptone::pipeline::white::{SceneWhite, estimate_linear};
 use adaptone::model::{
     Adaptation, Display, DisplayParams, Encoding, FrameParams, Init, ModelParams,
 };
+use adaptone::pipeline::white::{SceneWhite, estimate_linear};
 use adaptone::units::Seconds;
 use anyhow::Context;
 use std::path::PathBuf;
@@ -73,8 +73,12 @@ fn parse_scene_white(s: &str) -> Result<SceneWhite, String> {
         .split_once(',')
         .ok_or_else(|| format!("'{s}': expected auto, estimate, file, d65 or X,Y"))?;
     let (x, y): (f64, f64) = (
-        x.trim().parse().map_err(|_| format!("'{x}' is not a number"))?,
-        y.trim().parse().map_err(|_| format!("'{y}' is not a number"))?,
+        x.trim()
+            .parse()
+            .map_err(|_| format!("'{x}' is not a number"))?,
+        y.trim()
+            .parse()
+            .map_err(|_| format!("'{y}' is not a number"))?,
     );
     if !(x > 0.0 && y > 0.0 && x + y < 1.0) {
         return Err(format!("({x}, {y}) is not a chromaticity"));
@@ -168,12 +172,8 @@ pub fn run(args: Args) -> CliResult {
     } else {
         WhiteGoal::Fixed(args.scene_white.fixed(stated))
     };
-    let white = WhiteState::default().advance(
-        goal,
-        0.0,
-        frame.state.a_cone,
-        &ChromaticParams::default(),
-    );
+    let white =
+        WhiteState::default().advance(goal, 0.0, frame.state.a_cone, &ChromaticParams::default());
     let fp = FrameParams::new(&frame, &dp, white.rendered, &p);
 
     let config = KernelConfig {

@@ -21,9 +21,7 @@
 
 use crate::colour::{D65, Primaries, Xy, mat3_vec};
 use crate::model::chromatic::von_kries_matrix;
-use crate::model::white::{
-    Estimator, WhiteSamples, angular_error, delta_uv_prime, from_cct_duv,
-};
+use crate::model::white::{Estimator, WhiteSamples, angular_error, delta_uv_prime, from_cct_duv};
 
 /// The ColorChecker's 24 colours, 8-bit sRGB (D65), row by row.
 pub const COLORCHECKER_SRGB: [[u8; 3]; 24] = [

@@ -99,14 +99,18 @@ impl<'de> Deserialize<'de> for Degree {
             fn visit_str<E: Error>(self, v: &str) -> Result<Degree, E> {
                 match v {
                     "cat16" => Ok(Degree::Cat16),
-                    _ => Err(E::custom(format!("'{v}': expected `cat16` or a number in [0, 1]"))),
+                    _ => Err(E::custom(format!(
+                        "'{v}': expected `cat16` or a number in [0, 1]"
+                    ))),
                 }
             }
             fn visit_f64<E: Error>(self, v: f64) -> Result<Degree, E> {
                 if (0.0..=1.0).contains(&v) {
                     Ok(Degree::Fixed(v))
                 } else {
-                    Err(E::custom(format!("degree {v}: expected a number in [0, 1]")))
+                    Err(E::custom(format!(
+                        "degree {v}: expected a number in [0, 1]"
+                    )))
                 }
             }
             fn visit_u64<E: Error>(self, v: u64) -> Result<Degree, E> {
@@ -290,9 +294,7 @@ impl WhiteState {
             WhiteGoal::Fixed(w) => FrameWhite::fixed(w),
             WhiteGoal::Estimated(est) => {
                 // Without evidence the eye keeps the white it is adapted to.
-                let target = est
-                    .or(self.filter.map(|f| f.white(p)))
-                    .unwrap_or(D65);
+                let target = est.or(self.filter.map(|f| f.white(p))).unwrap_or(D65);
                 let f = match self.filter {
                     None => WhiteFilter::steady(target),
                     Some(f) => f.advanced(target, dt, p),

@@ -319,7 +319,9 @@ impl WhiteSamples {
             Estimator::NeutralLog => xy_of_lms(log_mean_lms(&neutral()?)?),
             Estimator::NeutralShades => xy_of_lms(minkowski_lms(&neutral()?, 6.0)),
             Estimator::NeutralBright => xy_of_xyz(mean(&brightest(&neutral()?, 0.05))),
-            Estimator::NeutralShadesTrim => xy_of_lms(minkowski_lms(&trimmed(neutral()?, 0.01), 6.0)),
+            Estimator::NeutralShadesTrim => {
+                xy_of_lms(minkowski_lms(&trimmed(neutral()?, 0.01), 6.0))
+            }
         }
     }
 }
@@ -422,7 +424,10 @@ mod tests {
         // from_cct_duv inverts cct_duv.
         let c = from_cct_duv(4000.0, -0.006);
         let (t, duv) = cct_duv(c);
-        assert!((t - 4000.0).abs() < 1.0 && (duv + 0.006).abs() < 1e-6, "{t} {duv}");
+        assert!(
+            (t - 4000.0).abs() < 1.0 && (duv + 0.006).abs() < 1e-6,
+            "{t} {duv}"
+        );
     }
 
     #[test]
@@ -458,7 +463,10 @@ mod tests {
         assert!(delta_uv_prime(w, a) < 1e-9, "{w:?}");
         let mut red = WhiteSamples::default();
         for k in 1..100 {
-            red.push(Xy::new(0.6, 0.32).to_xyz_unit_y().map(|v| v * k as f64), 1e-6);
+            red.push(
+                Xy::new(0.6, 0.32).to_xyz_unit_y().map(|v| v * k as f64),
+                1e-6,
+            );
         }
         assert_eq!(red.estimate(Estimator::NeutralLog), None);
         assert!(red.estimate(Estimator::GreyWorld).is_some());
@@ -469,7 +477,10 @@ mod tests {
         assert_eq!(sample_stride(320, 200), 1);
         for (w, h) in [(1920, 1080), (3840, 2160), (1240, 846), (7, 100_000)] {
             let s = sample_stride(w, h);
-            assert!(w.div_ceil(s) * h.div_ceil(s) <= MAX_SAMPLES + w + h, "{w}×{h}: {s}");
+            assert!(
+                w.div_ceil(s) * h.div_ceil(s) <= MAX_SAMPLES + w + h,
+                "{w}×{h}: {s}"
+            );
             assert!(s == 1 || (w * h).div_ceil((s - 1) * (s - 1)) > MAX_SAMPLES);
         }
     }
@@ -494,7 +505,11 @@ mod tests {
             px(chart[i], 250, &mut s);
         }
         let w = s.estimate(Estimator::USED).unwrap();
-        assert!(delta_uv_prime(w, D65) < 0.005, "{w:?}: {}", delta_uv_prime(w, D65));
+        assert!(
+            delta_uv_prime(w, D65) < 0.005,
+            "{w:?}: {}",
+            delta_uv_prime(w, D65)
+        );
         let g = s.estimate(Estimator::GreyWorld).unwrap();
         assert!(delta_uv_prime(g, D65) > 0.03, "grey world {g:?}");
     }

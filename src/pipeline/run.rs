@@ -161,7 +161,9 @@ pub fn run(
             let (rx, tx, c) = (frame_rx.clone(), stat_tx.clone(), control.clone());
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
-                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride, fast, policy))
+                .spawn_scoped(scope, move || {
+                    stats_stage(rx, tx, &c, &p, stride, fast, policy)
+                })
                 .expect("spawning a statistics thread");
         }
         drop(frame_rx);

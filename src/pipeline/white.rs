@@ -3,8 +3,8 @@
 //! how it is estimated from the frame's pixels. (The adapted white itself is
 //! model state: [`crate::model::chromatic::WhiteState`].)
 
-use crate::colour::{D65, Xy, mat3_vec};
 use crate::colour::ycbcr::Transfer;
+use crate::colour::{D65, Xy, mat3_vec};
 use crate::io::{Frame, FramePixels, PixelSpace};
 use crate::model::white::{Estimator, WhiteSamples, sample_stride};
 use crate::model::{ModelParams, input::sanitize_xyz};
@@ -115,13 +115,14 @@ mod tests {
 
     #[test]
     fn policy() {
-        let a = Some(Xy::new(0.4, 0.4));
+        let w = Xy::new(0.4, 0.4);
+        let a = Some(w);
         assert!(SceneWhite::Auto.estimates(None));
         assert!(!SceneWhite::Auto.estimates(a));
         assert!(SceneWhite::Estimate.estimates(a));
         assert!(!SceneWhite::File.estimates(None));
         assert_eq!(SceneWhite::File.fixed(None), D65);
-        assert_eq!(SceneWhite::File.fixed(a), a.unwrap());
+        assert_eq!(SceneWhite::File.fixed(a), w);
         assert_eq!(SceneWhite::Fixed(D65).fixed(a), D65);
     }
 }

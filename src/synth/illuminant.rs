@@ -10,7 +10,9 @@
 //! (HPE) transform from D65 to A (a stand-in for spectral rendering; the
 //! grey card and the walls are exactly the illuminant's chromaticity).
 
-use super::{SCENE_PRIMARIES, SynthTiming, SyntheticSource, check_positive, check_size, log_average};
+use super::{
+    SCENE_PRIMARIES, SynthTiming, SyntheticSource, check_positive, check_size, log_average,
+};
 use crate::colour::{D65, Xy, mat3_mul, mat3_vec};
 use crate::io::IoError;
 use crate::io::timestamps::{ExactSeconds, FrameRate};
@@ -126,7 +128,12 @@ impl IlluminantScene {
                 .into(),
             "pixels: linear BT.2020 RGB, absolute cd/m²".into(),
         ];
-        Ok(SyntheticSource::new(Box::new(scene), timing, description, notes))
+        Ok(SyntheticSource::new(
+            Box::new(scene),
+            timing,
+            description,
+            notes,
+        ))
     }
 
     /// The light at `t`: true for daylight.
@@ -152,7 +159,9 @@ fn picture(p: &IlluminantParams, illum: Xy) -> Vec<[f32; 3]> {
     for y in 0..h {
         for x in 0..w {
             let (fx, fy) = ((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
-            let c = if fx >= GREY_CARD[0] && fx < GREY_CARD[2] && fy >= GREY_CARD[1] && fy < GREY_CARD[3] {
+            let c = if (GREY_CARD[0]..GREY_CARD[2]).contains(&fx)
+                && (GREY_CARD[1]..GREY_CARD[3]).contains(&fy)
+            {
                 card
             } else if (0.05..0.41).contains(&fx) && (0.3..0.7).contains(&fy) {
                 // The chart: 6 × 4 patches with thin dark gaps.

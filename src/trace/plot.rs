@@ -92,7 +92,9 @@ pub fn render(spec: &PlotSpec) -> Result<Vec<u8>, String> {
             let v: Vec<f64> = series(t, "white_x", 0.0).iter().map(|p| p.1).collect();
             let (lo, hi) = v
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
             hi - lo > 1e-6
         });
         let (top, rest) =
