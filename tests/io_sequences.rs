@@ -997,7 +997,7 @@ fn exr_sink_frames_per_second_and_encoded_values() {
     let mut sink = Box::new(ExrSequenceSink::create(&o).unwrap());
     assert_eq!(
         sink.format(),
-        adaptone::io::OutputFormat::Rgb16(adaptone::model::Encoding::Srgb)
+        adaptone::io::OutputFormat::Rgb16(adaptone::model::Encoding::Srgb.into())
     );
     let codes: Vec<[u16; 3]> = vec![[0, 32768, 65535], [1, 2, 3]];
     for k in 0..3 {

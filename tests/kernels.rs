@@ -359,7 +359,7 @@ proptest! {
             let mut o8 = vec![[0u8; 3]; px.len()];
             pk.map(&px, OutputBuffer::Encoded8(&mut o8, Encoding::Bt1886));
             let mut o16 = vec![[0u16; 3]; px.len()];
-            pk.map(&px, OutputBuffer::Encoded16(&mut o16, Encoding::Srgb));
+            pk.map(&px, OutputBuffer::Encoded16(&mut o16, Encoding::Srgb.into()));
         }
     }
 

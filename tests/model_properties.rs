@@ -25,6 +25,7 @@ fn any_display() -> impl Strategy<Value = Display> {
         black: 0.0,
         flare,
         adaptation: ld,
+        ..Display::default()
     })
 }
 

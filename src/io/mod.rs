@@ -19,7 +19,7 @@ pub mod video;
 pub use error::IoError;
 pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
 
-use crate::model::Encoding;
+use crate::model::{Encoding, OutputEncoding};
 
 /// Facts about a source, known before the first frame.
 #[derive(Clone, Debug, Default)]
@@ -47,8 +47,8 @@ pub trait FrameSource: Send {
 pub enum OutputFormat {
     /// Encoded RGB, 8 bits per channel.
     Rgb8(Encoding),
-    /// Encoded RGB, 16 bits per channel.
-    Rgb16(Encoding),
+    /// Encoded RGB, 16 bits per channel (SDR, PQ or HLG).
+    Rgb16(OutputEncoding),
     /// Linear BT.709 RGB relative to the display peak (after gamut mapping).
     DisplayLinear,
     /// Encoded Y'CbCr planes (BT.709 matrix, limited range) of `bits` bits,
@@ -56,7 +56,7 @@ pub enum OutputFormat {
     Yuv {
         bits: u32,
         chroma: Chroma,
-        encoding: Encoding,
+        encoding: OutputEncoding,
     },
 }
 

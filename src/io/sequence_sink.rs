@@ -28,9 +28,8 @@ use super::exr_write::{ExrCompression, ExrWriteOptions, SampleType, write_exr};
 use super::pattern::FramePattern;
 use super::timestamps::{FrameRate, write_timestamps_csv};
 use super::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, Timestamp};
-use crate::colour::Primaries;
 use crate::io::frame::PixelSpace;
-use crate::model::Encoding;
+use crate::model::{DisplayPrimaries, Encoding, OutputEncoding};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -237,9 +236,14 @@ pub struct ExrSequenceSinkOptions {
     /// `display-linear` (default) or `encoded`.
     #[serde(default)]
     pub values: ExrValues,
-    /// Signal encoding for `values: encoded`: `srgb` (default) or `bt1886`.
+    /// Signal encoding for `values: encoded`: `srgb` (default) or `bt1886`
+    /// (PQ and HLG come from the display, `display.transfer`).
     #[serde(default)]
-    pub encoding: Encoding,
+    pub encoding: OutputEncoding,
+    /// Primaries of the RGB values, written as `chromaticities`: the
+    /// display's signal primaries (default BT.709).
+    #[serde(default)]
+    pub primaries: DisplayPrimaries,
     /// `half` (default) or `float`.
     #[serde(default)]
     pub sample_type: SampleType,
@@ -268,7 +272,8 @@ impl ExrSequenceSinkOptions {
             pattern: pattern.into(),
             start: 0,
             values: ExrValues::default(),
-            encoding: Encoding::default(),
+            encoding: OutputEncoding::default(),
+            primaries: DisplayPrimaries::default(),
             sample_type: SampleType::default(),
             compression: ExrCompression::default(),
             white_luminance: None,
@@ -388,7 +393,7 @@ impl FrameSink for ExrSequenceSink {
         let options = ExrWriteOptions {
             sample_type: self.opts.sample_type,
             compression: self.opts.compression,
-            space: PixelSpace::LinearRgb(Primaries::BT709),
+            space: PixelSpace::LinearRgb(self.opts.primaries.primaries()),
             white_luminance: match self.opts.values {
                 ExrValues::DisplayLinear => self.opts.white_luminance,
                 ExrValues::Encoded => None,
@@ -398,8 +403,8 @@ impl FrameSink for ExrSequenceSink {
             comments: match self.opts.values {
                 ExrValues::DisplayLinear => None,
                 ExrValues::Encoded => Some(format!(
-                    "encoded display signal ({:?}), not linear light",
-                    self.opts.encoding
+                    "encoded display signal ({}), not linear light",
+                    self.opts.encoding.name()
                 )),
             },
         };
@@ -432,13 +437,29 @@ pub struct PngSequenceSinkOptions {
     /// Bits per channel: 8 (default) or 16.
     #[serde(default = "default_bits")]
     pub bits: u32,
-    /// Signal encoding: `srgb` (default) or `bt1886`.
+    /// Signal encoding: `srgb` (default) or `bt1886`; PQ or HLG (16 bits)
+    /// come from the display (`display.transfer`).
     #[serde(default)]
-    pub encoding: Encoding,
+    pub encoding: OutputEncoding,
+    /// Primaries of the RGB values (the display's signal primaries).
+    /// Default BT.709.
+    #[serde(default)]
+    pub primaries: DisplayPrimaries,
     /// Path of the timestamps CSV. Default: `timestamps.csv` in the frames'
     /// folder.
     #[serde(default)]
     pub timestamps: Option<PathBuf>,
+}
+
+impl PngSequenceSinkOptions {
+    /// The `cICP` chunk (ITU-T H.273 code points) the frames carry: written
+    /// when viewers' sRGB assumption would be wrong (PQ, HLG, or primaries
+    /// other than BT.709); `None` for SDR BT.709, which stays as before.
+    pub fn cicp(&self) -> Option<super::png::Cicp> {
+        let hdr = self.encoding.is_hdr();
+        (hdr || self.primaries != DisplayPrimaries::Bt709)
+            .then(|| super::png::Cicp::of(self.primaries, self.encoding))
+    }
 }
 
 fn default_bits() -> u32 {
@@ -452,7 +473,8 @@ impl PngSequenceSinkOptions {
             pattern: pattern.into(),
             start: 0,
             bits: 8,
-            encoding: Encoding::default(),
+            encoding: OutputEncoding::default(),
+            primaries: DisplayPrimaries::default(),
             timestamps: None,
         }
     }
@@ -462,7 +484,8 @@ impl PngSequenceSinkOptions {
 pub struct PngSequenceSink {
     writer: SequenceWriter,
     bits: u32,
-    encoding: Encoding,
+    encoding: OutputEncoding,
+    cicp: Option<super::png::Cicp>,
 }
 
 impl PngSequenceSink {
@@ -472,6 +495,16 @@ impl PngSequenceSink {
             return Err(IoError::options(
                 "bits",
                 format!("must be 8 or 16, got {}", opts.bits),
+            ));
+        }
+        if opts.bits != 16 && opts.encoding.is_hdr() {
+            return Err(IoError::options(
+                "bits",
+                format!(
+                    "{} PNG frames are 16-bit (8 bits band visibly over 10 000 cd/m²), got {}",
+                    opts.encoding.name(),
+                    opts.bits
+                ),
             ));
         }
         let writer = SequenceWriter::create(
@@ -484,31 +517,34 @@ impl PngSequenceSink {
             writer,
             bits: opts.bits,
             encoding: opts.encoding,
+            cicp: opts.cicp(),
         })
     }
 }
 
 impl FrameSink for PngSequenceSink {
     fn format(&self) -> OutputFormat {
-        if self.bits == 16 {
-            OutputFormat::Rgb16(self.encoding)
-        } else {
-            OutputFormat::Rgb8(self.encoding)
+        match self.encoding {
+            e if self.bits == 16 => OutputFormat::Rgb16(e),
+            OutputEncoding::Sdr(e) => OutputFormat::Rgb8(e),
+            // Refused by `create`.
+            _ => OutputFormat::Rgb8(Encoding::default()),
         }
     }
 
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
         let (w, h) = (frame.width, frame.height);
         let pixels = frame.pixels;
+        let cicp = self.cicp;
         match (self.bits, &pixels) {
             (8, OutputPixels::Rgb8(v)) => {
                 self.writer.write(frame.index, frame.pts, |p| {
-                    super::png::write_png8(p, w, h, v)
+                    super::png::write_png8_cicp(p, w, h, v, cicp)
                 })?;
             }
             (16, OutputPixels::Rgb16(v)) => {
                 self.writer.write(frame.index, frame.pts, |p| {
-                    super::png::write_png16(p, w, h, v)
+                    super::png::write_png16_cicp(p, w, h, v, cicp)
                 })?;
             }
             (bits, other) => {

@@ -214,6 +214,12 @@ impl Kernel for Auto {
     }
 
     fn prepare(&self, fp: &FrameParams, space: &PixelSpace) -> Box<dyn PreparedKernel> {
+        // The tables and the SIMD path are built for SDR BT.709 displays:
+        // any other (PQ, HLG, P3, BT.2020) is declined to the reference,
+        // which meets every budget; the trace's `kernel` column says so.
+        if !fp.display.is_sdr_bt709() {
+            return Reference.prepare(fp, space);
+        }
         let px = probes(fp, space);
         let m = space.to_xyz();
         let reference: Vec<[f64; 3]> = px

@@ -77,6 +77,8 @@ pub struct Consts {
     pub o: [f32; 3],
     /// Scene rods modelled (false: `|slope|·B_rod < ROD_EPS`).
     pub rods: bool,
+    /// The display (for the `f64` encoding of PQ/HLG output, see [`dispatch_map_isa`]).
+    pub display: crate::model::DisplayParams,
 }
 
 fn m32(m: &Mat3) -> [[f32; 3]; 3] {
@@ -121,6 +123,7 @@ impl Consts {
             q: m32(&m),
             o: o.map(|v| v as f32),
             rods: fp.slope.abs() * fp.state.b_rod >= ROD_EPS,
+            display: *d,
         }
     }
 
@@ -437,7 +440,8 @@ fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
             }
         }
         OutputBuffer::Encoded16(dst, e) => {
-            let t = enc.table_f(e);
+            // HDR encodings were handled by `dispatch_map_isa`.
+            let t = enc.table_f(e.sdr().unwrap_or(Encoding::Bt1886));
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
                 let q = |ch: &[f32; LANES]| {
@@ -569,6 +573,21 @@ pub fn dispatch_map_isa<T: Tone>(
     input: &[[f32; 3]],
     out: OutputBuffer<'_>,
 ) {
+    // The fast paths assume an SDR BT.709 display (their matrices and
+    // tables); their `Kernel::prepare` hands any other display to the
+    // reference. Built directly for an HDR encoding, they encode in `f64`.
+    let out = match out {
+        OutputBuffer::Encoded16(dst, enc) if enc.is_hdr() => {
+            let mut lin = vec![[0f32; 3]; dst.len()];
+            dispatch_map_isa(want, k, tone, input, OutputBuffer::DisplayLinear(&mut lin));
+            for (o, l) in dst.iter_mut().zip(&lin) {
+                let e = crate::model::output::encode_output(l.map(f64::from), enc, &k.display);
+                *o = e.map(|v| crate::model::output::quantize(v, 16));
+            }
+            return;
+        }
+        other => other,
+    };
     let have = isa();
     let use_isa = match (want, have) {
         (Isa::Avx512, Isa::Avx512) => Isa::Avx512,

@@ -300,7 +300,11 @@ impl super::Kernel for LutKernel {
         "lut"
     }
 
+    /// Declines a display other than SDR BT.709 (see [`super::simd::Simd`]).
     fn prepare(&self, fp: &FrameParams, space: &crate::io::PixelSpace) -> Box<dyn PreparedKernel> {
+        if !fp.display.is_sdr_bt709() {
+            return super::Kernel::prepare(&super::reference::Reference, fp, space);
+        }
         Box::new(PreparedLut::new(fp, space, self.0))
     }
 }

@@ -20,14 +20,15 @@ pub mod yuv;
 pub use auto::{Auto, KernelConfig, KernelMode, kernel_for};
 
 use crate::io::PixelSpace;
-use crate::model::{Encoding, FrameParams};
+use crate::model::{Encoding, FrameParams, OutputEncoding};
 
 /// Where a kernel writes, and in which form.
 pub enum OutputBuffer<'a> {
     /// Encoded 8-bit RGB (full range).
     Encoded8(&'a mut [[u8; 3]], Encoding),
-    /// Encoded 16-bit RGB (full range).
-    Encoded16(&'a mut [[u16; 3]], Encoding),
+    /// Encoded 16-bit RGB (full range), SDR or HDR (PQ, HLG: the fast
+    /// strategies hand these to the reference, see `docs/PERFORMANCE.md`).
+    Encoded16(&'a mut [[u16; 3]], OutputEncoding),
     /// Linear BT.709 RGB relative to the display (1 = peak), after gamut
     /// mapping, before encoding.
     DisplayLinear(&'a mut [[f32; 3]]),

@@ -59,7 +59,7 @@ impl PreparedKernel for Prepared {
             }
             OutputBuffer::Encoded16(dst, enc) => {
                 for (o, px) in dst.iter_mut().zip(input) {
-                    let e = output::encode_rgb(self.linear(px), enc);
+                    let e = output::encode_output(self.linear(px), enc, &self.fp.display);
                     *o = e.map(|v| output::quantize(v, 16));
                 }
             }

@@ -32,9 +32,9 @@ pub mod pixel;
 pub mod statistic;
 
 pub use adaptation::{Adaptation, AdaptationState, AdaptedFrame, Init, TimeError};
-pub use display::{Display, DisplayParams};
+pub use display::{Display, DisplayParams, DisplayPreset, DisplayPrimaries, DisplayTransfer};
 pub use frame::{FrameParams, MappingCase};
-pub use output::Encoding;
+pub use output::{Encoding, OutputEncoding};
 pub use params::ModelParams;
 pub use statistic::FrameStatistic;
 

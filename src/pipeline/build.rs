@@ -277,7 +277,7 @@ impl FrameSink for NullSink {
         OutputFormat::Yuv {
             bits: 8,
             chroma: crate::io::Chroma::Cs420,
-            encoding: crate::model::Encoding::Bt1886,
+            encoding: crate::model::Encoding::Bt1886.into(),
         }
     }
     fn write(&mut self, _frame: OutputFrame) -> Result<(), IoError> {

@@ -13,7 +13,7 @@
 use super::actor::{self, ActorSettings, Stated};
 use super::control::{Control, Stage, StageError};
 use crate::colour::Primaries;
-use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
+use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
     Chroma, Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
     SinkSummary, YuvPlanes,
@@ -464,11 +464,12 @@ impl ToneMap<'_> {
         if let FramePixels::Yuv(planes) = &frame.pixels
             && fast
             && fused_input(planes)
+            && params.display.is_sdr_bt709()
             && format
                 == (OutputFormat::Yuv {
                     bits: 8,
                     chroma: Chroma::Cs420,
-                    encoding: Encoding::Bt1886,
+                    encoding: Encoding::Bt1886.into(),
                 })
         {
             use crate::kernel::yuv::{FusedStrategy, FusedYuv};
@@ -518,7 +519,10 @@ impl ToneMap<'_> {
             } => {
                 let mut rgb = vec![[0u16; 3]; n];
                 prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
-                let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
+                // The display's signal primaries (BT.709 for SDR by default,
+                // BT.2020 for PQ/HLG) and their matrix, as the sink tags them.
+                let container = params.display.container;
+                let (matrix, range) = (container.yuv_matrix(), YuvRange::Limited);
                 let (y, u, v) = rgb16_to_planes(
                     &rgb,
                     frame.width,
@@ -528,16 +532,13 @@ impl ToneMap<'_> {
                     bits,
                     chroma.shifts(),
                 );
-                let transfer = match encoding {
-                    Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
-                    Encoding::Srgb => Transfer::Srgb { white: peak },
-                };
+                let transfer = encoding.transfer(peak);
                 OutputPixels::Yuv(YuvPlanes {
                     signal: Signal {
                         matrix,
                         range,
                         transfer,
-                        primaries: Primaries::BT709,
+                        primaries: container.primaries(),
                         bits,
                     },
                     chroma,

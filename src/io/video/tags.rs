@@ -398,6 +398,28 @@ pub fn parse_mastering_display(bytes: &[u8]) -> Option<MasteringDisplay> {
     })
 }
 
+/// FFmpeg's `AVMasteringDisplayMetadata` (SMPTE ST 2086) as bytes, the
+/// inverse of [`parse_mastering_display`]: primaries R, G, B and white in
+/// units of 1/50000 (as the HEVC SEI), luminance in 1/10000 cd/m².
+pub fn mastering_display_bytes(p: &Primaries, min: f64, max: f64) -> Vec<u8> {
+    let c = |v: f64| (v * 50_000.0).round() as i32;
+    let l = |v: f64| (v * 10_000.0).round().min(i32::MAX as f64) as i32;
+    let mut v: Vec<i32> = Vec::with_capacity(22);
+    for xy in [p.red, p.green, p.blue, p.white] {
+        v.extend([c(xy.x), 50_000, c(xy.y), 50_000]);
+    }
+    v.extend([l(min), 10_000, l(max), 10_000, 1, 1]);
+    v.iter().flat_map(|x| x.to_ne_bytes()).collect()
+}
+
+/// FFmpeg's `AVContentLightMetadata` (CTA-861.3 MaxCLL, MaxFALL) as bytes.
+pub fn content_light_bytes(max_cll: u32, max_fall: u32) -> Vec<u8> {
+    [max_cll, max_fall]
+        .iter()
+        .flat_map(|x| x.to_ne_bytes())
+        .collect()
+}
+
 /// Parses FFmpeg's `AVContentLightMetadata` (MaxCLL, MaxFALL as `unsigned`).
 pub fn parse_content_light(bytes: &[u8]) -> Option<(u32, u32)> {
     let v = ints(bytes, 2)?;
@@ -426,6 +448,12 @@ mod tests {
             .flat_map(|v| v.to_ne_bytes())
             .collect();
         assert_eq!(parse_content_light(&cll), Some((1000, 400)));
+        // The writers are the parsers' inverses.
+        assert_eq!(
+            mastering_display_bytes(&Primaries::BT2020, 0.0001, 1000.0),
+            bytes
+        );
+        assert_eq!(content_light_bytes(1000, 400), cll);
         let md = Hdr10Metadata {
             mastering: Some(m),
             max_cll: Some(1000),

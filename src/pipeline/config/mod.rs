@@ -19,10 +19,14 @@ use crate::io::sequence_sink::{ExrSequenceSinkOptions, ExrValues, PngSequenceSin
 use crate::io::timestamps::{ExactSeconds, FrameRate};
 use crate::io::video::StreamsOptions;
 use crate::io::video::{
-    ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
+    ErrorPolicy, MasteringDisplayOptions, PrimariesName, TransferName, VideoCodec,
+    VideoSinkOptions, VideoSourceOptions,
 };
 use crate::kernel::auto::KernelConfig;
-use crate::model::{AdaptationState, Display, Encoding, Init, ModelParams};
+use crate::model::{
+    AdaptationState, Display, DisplayPreset, DisplayPrimaries, DisplayTransfer, Encoding, Init,
+    ModelParams, OutputEncoding,
+};
 use crate::synth::{DarkRoomParams, SyntheticScene, TunnelParams};
 use crate::units::Seconds;
 use serde::Deserialize;
@@ -322,6 +326,10 @@ pub struct ModelFile {
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 pub struct DisplayFile {
+    /// `sdr`, `hdr10-1000`, `hlg-1000`: every key below, which override it.
+    pub preset: Option<Spanned<DisplayPreset>>,
+    pub primaries: Option<Spanned<DisplayPrimaries>>,
+    pub transfer: Option<Spanned<DisplayTransfer>>,
     pub peak: Option<Spanned<f64>>,
     pub black: Option<Spanned<f64>>,
     pub flare: Option<Spanned<f64>>,
@@ -361,7 +369,7 @@ pub struct SequenceOutputFile {
     pub compression: Option<Spanned<ExrCompression>>,
     /// PNG only: 8 (default) or 16.
     pub bits: Option<Spanned<u32>>,
-    pub encoding: Option<Encoding>,
+    pub encoding: Option<Spanned<Encoding>>,
     /// Where to write the frames' timestamps CSV (default: next to the frames).
     pub timestamps: Option<PathBuf>,
 }
@@ -698,7 +706,9 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
                 }
                 OutputKind::Null => {
                     let f: PipelineFile<$I, NullOutputFile> = yaml_from_str(text).map_err(yaml)?;
-                    build(f, name, base, $conv_in, |_o, _n, _b| Ok(OutputSpec::Null))
+                    build(f, name, base, $conv_in, |_o, _n, _b, _d| {
+                        Ok(OutputSpec::Null)
+                    })
                 }
             }
         };
@@ -713,18 +723,21 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
 }
 
 type Conv<T, S> = fn(T, &str, &Path) -> Result<S, ConfigError>;
+/// An output section's conversion: it also sees the display, whose
+/// transfer and primaries fix the output's signal.
+type ConvOut<T> = fn(T, &str, &Path, &Display) -> Result<OutputSpec, ConfigError>;
 
 fn build<I, O>(
     f: PipelineFile<I, O>,
     name: &str,
     base: &Path,
     conv_in: Conv<I, InputSpec>,
-    conv_out: Conv<O, OutputSpec>,
+    conv_out: ConvOut<O>,
 ) -> Result<PipelineSpec, ConfigError> {
     let input = conv_in(f.input, name, base)?;
-    let output = conv_out(f.output, name, base)?;
     let model = model_spec(f.model, name)?;
     let display = display_spec(f.display, name)?;
+    let output = conv_out(f.output, name, base, &display)?;
     let workers = match f.workers {
         None
         | Some(Spanned {

@@ -104,7 +104,12 @@ pub(super) fn model_spec(f: ModelFile, name: &str) -> Result<ModelSpec, ConfigEr
 }
 
 pub(super) fn display_spec(f: DisplayFile, name: &str) -> Result<Display, ConfigError> {
-    let d0 = Display::default();
+    // A preset gives every key; the keys given beside it override it.
+    let d0 = f
+        .preset
+        .as_ref()
+        .map(|p| p.value.display())
+        .unwrap_or_default();
     let d = Display {
         peak: f.peak.as_ref().map(|s| s.value).unwrap_or(d0.peak),
         black: f.black.as_ref().map(|s| s.value).unwrap_or(d0.black),
@@ -114,6 +119,12 @@ pub(super) fn display_spec(f: DisplayFile, name: &str) -> Result<Display, Config
             .as_ref()
             .map(|s| s.value)
             .unwrap_or(d0.adaptation),
+        primaries: f
+            .primaries
+            .as_ref()
+            .map(|s| s.value)
+            .unwrap_or(d0.primaries),
+        transfer: f.transfer.as_ref().map(|s| s.value).or(d0.transfer),
     };
     if let Err(m) = d.validate() {
         // Point at the key the message is about.
@@ -128,6 +139,8 @@ pub(super) fn display_spec(f: DisplayFile, name: &str) -> Result<Display, Config
             .find(|(k, s)| s.is_some() && m.starts_with(&format!("display.{k}")))
             .and_then(|(_, s)| s.as_ref())
             .map(pos)
+            .or(f.preset.as_ref().map(pos))
+            .or(f.transfer.as_ref().map(pos))
             .unwrap_or((1, 1));
         return Err(ConfigError::at_pos(name, at, m));
     }

@@ -2,13 +2,67 @@
 
 use super::*;
 
+/// The tags' name of the display's primaries.
+fn primaries_name(p: DisplayPrimaries) -> PrimariesName {
+    match p {
+        DisplayPrimaries::Bt709 => PrimariesName::Bt709,
+        DisplayPrimaries::P3 => PrimariesName::P3D65,
+        DisplayPrimaries::Bt2020 => PrimariesName::Bt2020,
+    }
+}
+
+/// The video signal of a display: its transfer (BT.1886 unless it says
+/// otherwise), its signal primaries and their matrix, limited range; for
+/// PQ/HLG the HDR10 static metadata: the mastering display is the target
+/// display (its gamut, black and peak), and MaxCLL = MaxFALL = the peak, an
+/// upper bound (the stream is written in one pass; the sink measures the
+/// true values and logs them, see [`VideoSinkOptions::measure_light_level`]).
+pub(super) fn video_signal(display: &Display, options: &mut VideoSinkOptions) {
+    let container = display.container();
+    let transfer = match display.transfer {
+        None | Some(DisplayTransfer::Bt1886) => TransferName::Bt1886,
+        Some(DisplayTransfer::Srgb) => TransferName::Srgb,
+        Some(DisplayTransfer::Pq) => TransferName::Pq,
+        Some(DisplayTransfer::Hlg) => TransferName::Hlg,
+    };
+    options.signal.transfer = transfer;
+    options.signal.primaries = primaries_name(container);
+    options.signal.matrix = container.yuv_matrix();
+    options.signal.hlg_peak = display.peak;
+    options.signal.sdr_white = display.peak;
+    if display.is_hdr() {
+        options.mastering_display = Some(MasteringDisplayOptions {
+            primaries: primaries_name(display.primaries),
+            min_luminance: display.black,
+            max_luminance: display.peak,
+        });
+        let bound = display.peak.ceil().min(65_535.0) as u32;
+        options.max_cll = Some(bound);
+        options.max_fall = Some(bound);
+        options.measure_light_level = true;
+    }
+}
+
 pub(super) fn video_output(
     f: VideoOutputFile,
     name: &str,
     base: &Path,
+    display: &Display,
 ) -> Result<OutputSpec, ConfigError> {
     let d = VideoSinkOptions::default();
-    let codec = f.codec.as_ref().map(|c| c.value).unwrap_or(d.codec);
+    let hdr = display.is_hdr();
+    let codec = match &f.codec {
+        Some(c) if hdr && c.value == VideoCodec::Libx264 => {
+            return Err(ConfigError::at(
+                name,
+                c,
+                "output.codec: a PQ/HLG display is written as 10-bit video: codec libx265 (HEVC Main 10) or prores",
+            ));
+        }
+        Some(c) => c.value,
+        None if hdr => VideoCodec::Libx265,
+        None => d.codec,
+    };
     let crf = match &f.crf {
         Some(c) if !(0.0..=51.0).contains(&c.value) => {
             return Err(ConfigError::at(
@@ -33,8 +87,15 @@ pub(super) fn video_output(
     ];
     let preset = one_of(name, "output.preset", &f.preset, PRESETS)?.unwrap_or(d.preset);
     let bits = match &f.bits {
-        None if codec == VideoCodec::Prores => 10,
+        None if codec == VideoCodec::Prores || hdr => 10,
         None => 8,
+        Some(b) if b.value == 8 && hdr => {
+            return Err(ConfigError::at(
+                name,
+                b,
+                "output.bits: PQ/HLG video is 10-bit (8 bits band visibly)",
+            ));
+        }
         Some(b) if b.value == 8 && codec == VideoCodec::Prores => {
             return Err(ConfigError::at(
                 name,
@@ -78,7 +139,7 @@ pub(super) fn video_output(
             "output.path: ProRes goes into a .mov or .mkv file, not MP4",
         ));
     }
-    let options = VideoSinkOptions {
+    let mut options = VideoSinkOptions {
         codec,
         crf,
         preset,
@@ -89,14 +150,41 @@ pub(super) fn video_output(
         keep_start_time: f.keep_start_time.unwrap_or(d.keep_start_time),
         ..d
     };
+    video_signal(display, &mut options);
     Ok(OutputSpec::Video { path, options })
+}
+
+/// The encoding of a sequence: the display's transfer when it gives one
+/// (`output.encoding` must then agree or be left out), else
+/// `output.encoding`, else sRGB.
+fn sequence_encoding(
+    f: &SequenceOutputFile,
+    name: &str,
+    display: &Display,
+) -> Result<OutputEncoding, ConfigError> {
+    let given = f.encoding.as_ref().map(|e| OutputEncoding::Sdr(e.value));
+    match (display.transfer.map(|t| t.encoding()), given) {
+        (Some(t), Some(g)) if t != g => Err(ConfigError::at(
+            name,
+            f.encoding.as_ref().expect("given"),
+            format!(
+                "output.encoding: {} contradicts display.transfer: {}; give one of them",
+                g.name(),
+                t.name()
+            ),
+        )),
+        (Some(t), _) => Ok(t),
+        (None, g) => Ok(g.unwrap_or_default()),
+    }
 }
 
 pub(super) fn sequence_output(
     f: SequenceOutputFile,
     name: &str,
     base: &Path,
+    display: &Display,
 ) -> Result<OutputSpec, ConfigError> {
+    let encoding = sequence_encoding(&f, name, display)?;
     if f.path.value.trim().is_empty() {
         return Err(ConfigError::at(
             name,
@@ -132,9 +220,8 @@ pub(super) fn sequence_output(
         if let Some(c) = f.compression {
             o.compression = c.value;
         }
-        if let Some(e) = f.encoding {
-            o.encoding = e;
-        }
+        o.encoding = encoding;
+        o.primaries = display.container();
         o.timestamps = timestamps;
         Ok(OutputSpec::ExrSequence(o))
     } else {
@@ -142,7 +229,18 @@ pub(super) fn sequence_output(
         not_for("sample_type", f.sample_type.as_ref().map(pos))?;
         not_for("compression", f.compression.as_ref().map(pos))?;
         let bits = match &f.bits {
+            None if encoding.is_hdr() => 16,
             None => 8,
+            Some(b) if b.value == 8 && encoding.is_hdr() => {
+                return Err(ConfigError::at(
+                    name,
+                    b,
+                    format!(
+                        "output.bits: {} PNG frames are 16-bit, got 8",
+                        encoding.name()
+                    ),
+                ));
+            }
             Some(b) if b.value == 8 || b.value == 16 => b.value,
             Some(b) => {
                 return Err(ConfigError::at(
@@ -155,9 +253,8 @@ pub(super) fn sequence_output(
         let mut o = PngSequenceSinkOptions::new(pattern);
         o.start = f.start.unwrap_or(0);
         o.bits = bits;
-        if let Some(e) = f.encoding {
-            o.encoding = e;
-        }
+        o.encoding = encoding;
+        o.primaries = display.container();
         o.timestamps = timestamps;
         Ok(OutputSpec::PngSequence(o))
     }

@@ -4,6 +4,11 @@
 use super::timebase::{movie_timescale, mp4_track_base};
 use super::*;
 
+/// ENOMEM as FFmpeg's error code.
+fn libc_enomem() -> i32 {
+    12
+}
+
 fn ferr_s(path: &Path, reason: String) -> IoError {
     IoError::Encode {
         path: path.to_path_buf(),
@@ -125,7 +130,9 @@ impl VideoSink {
                     params.push(format!("max-cll={cll},{fall}"));
                 }
                 if opts.signal.transfer == TransferName::Pq && opts.bits == 10 {
-                    // HDR10 / HLG stream conventions (AUD and HRD as in UHD-BD).
+                    // HDR10: the SEI (master-display, max-cll) signalled
+                    // (`hdr10`), and x265's HDR10 luma/chroma QP tuning.
+                    params.push("hdr10=1".into());
                     params.push("hdr10-opt=1".into());
                 }
                 dict.set("x265-params", &params.join(":"));
@@ -146,6 +153,47 @@ impl VideoSink {
         stream.set_time_base(rational_of(track_base).unwrap_or(enc_rational));
         if let Some(r) = rate {
             stream.set_avg_frame_rate(r);
+        }
+        // HDR10 static metadata as container side data (MKV MasteringMetadata
+        // and MaxCLL/MaxFALL elements, MP4/MOV `mdcv`/`clli` boxes), besides
+        // the HEVC SEI that x265 writes from its parameters.
+        let side: [(ffmpeg::ffi::AVPacketSideDataType, Option<Vec<u8>>); 2] = [
+            (
+                ffmpeg::ffi::AVPacketSideDataType::AV_PKT_DATA_MASTERING_DISPLAY_METADATA,
+                opts.mastering_display.as_ref().map(|m| {
+                    tags::mastering_display_bytes(
+                        &m.primaries.primaries(),
+                        m.min_luminance,
+                        m.max_luminance,
+                    )
+                }),
+            ),
+            (
+                ffmpeg::ffi::AVPacketSideDataType::AV_PKT_DATA_CONTENT_LIGHT_LEVEL,
+                opts.max_cll
+                    .zip(opts.max_fall)
+                    .map(|(c, f)| tags::content_light_bytes(c, f)),
+            ),
+        ];
+        for (kind, bytes) in side {
+            let Some(bytes) = bytes else { continue };
+            // SAFETY: the stream was just created and the header is not
+            // written; av_stream_new_side_data allocates `len` zeroed bytes
+            // owned by the stream (NULL on failure), and `bytes` is exactly
+            // the size of the FFmpeg struct of that kind (22 or 2 ints).
+            unsafe {
+                let dst =
+                    ffmpeg::ffi::av_stream_new_side_data(stream.as_mut_ptr(), kind, bytes.len());
+                if dst.is_null() {
+                    return Err(ferr(
+                        "cannot add the HDR10 side data",
+                        ffmpeg::Error::Other {
+                            errno: libc_enomem(),
+                        },
+                    ));
+                }
+                std::ptr::copy_nonoverlapping(bytes.as_ptr(), dst, bytes.len());
+            }
         }
         if opts.codec == VideoCodec::Libx265 && self.container != Container::Matroska {
             // SAFETY: the stream was just created by avformat_new_stream and its
@@ -375,6 +423,15 @@ impl VideoSink {
         });
         result?;
         moved?;
+        if let (Some((cll, fall)), Some(bound_cll), Some(bound_fall)) =
+            (self.light, self.opts.max_cll, self.opts.max_fall)
+        {
+            tracing::info!(
+                "{}: HDR10 MaxCLL/MaxFALL written as {bound_cll}/{bound_fall} cd/m², an upper                  bound (the display's peak: the stream is written in one pass); measured over                  the {} frames written: MaxCLL {cll:.1}, MaxFALL {fall:.1} cd/m²",
+                target.display(),
+                self.frames
+            );
+        }
         Ok(SinkSummary {
             path: target.to_path_buf(),
             frames: self.frames,

@@ -7,7 +7,7 @@ use super::{ffmpeg_path, init, rational_of, time_base_of};
 use crate::colour::ycbcr::Signal;
 use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes};
 use crate::io::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, atomic};
-use crate::model::Encoding;
+use crate::model::{Encoding, OutputEncoding};
 use ffmpeg_next as ffmpeg;
 use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
 use std::collections::{HashMap, VecDeque};
@@ -81,6 +81,9 @@ pub struct VideoSink {
     tags: Vec<(String, String)>,
     /// The plan's shift in the video's time base (ticks), once known.
     video_shift: i64,
+    /// Measured content light level of the frames written (max over frames
+    /// of the brightest pixel's largest channel, of the frame averages), cd/m².
+    light: Option<(f64, f64)>,
 }
 
 impl VideoSink {
@@ -145,10 +148,11 @@ impl VideoSink {
         }
         let hdr10 =
             opts.mastering_display.is_some() || opts.max_cll.is_some() || opts.max_fall.is_some();
-        if hdr10 && opts.codec != VideoCodec::Libx265 {
+        if hdr10 && opts.codec == VideoCodec::Libx264 {
             return Err(bad(
                 "mastering_display",
-                "HDR10 metadata is written by libx265 only".into(),
+                "HDR10 metadata is written with libx265 (SEI and container) or prores (container)"
+                    .into(),
             ));
         }
         if opts.max_cll.is_some() != opts.max_fall.is_some() {
@@ -233,6 +237,7 @@ impl VideoSink {
             plan: None,
             tags: Vec::new(),
             video_shift: 0,
+            light: None,
         })
     }
 
@@ -293,8 +298,17 @@ impl VideoSink {
         }
     }
 
-    /// The frame's pixels as an `AVFrame` of the encoder's format.
-    fn picture(&self, f: &OutputFrame) -> Result<frame::Video, IoError> {
+    /// The content light level of the frames written so far (CTA-861.3
+    /// MaxCLL, MaxFALL in cd/m², of the planes as written: chroma taken from
+    /// the sample above-left, no filtering), when
+    /// [`VideoSinkOptions::measure_light_level`] is set.
+    pub fn light_level(&self) -> Option<(f64, f64)> {
+        self.light
+    }
+
+    /// The frame's pixels as an `AVFrame` of the encoder's format, and its
+    /// light level (largest, average of the pixels' largest channel) when measured.
+    fn picture(&self, f: &OutputFrame) -> Result<(frame::Video, Option<(f64, f64)>), IoError> {
         let (w, h) = (self.width, self.height);
         let err = |reason: String| self.encode_err(Some(f.index), reason);
         if f.width != w || f.height != h {
@@ -344,7 +358,8 @@ impl VideoSink {
         pic.set_color_transfer_characteristic(self.opts.signal.transfer.to_ffmpeg());
         pic.set_color_space(tags::matrix_to_ffmpeg(self.signal.matrix));
         pic.set_color_range(tags::range_to_ffmpeg(self.signal.range));
-        Ok(pic)
+        let light = self.opts.measure_light_level.then(|| light_level(&planes));
+        Ok((pic, light))
     }
 
     fn check_planes(&self, p: &YuvPlanes) -> Result<(), String> {
@@ -401,8 +416,10 @@ impl VideoSink {
 impl FrameSink for VideoSink {
     fn format(&self) -> OutputFormat {
         let encoding = match self.opts.signal.transfer {
-            TransferName::Srgb => Encoding::Srgb,
-            _ => Encoding::Bt1886,
+            TransferName::Srgb => OutputEncoding::Sdr(Encoding::Srgb),
+            TransferName::Pq => OutputEncoding::Pq,
+            TransferName::Hlg => OutputEncoding::Hlg,
+            _ => OutputEncoding::Sdr(Encoding::Bt1886),
         };
         OutputFormat::Yuv {
             bits: self.opts.bits,
@@ -415,7 +432,12 @@ impl FrameSink for VideoSink {
     /// time base becomes the encoder's, and every later timestamp must be
     /// exactly representable in it and later than the previous one.
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
-        let picture = self.picture(&frame)?;
+        let (picture, light) = self.picture(&frame)?;
+        if let Some((max, avg)) = light {
+            let (m, a) = self.light.get_or_insert((0.0, 0.0));
+            *m = m.max(max);
+            *a = a.max(avg);
+        }
         let index = frame.index;
         let Some(open) = self.open.as_mut() else {
             return Err(self.encode_err(Some(index), "the sink is closed"));
@@ -538,6 +560,26 @@ impl Drop for VideoSink {
             tracing::warn!("{e}");
         }
     }
+}
+
+/// The light level of one frame of planes: (largest, average) over pixels of
+/// the largest of R, G, B in cd/m² (CTA-861.3's definitions of MaxCLL and
+/// FALL), with the signal's exact decode.
+fn light_level(p: &YuvPlanes) -> (f64, f64) {
+    let (sx, sy) = p.chroma.shifts();
+    let (cw, _) = p.chroma.plane_size(p.width, p.height);
+    let (mut max, mut sum) = (0.0f64, 0.0f64);
+    for y in 0..p.height {
+        for x in 0..p.width {
+            let c = (y >> sy) * cw + (x >> sx);
+            let rgb = p.signal.decode([p.y[y * p.width + x], p.u[c], p.v[c]]);
+            let m = rgb[0].max(rgb[1]).max(rgb[2]).max(0.0);
+            let m = if m.is_finite() { m } else { 0.0 };
+            max = max.max(m);
+            sum += m;
+        }
+    }
+    (max, sum / (p.width * p.height).max(1) as f64)
 }
 
 /// Encoded R'G'B' in [0, 1] → 4:2:0 planes: the exact reference matrix per

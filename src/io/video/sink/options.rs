@@ -175,6 +175,12 @@ pub struct VideoSinkOptions {
     /// Keep the input's absolute timestamps (a video input's first frame at
     /// its own time) instead of starting the output at 0. Default false.
     pub keep_start_time: bool,
+    /// `max_cll`/`max_fall` are an upper bound (the display's peak: the
+    /// stream is written in one pass): measure the light level of the
+    /// frames written and log both at the end. Set by the pipeline for
+    /// PQ/HLG displays.
+    #[serde(skip)]
+    pub measure_light_level: bool,
 }
 
 impl Default for VideoSinkOptions {
@@ -192,6 +198,7 @@ impl Default for VideoSinkOptions {
             faststart: false,
             threads: 0,
             keep_start_time: false,
+            measure_light_level: false,
         }
     }
 }
