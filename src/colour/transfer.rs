@@ -199,6 +199,48 @@ mod tests {
         }
     }
 
+    /// ITU-R BT.2408 Table 1 (nominal signal levels for PQ and HLG
+    /// production; HLG on a 1000 cd/m² display, γ = 1.2): 18% grey 26 cd/m²
+    /// at 38% PQ and 38% HLG; 83% reflectance 162 cd/m² at 56% PQ and 71%
+    /// HLG; HDR reference white 203 cd/m² at 58% PQ and 75% HLG. The table
+    /// rounds to whole percent, hence the tolerance of half a percent.
+    #[test]
+    fn bt2408_reference_levels() {
+        for (l, pq_pct, hlg_pct) in [(26.0, 38.0, 38.0), (162.0, 56.0, 71.0), (203.0, 58.0, 75.0)] {
+            let pq = 100.0 * pq_encode(l);
+            assert!((pq - pq_pct).abs() <= 0.5, "PQ({l}) = {pq}%");
+            // HLG of an achromatic display light l: the inverse OOTF and the OETF.
+            let e = hlg_inverse_ootf([l; 3], 1000.0);
+            let hlg = 100.0 * hlg_oetf(e[1]);
+            assert!((hlg - hlg_pct).abs() <= 0.5, "HLG({l}) = {hlg}%");
+        }
+        // The HDR reference white is exactly 75% HLG to 4 digits.
+        let e = hlg_inverse_ootf([203.0; 3], 1000.0);
+        assert!((hlg_oetf(e[1]) - 0.75).abs() < 2e-4);
+    }
+
+    /// SMPTE ST 2084 code values as HDR10 tooling lists them: 100 cd/m² is
+    /// 10-bit code 520 full range (1023·E′) and 509 narrow (64 + 876·E′);
+    /// 1000 cd/m² is 769 and 723; 10 000 cd/m² is 1023 and 940.
+    #[test]
+    fn st2084_ten_bit_codes() {
+        let full = |l: f64| (1023.0 * pq_encode(l)).round() as u32;
+        let narrow = |l: f64| (64.0 + 876.0 * pq_encode(l)).round() as u32;
+        assert_eq!((full(100.0), narrow(100.0)), (520, 509));
+        assert_eq!((full(1000.0), narrow(1000.0)), (769, 723));
+        assert_eq!((full(10_000.0), narrow(10_000.0)), (1023, 940));
+        // Zero light is not code 0: c₁^m₂ = 7.31·10⁻⁷ (ST 2084's offset).
+        assert!((pq_encode(0.0) - 7.3096e-7).abs() < 1e-10);
+    }
+
+    /// BT.2100 HLG system gamma: 1.2 at 1000 cd/m²; the formula's
+    /// 1.2 + 0.42·log10(L_W/1000) at 2000 and 600 cd/m².
+    #[test]
+    fn hlg_system_gamma_of_bt2100() {
+        assert!((hlg_system_gamma(2000.0) - 1.326_43).abs() < 1e-5);
+        assert!((hlg_system_gamma(600.0) - 1.106_83).abs() < 1e-5);
+    }
+
     #[test]
     fn bt709_and_bt1886_round_trip() {
         for i in 0..=200 {

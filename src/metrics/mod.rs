@@ -9,6 +9,7 @@
 //! (the display model of S20).
 
 pub mod ciede2000;
+pub mod itp;
 pub mod scenes;
 
 pub use ciede2000::{Lab, ciede2000};

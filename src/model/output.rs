@@ -5,7 +5,7 @@
 use super::display::DisplayParams;
 use super::frame::FrameParams;
 use crate::colour::gamut::desaturate_into_gamut;
-use crate::colour::transfer::{bt1886_encode, srgb_encode};
+use crate::colour::transfer::{bt1886_encode, hlg_inverse_ootf, hlg_oetf, srgb_encode};
 use crate::colour::ycbcr::Transfer;
 use crate::colour::{D65, Mat3, Primaries, mat3_vec};
 use serde::{Deserialize, Serialize};
@@ -153,7 +153,9 @@ pub fn encode_rgb(rgb: [f64; 3], enc: Encoding) -> [f64; 3] {
 ///   and `L_B = 0` (the panel's black is in `F`): scene light
 ///   `E = F / (L_W·Y_S^(γ−1))`, `Y_S = (Y_D/L_W)^(1/γ)` (inverse OOTF, Table 5,
 ///   `γ = 1.2 + 0.42·log10(L_W/1000)`), then the OETF
-///   `E′ = √(3E)` for `E ≤ 1/12`, else `a·ln(12E − b) + c`.
+///   `E′ = √(3E)` for `E ≤ 1/12`, else `a·ln(12E − b) + c`. A colour whose
+///   scene light leaves [0, 1] (bright and saturated: the OOTF scales by
+///   luminance) is scaled into it, keeping its chromaticity.
 ///
 /// The result is clamped to [0, 1]; a non-finite value becomes 0.
 #[inline]
@@ -165,7 +167,15 @@ pub fn encode_output(rgb: [f64; 3], enc: OutputEncoding, d: &DisplayParams) -> [
     let e = match enc {
         OutputEncoding::Sdr(e) => return encode_rgb(rgb, e),
         OutputEncoding::Pq => Transfer::Pq.encode(light()),
-        OutputEncoding::Hlg => Transfer::Hlg { peak: d.peak }.encode(light()),
+        OutputEncoding::Hlg => {
+            // A bright saturated colour can need scene light E > 1 (the OOTF
+            // brightens by luminance, not by channel): scale it down to the
+            // signal's range, keeping its hue and saturation.
+            let e = hlg_inverse_ootf(light(), d.peak);
+            let m = e[0].max(e[1]).max(e[2]);
+            let e = if m > 1.0 { e.map(|c| c / m) } else { e };
+            e.map(hlg_oetf)
+        }
     };
     e.map(|v| {
         if v.is_finite() {
