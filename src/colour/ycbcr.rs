@@ -217,6 +217,59 @@ pub fn rgb16_to_planes(
     })
 }
 
+/// Lowers luma where the picture's own chroma (each chroma sample over its
+/// whole subsampling block, as [`rgb_to_planes`] averaged it) would decode a
+/// channel above the signal `e_max`: with `R′ = Y′ + dR(Cb, Cr)` (and G′, B′
+/// alike, linear in Y′), luma is capped at `e_max − max(dR, dG, dB)`.
+///
+/// Averaged chroma under a pixel at the peak whose neighbours are saturated
+/// (a highlight's edge) would otherwise reconstruct channels above the
+/// display's peak: by 30% of light for PQ near 1000 cd/m², where a signal
+/// step of 0.035 is that much. This is the simplest form of luma adjustment
+/// (Ström et al., "Luma adjustment for high dynamic range video", 2016):
+/// only downwards and only where a channel overshoots; other pixels keep
+/// their code. Returns how many luma samples were lowered.
+#[allow(clippy::too_many_arguments)]
+pub fn limit_luma(
+    y: &mut [u16],
+    u: &[u16],
+    v: &[u16],
+    width: usize,
+    height: usize,
+    matrix: YuvMatrix,
+    range: YuvRange,
+    bits: u32,
+    (sx, sy): (u32, u32),
+    e_max: f64,
+) -> u64 {
+    let cw = width.div_ceil(1 << sx);
+    let s = (1u32 << (bits - 8)) as f64;
+    let max_code = ((1u32 << bits) - 1) as f64;
+    let mut lowered = 0;
+    for yy in 0..height {
+        for xx in 0..width {
+            let c = (yy >> sy) * cw + (xx >> sx);
+            let i = yy * width + xx;
+            let ycc = range.normalise([y[i] as f64, u[c] as f64, v[c] as f64], bits);
+            let d = matrix.to_rgb([0.0, ycc[1], ycc[2]]);
+            let y_max = e_max - d[0].max(d[1]).max(d[2]);
+            if ycc[0] <= y_max {
+                continue;
+            }
+            let code = match range {
+                YuvRange::Limited => (16.0 * s + 219.0 * s * y_max).floor().max(16.0 * s),
+                YuvRange::Full => (max_code * y_max).floor().max(0.0),
+            };
+            let code = code.min(max_code) as u16;
+            if code < y[i] {
+                y[i] = code;
+                lowered += 1;
+            }
+        }
+    }
+    lowered
+}
+
 /// Encoded R'G'B' in [0, 1] (pixel `i` of a `width × height` picture, row
 /// major; non-finite → 0, clamped) → planar Y'CbCr of `bits` bits with
 /// `matrix`, `range` and chroma subsampling `(sx, sy)` shifts.
@@ -328,6 +381,38 @@ mod tests {
                     "{lin:?} → {back:?}"
                 );
             }
+        }
+    }
+
+    /// A white pixel at the top of the signal next to a saturated red one:
+    /// their shared chroma lifts the white pixel's R′ above e_max; the luma
+    /// limit brings every channel back under it and leaves the rest alone.
+    #[test]
+    fn limit_luma_caps_every_channel() {
+        let (w, h) = (2, 2);
+        let e_max = 0.75;
+        let px = [
+            [0.75, 0.75, 0.75],
+            [0.75, 0.0, 0.0],
+            [0.3, 0.3, 0.3],
+            [0.3, 0.3, 0.3],
+        ];
+        for range in [YuvRange::Limited, YuvRange::Full] {
+            let m = YuvMatrix::Bt2020Ncl;
+            let (mut y, u, v) = rgb_to_planes(w, h, m, range, 10, (1, 1), |i| px[i]);
+            let before = y.clone();
+            let decode = |y: &[u16], i: usize| {
+                m.to_rgb(range.normalise([y[i] as f64, u[0] as f64, v[0] as f64], 10))
+            };
+            assert!(decode(&y, 0)[0] > e_max + 0.01, "{:?}", decode(&y, 0));
+            let n = limit_luma(&mut y, &u, &v, w, h, m, range, 10, (1, 1), e_max);
+            assert!(n >= 1);
+            for i in 0..4 {
+                let c = decode(&y, i);
+                assert!(c.iter().all(|ch| *ch <= e_max + 1e-12), "{i}: {c:?}");
+            }
+            // The dark pixels were not touched.
+            assert_eq!(&y[2..], &before[2..]);
         }
     }
 }

@@ -20,9 +20,9 @@ use crate::io::{
 };
 use crate::kernel::auto::{KernelConfig, KernelMode};
 use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
-use crate::model::Encoding;
 use crate::model::statistic::frame_statistic;
 use crate::model::{Display, DisplayParams, FrameParams};
+use crate::model::{Encoding, OutputEncoding};
 use crate::pipeline::config::ModelSpec;
 use crate::trace::{TraceFile, TraceRow};
 use anyhow::anyhow;
@@ -523,7 +523,7 @@ impl ToneMap<'_> {
                 // BT.2020 for PQ/HLG) and their matrix, as the sink tags them.
                 let container = params.display.container;
                 let (matrix, range) = (container.yuv_matrix(), YuvRange::Limited);
-                let (y, u, v) = rgb16_to_planes(
+                let (mut y, u, v) = rgb16_to_planes(
                     &rgb,
                     frame.width,
                     frame.height,
@@ -532,6 +532,22 @@ impl ToneMap<'_> {
                     bits,
                     chroma.shifts(),
                 );
+                if encoding == OutputEncoding::Pq {
+                    // Shared chroma must not decode above the display's peak.
+                    let e_peak = crate::colour::transfer::pq_encode(params.display.peak);
+                    crate::colour::ycbcr::limit_luma(
+                        &mut y,
+                        &u,
+                        &v,
+                        frame.width,
+                        frame.height,
+                        matrix,
+                        range,
+                        bits,
+                        chroma.shifts(),
+                        e_peak,
+                    );
+                }
                 let transfer = encoding.transfer(peak);
                 OutputPixels::Yuv(YuvPlanes {
                     signal: Signal {

@@ -427,7 +427,9 @@ impl VideoSink {
             (self.light, self.opts.max_cll, self.opts.max_fall)
         {
             tracing::info!(
-                "{}: HDR10 MaxCLL/MaxFALL written as {bound_cll}/{bound_fall} cd/m², an upper                  bound (the display's peak: the stream is written in one pass); measured over                  the {} frames written: MaxCLL {cll:.1}, MaxFALL {fall:.1} cd/m²",
+                "{}: HDR10 MaxCLL/MaxFALL written as {bound_cll}/{bound_fall} cd/m², an upper \
+                 bound (the display's peak: the stream is written in one pass); measured over \
+                 the {} frames written: MaxCLL {cll:.1}, MaxFALL {fall:.1} cd/m²",
                 target.display(),
                 self.frames
             );
