@@ -197,3 +197,48 @@ fn hlg_and_prores_outputs_are_tagged() {
     tunnel_hdr(&prores, &["output.codec=prores"]);
     check_tags(&prores, "smpte2084", "yuv422p10le", false);
 }
+
+/// Frames of an HDR display: 16-bit PNG with PQ and its `cICP` chunk
+/// (BT.2020, PQ, RGB, full range), and display-linear EXR whose
+/// `whiteLuminance` is the peak and whose `chromaticities` are BT.2020.
+#[test]
+fn hdr_sequences_carry_their_colour_metadata() {
+    use adaptone::colour::Primaries;
+    use adaptone::io::PixelSpace;
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("png/f_%04d.png");
+    tunnel_hdr(
+        &png,
+        &[
+            "output={kind: png-sequence, path: x}",
+            "input.duration_s=0.3",
+        ],
+    );
+    let first = dir.path().join("png/f_0000.png");
+    let bytes = std::fs::read(&first).unwrap();
+    let c = adaptone::io::png::find_cicp(&bytes).expect("a cICP chunk");
+    assert_eq!(
+        (c.primaries, c.transfer, c.matrix, c.full_range),
+        (9, 16, 0, 1)
+    );
+    let img = image::open(&first).unwrap().into_rgb16();
+    let top = img.pixels().flat_map(|p| p.0).max().unwrap();
+    let peak = adaptone::colour::transfer::pq_encode(1000.0);
+    // At most the peak's code (rounded to 16 bits).
+    assert!(top as f64 <= (peak * 65535.0 + 0.5).floor(), "{top}");
+    let exr = dir.path().join("exr/f_%04d.exr");
+    tunnel_hdr(
+        &exr,
+        &[
+            "output={kind: exr-sequence, path: x}",
+            "input.duration_s=0.3",
+        ],
+    );
+    let e = adaptone::io::exr::read_exr(&dir.path().join("exr/f_0000.exr")).unwrap();
+    assert_eq!(e.white_luminance, Some(1000.0));
+    let PixelSpace::LinearRgb(p) = e.space else {
+        panic!("{:?}", e.space)
+    };
+    assert!(p.approx_eq(&Primaries::BT2020), "{p:?}");
+    assert!(e.pixels.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
+}
