@@ -242,3 +242,113 @@ fn hdr_sequences_carry_their_colour_metadata() {
     assert!(p.approx_eq(&Primaries::BT2020), "{p:?}");
     assert!(e.pixels.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
 }
+
+/// A grey PQ ramp of 10–4000 cd/m² (left to right), 10 frames at 25/s.
+fn write_master_4000(path: &Path, w: usize, h: usize) {
+    use adaptone::io::video::{OutputSignal, VideoCodec, VideoSink, VideoSinkOptions};
+    use adaptone::io::{
+        Chroma, FrameSink, OutputFrame, OutputPixels, TimeBase, Timestamp, YuvPlanes,
+    };
+    let opts = VideoSinkOptions {
+        codec: VideoCodec::Libx265,
+        bits: 10,
+        preset: "ultrafast".into(),
+        lossless: true,
+        signal: OutputSignal::pq_bt2020(),
+        ..Default::default()
+    };
+    let mut sink = VideoSink::create(path, w, h, &opts).unwrap();
+    let signal = sink.signal();
+    let tb = TimeBase::new(1, 25).unwrap();
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    for k in 0..10 {
+        let mut y = vec![0u16; w * h];
+        for yy in 0..h {
+            for xx in 0..w {
+                let lum = 10.0 * (4000.0f64 / 10.0).powf(xx as f64 / (w - 1) as f64);
+                y[yy * w + xx] = signal.encode([lum; 3])[0];
+            }
+        }
+        let mid = signal.encode([1.0; 3])[1];
+        let planes = YuvPlanes {
+            signal,
+            chroma: Chroma::Cs420,
+            width: w,
+            height: h,
+            y,
+            u: vec![mid; cw * ch],
+            v: vec![mid; cw * ch],
+        };
+        sink.write(OutputFrame {
+            index: k,
+            pts: Timestamp::new(k as i64, tb),
+            width: w,
+            height: h,
+            pixels: OutputPixels::Yuv(planes),
+        })
+        .unwrap();
+    }
+    Box::new(sink).finish().unwrap();
+}
+
+/// `pipelines/hdr10-to-hdr10-1000.yaml` on a 4000 cd/m² master: tagged
+/// HDR10, never above the 1000 cd/m² peak by more than a PQ code, and the
+/// ramp's order kept (output luminance non-decreasing left to right, and
+/// still rising among the master's highlights above 1000 cd/m²).
+#[test]
+fn a_4000_master_on_the_1000_display_keeps_its_ramp_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let master = dir.path().join("master.mkv");
+    let (w, h) = (96, 32);
+    write_master_4000(&master, w, h);
+    let out = dir.path().join("out.mkv");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/hdr10-to-hdr10-1000.yaml");
+    let o = Command::new(env!("CARGO_BIN_EXE_adaptone"))
+        .arg("run")
+        .arg(&file)
+        .args(["--set", &format!("input.path={}", master.display())])
+        .args(["--set", &format!("output.path={}", out.display())])
+        .args([
+            "--set",
+            "output.lossless=true",
+            "--set",
+            "output.preset=ultrafast",
+        ])
+        .args(["--set", "trace=null"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = ffprobe(&out);
+    assert_eq!(v["streams"][0]["color_transfer"], "smpte2084");
+    assert!(side_data(&v["streams"][0], "Mastering display metadata").is_some());
+    let mut src = VideoSource::open(&out, &VideoSourceOptions::default()).unwrap();
+    let one_code = adaptone::colour::transfer::pq_decode(
+        adaptone::colour::transfer::pq_encode(1000.0) + 1.0 / 876.0,
+    );
+    let mut frames = 0;
+    while let Some(f) = src.next_frame().unwrap() {
+        let (_, px) = f.linear();
+        let col: Vec<f64> = (0..w)
+            .map(|x| (0..h).map(|y| px[y * w + x][1] as f64).sum::<f64>() / h as f64)
+            .collect();
+        for x in 1..w {
+            assert!(
+                col[x] >= col[x - 1] * (1.0 - 1e-3),
+                "frame {frames}, x {x}: {col:?}"
+            );
+        }
+        assert!(col.iter().all(|c| *c <= one_code), "{col:?}");
+        // Columns of the master above 1000 cd/m² (the last quarter): the eye
+        // adapted to the ramp (log-average 200 cd/m²) still sees them rise.
+        // (Adapted to a dim scene, it would see them all at the peak: glare.)
+        let x1000 =
+            ((1000.0f64 / 10.0).ln() / (4000.0f64 / 10.0).ln() * (w - 1) as f64).ceil() as usize;
+        assert!(
+            col[w - 1] > col[x1000] * 1.01,
+            "frame {frames}: {:?}",
+            &col[x1000..]
+        );
+        frames += 1;
+    }
+    assert_eq!(frames, 10);
+}

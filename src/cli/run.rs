@@ -88,6 +88,9 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             for n in &info.notes {
                 tracing::info!("  {n}");
             }
+            if let Some(line) = adaptone::pipeline::build::display_note(&spec) {
+                tracing::info!("{line}");
+            }
         }
     });
     let report = match &result {

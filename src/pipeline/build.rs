@@ -162,7 +162,52 @@ pub fn output_tags(spec: &PipelineSpec) -> Vec<(String, String)> {
          display peak {} cd/m², adaptation {}; kernel {:?} (max ΔE00 {}); {output}",
         spec.display.peak, spec.display.adaptation, spec.kernel.mode, spec.kernel.max_delta_e
     );
+    // Non-default displays say which (SDR BT.709 files keep their tag as before).
+    let comment = match display_note(spec) {
+        Some(_) => format!(
+            "{comment}; display {} {} in {}, black {} cd/m²",
+            spec.display.primaries.label(),
+            spec.display
+                .transfer
+                .map(|t| t.encoding().name())
+                .unwrap_or("sdr"),
+            spec.display.container().label(),
+            spec.display.black
+        ),
+        None => comment,
+    };
     vec![("comment".into(), comment)]
+}
+
+/// One line about a display other than the default SDR BT.709 one: what
+/// the output signal is, and that the fast paths decline it (the `f64`
+/// reference maps every frame; the trace's `kernel` column says so).
+pub fn display_note(spec: &PipelineSpec) -> Option<String> {
+    let d = &spec.display;
+    if d.transfer.is_none() && d.primaries == crate::model::DisplayPrimaries::Bt709 {
+        return None;
+    }
+    let t = d
+        .transfer
+        .map(|t| t.encoding().name())
+        .unwrap_or("the output's SDR encoding");
+    let fast = if spec.kernel.mode == crate::kernel::KernelMode::Reference {
+        String::new()
+    } else {
+        format!(
+            "; kernel {:?}: the fast paths (tables, SIMD, the fused Y'CbCr pass) take SDR BT.709 \
+             displays only, so the f64 reference maps every frame",
+            spec.kernel.mode
+        )
+        .to_lowercase()
+    };
+    Some(format!(
+        "display: {} gamut in a {} signal, {t}, peak {} cd/m², black {} cd/m²{fast}",
+        d.primaries.label(),
+        d.container().label(),
+        d.peak,
+        d.black
+    ))
 }
 
 /// Opens the input of a pipeline.
