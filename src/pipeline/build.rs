@@ -195,11 +195,10 @@ pub fn display_note(spec: &PipelineSpec) -> Option<String> {
         String::new()
     } else {
         format!(
-            "; kernel {:?}: the fast paths (tables, SIMD, the fused Y'CbCr pass) take SDR BT.709 \
+            "; kernel {}: the fast paths (tables, SIMD, the fused Y'CbCr pass) take SDR BT.709 \
              displays only, so the f64 reference maps every frame",
-            spec.kernel.mode
+            format!("{:?}", spec.kernel.mode).to_lowercase()
         )
-        .to_lowercase()
     };
     Some(format!(
         "display: {} gamut in a {} signal, {t}, peak {} cd/m², black {} cd/m²{fast}",
