@@ -191,6 +191,26 @@ pub fn probes(fp: &FrameParams, space: &PixelSpace) -> Vec<[f32; 3]> {
     out
 }
 
+/// PQ or HLG: the tables decline these displays (see [`Auto::prepare`]).
+pub fn hdr_display(fp: &FrameParams) -> bool {
+    fp.display.transfer.is_some_and(|t| t.is_hdr())
+}
+
+/// CIELAB of display-linear RGB in the display's signal primaries, relative
+/// to the display's white (peak = L* 100): "ΔE₀₀ in display space" for any
+/// display (BT.709: the SDR measure exactly).
+pub fn lab_of(fp: &FrameParams) -> impl Fn([f64; 3]) -> crate::metrics::Lab {
+    let container = fp.display.container;
+    let m = (container != crate::model::DisplayPrimaries::Bt709)
+        .then(|| container.primaries().rgb_to_xyz());
+    move |rgb| match &m {
+        None => linear_rgb_to_lab(rgb),
+        Some(m) => {
+            crate::metrics::xyz_to_lab(mat3_vec(m, rgb), crate::colour::D65.to_xyz_unit_y())
+        }
+    }
+}
+
 /// Largest ΔE₀₀ (display-linear) of `kernel` against the reference on `pixels`
 /// (given in `space`), with the reference's Lab precomputed in `reference`.
 pub fn max_delta_e(
@@ -198,13 +218,23 @@ pub fn max_delta_e(
     pixels: &[[f32; 3]],
     reference: &[[f64; 3]],
 ) -> f64 {
+    max_delta_e_in(kernel, pixels, reference, linear_rgb_to_lab)
+}
+
+/// [`max_delta_e`] with the Lab of the display's primaries ([`lab_of`]).
+pub fn max_delta_e_in(
+    kernel: &dyn PreparedKernel,
+    pixels: &[[f32; 3]],
+    reference: &[[f64; 3]],
+    lab: impl Fn([f64; 3]) -> crate::metrics::Lab,
+) -> f64 {
     let mut out = vec![[0.0f32; 3]; pixels.len()];
     for (src, dst) in pixels.chunks(LANES * 64).zip(out.chunks_mut(LANES * 64)) {
         kernel.map(src, OutputBuffer::DisplayLinear(dst));
     }
     out.iter()
         .zip(reference)
-        .map(|(o, r)| ciede2000(linear_rgb_to_lab(o.map(f64::from)), *r))
+        .map(|(o, r)| ciede2000(lab(o.map(f64::from)), *r))
         .fold(0.0, f64::max)
 }
 
@@ -214,31 +244,28 @@ impl Kernel for Auto {
     }
 
     fn prepare(&self, fp: &FrameParams, space: &PixelSpace) -> Box<dyn PreparedKernel> {
-        // The tables and the SIMD path are built for SDR BT.709 displays:
-        // any other (PQ, HLG, P3, BT.2020) is declined to the reference,
-        // which meets every budget; the trace's `kernel` column says so.
-        if !fp.display.is_sdr_bt709() {
-            return Reference.prepare(fp, space);
-        }
         let px = probes(fp, space);
         let m = space.to_xyz();
+        let lab = lab_of(fp);
         let reference: Vec<[f64; 3]> = px
             .iter()
-            .map(|p| {
-                linear_rgb_to_lab(reference_display_linear(fp, mat3_vec(&m, p.map(f64::from))))
-            })
+            .map(|p| lab(reference_display_linear(fp, mat3_vec(&m, p.map(f64::from)))))
             .collect();
         let limit = 0.5 * self.max_delta_e as f64;
         let mut last: Option<(Box<dyn PreparedKernel>, f64)> = None;
         // 1-D tables ignore the pixel's rod/cone ratio: only worth trying
         // when the scene rods are dropped (see `fast::ROD_EPS`).
         let rods = fast::Consts::new(fp, space).rods;
-        for shape in LUT_SHAPES {
+        // The tables' error in the dark is small relative to an SDR white
+        // but not to PQ's absolute scale (ΔE_ITP up to 36 measured on HDR
+        // displays, docs/PERFORMANCE.md): PQ and HLG displays get `simd`.
+        let shapes: &[LutShape] = if hdr_display(fp) { &[] } else { &LUT_SHAPES };
+        for &shape in shapes {
             if rods && shape.ratio_bits.is_none() {
                 continue;
             }
             let k = PreparedLut::new(fp, space, shape);
-            let err = max_delta_e(&k, &px, &reference);
+            let err = max_delta_e_in(&k, &px, &reference, &lab);
             let pass = err <= limit;
             last = Some((Box::new(k), err));
             if pass {
@@ -249,7 +276,7 @@ impl Kernel for Auto {
             Some((k, err)) if err <= limit || self.lut_only => (k, err),
             _ => {
                 let k = PreparedSimd::new(fp, space);
-                let err = max_delta_e(&k, &px, &reference);
+                let err = max_delta_e_in(&k, &px, &reference, &lab);
                 if err <= limit {
                     (Box::new(k) as Box<dyn PreparedKernel>, err)
                 } else {

@@ -26,7 +26,6 @@ use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
 use crate::colour::{D65, Mat3, mat3_mul, matrix::IDENTITY};
 use crate::io::PixelSpace;
-use crate::model::output::XYZ_TO_BT709;
 use crate::model::{Encoding, FrameParams};
 use std::sync::{Arc, OnceLock};
 
@@ -71,10 +70,15 @@ pub struct Consts {
     pub w_z: f32,
     pub inv_wx: f32,
     pub inv_wz: f32,
-    /// Display XYZ (cd/m², before von Kries) → linear BT.709 RGB relative to
-    /// the display: `rgb = q·xyz + o` (S19 + S20 folded).
+    /// Display XYZ (cd/m², before von Kries) → linear RGB of the display's
+    /// gamut (BT.709 by default) relative to the display: `rgb = q·xyz + o`
+    /// (S19 + S20 folded).
     pub q: [[f32; 3]; 3],
     pub o: [f32; 3],
+    /// The Y row of the gamut's RGB → XYZ matrix (S21's luminance).
+    pub gamut_w: [f32; 3],
+    /// Gamut RGB → the signal's primaries, when they differ (P3 in BT.2020).
+    pub to_container: Option<[[f32; 3]; 3]>,
     /// Scene rods modelled (false: `|slope|·B_rod < ROD_EPS`).
     pub rods: bool,
     /// The display (for the `f64` encoding of PQ/HLG output, see [`dispatch_map_isa`]).
@@ -91,10 +95,12 @@ impl Consts {
         let n = fp.n;
         let vk = fp.von_kries.unwrap_or(IDENTITY);
         let span = d.peak - d.black;
-        let m = mat3_mul(&XYZ_TO_BT709, &vk).map(|r| r.map(|v| v / span));
+        // The display's gamut matrix (for BT.709 the very constant of S20).
+        let g = &d.xyz_to_gamut;
+        let m = mat3_mul(g, &vk).map(|r| r.map(|v| v / span));
         let w65 = D65.to_xyz_unit_y();
         let o: [f64; 3] = std::array::from_fn(|i| {
-            -d.black * (0..3).map(|j| XYZ_TO_BT709[i][j] * w65[j]).sum::<f64>() / span
+            -d.black * (0..3).map(|j| g[i][j] * w65[j]).sum::<f64>() / span
         });
         let w = fp.scene_white;
         Consts {
@@ -122,6 +128,8 @@ impl Consts {
             inv_wz: (1.0 / w[2]) as f32,
             q: m32(&m),
             o: o.map(|v| v as f32),
+            gamut_w: d.gamut_y.map(|v| v as f32),
+            to_container: d.gamut_to_container.as_ref().map(m32),
             rods: fp.slope.abs() * fp.state.b_rod >= ROD_EPS,
             display: *d,
         }
@@ -379,9 +387,20 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
     }
     if !inside {
         for i in 0..LANES {
-            let g = gamut([rgb[0][i], rgb[1][i], rgb[2][i]]);
+            let g = gamut_with([rgb[0][i], rgb[1][i], rgb[2][i]], k.gamut_w);
             for c in 0..3 {
                 rgb[c][i] = g[c];
+            }
+        }
+    }
+    if let Some(m) = &k.to_container {
+        // A gamut inside the signal's (P3 in BT.2020): exact up to rounding.
+        for i in 0..LANES {
+            let v = [rgb[0][i], rgb[1][i], rgb[2][i]];
+            for c in 0..3 {
+                rgb[c][i] = m[c][0]
+                    .mul_add(v[0], m[c][1].mul_add(v[1], m[c][2] * v[2]))
+                    .clamp(0.0, 1.0);
             }
         }
     }
@@ -392,7 +411,12 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
 /// colours unchanged; non-finite → black.
 #[inline(always)]
 pub fn gamut(rgb: [f32; 3]) -> [f32; 3] {
-    let w = BT709_Y.map(|v| v as f32);
+    gamut_with(rgb, BT709_Y.map(|v| v as f32))
+}
+
+/// [`gamut`] with the luminance weights `w` of the display's primaries.
+#[inline(always)]
+pub fn gamut_with(rgb: [f32; 3], w: [f32; 3]) -> [f32; 3] {
     let inside = (rgb[0] >= 0.0 && rgb[0] <= 1.0)
         & (rgb[1] >= 0.0 && rgb[1] <= 1.0)
         & (rgb[2] >= 0.0 && rgb[2] <= 1.0);
@@ -573,9 +597,8 @@ pub fn dispatch_map_isa<T: Tone>(
     input: &[[f32; 3]],
     out: OutputBuffer<'_>,
 ) {
-    // The fast paths assume an SDR BT.709 display (their matrices and
-    // tables); their `Kernel::prepare` hands any other display to the
-    // reference. Built directly for an HDR encoding, they encode in `f64`.
+    // PQ and HLG (absolute, and HLG's OOTF mixes channels) are encoded in
+    // `f64` from the display-linear block: no table.
     let out = match out {
         OutputBuffer::Encoded16(dst, enc) if enc.is_hdr() => {
             let mut lin = vec![[0f32; 3]; dst.len()];

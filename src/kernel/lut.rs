@@ -300,10 +300,11 @@ impl super::Kernel for LutKernel {
         "lut"
     }
 
-    /// Declines a display other than SDR BT.709 (see [`super::simd::Simd`]).
+    /// Declines PQ and HLG displays to `simd` (the decisions say so): see
+    /// [`super::auto::Auto::prepare`].
     fn prepare(&self, fp: &FrameParams, space: &crate::io::PixelSpace) -> Box<dyn PreparedKernel> {
-        if !fp.display.is_sdr_bt709() {
-            return super::Kernel::prepare(&super::reference::Reference, fp, space);
+        if super::auto::hdr_display(fp) {
+            return Box::new(super::simd::PreparedSimd::new(fp, space));
         }
         Box::new(PreparedLut::new(fp, space, self.0))
     }

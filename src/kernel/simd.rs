@@ -40,12 +40,7 @@ impl Kernel for Simd {
         "simd"
     }
 
-    /// Declines a display other than SDR BT.709 (PQ, HLG, P3, BT.2020):
-    /// the reference maps it, and the decisions say so.
     fn prepare(&self, fp: &FrameParams, space: &PixelSpace) -> Box<dyn PreparedKernel> {
-        if !fp.display.is_sdr_bt709() {
-            return super::reference::Reference.prepare(fp, space);
-        }
         Box::new(PreparedSimd::new(fp, space))
     }
 }
