@@ -11,7 +11,8 @@
 #
 #   adaptone run pipelines/hdr10-to-hdr10-1000.yaml --set input.path=master-4000.mkv
 #
-# The HDR target is mapped by the f64 reference kernel (docs/PERFORMANCE.md).
+# The HDR target is mapped by the simd kernel; the fused Y'CbCr pass and the
+# tables decline it (docs/PERFORMANCE.md).
 input:
   kind: video
   path: hdr10.mkv              # replace, or --set input.path=… (relative to the current folder)

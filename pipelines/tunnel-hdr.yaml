@@ -7,8 +7,8 @@
 #
 #   adaptone run pipelines/tunnel-hdr.yaml
 #
-# The HDR target is mapped by the f64 reference kernel (the fast paths take
-# SDR BT.709 only; docs/PERFORMANCE.md), so this run is slower than tunnel.yaml.
+# The HDR target is mapped by the simd kernel (the tables and the fused
+# Y'CbCr pass decline PQ/HLG displays; docs/PERFORMANCE.md).
 input:
   kind: synthetic
   scene: tunnel

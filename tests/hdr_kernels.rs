@@ -116,7 +116,11 @@ fn fast_strategies_on_hdr_displays_state_their_error() {
                 ];
                 for (i, o) in outs.iter().enumerate() {
                     let e = errors(&fp, &r, o);
-                    worst[i] = (worst[i].0.max(e.0), worst[i].1.max(e.1), worst[i].2.max(e.2));
+                    worst[i] = (
+                        worst[i].0.max(e.0),
+                        worst[i].1.max(e.1),
+                        worst[i].2.max(e.2),
+                    );
                 }
                 let forced = LutKernel(shape).prepare(&fp, &s.space).decisions().strategy;
                 let want = if disp.is_hdr() { "simd" } else { "lut" };
@@ -135,7 +139,11 @@ fn fast_strategies_on_hdr_displays_state_their_error() {
             worst[2].1,
             worst[2].2
         );
-        assert!(worst[0].0 <= 0.02 && worst[0].1 <= 1e-3, "{name} simd {:?}", worst[0]);
+        assert!(
+            worst[0].0 <= 0.02 && worst[0].1 <= 1e-3,
+            "{name} simd {:?}",
+            worst[0]
+        );
         assert!(worst[0].2 <= 0.05, "{name} simd ΔE_ITP {:?}", worst[0]);
         assert!(worst[2].0 <= 0.5, "{name} auto {:?}", worst[2]);
     }

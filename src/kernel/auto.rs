@@ -205,9 +205,7 @@ pub fn lab_of(fp: &FrameParams) -> impl Fn([f64; 3]) -> crate::metrics::Lab {
         .then(|| container.primaries().rgb_to_xyz());
     move |rgb| match &m {
         None => linear_rgb_to_lab(rgb),
-        Some(m) => {
-            crate::metrics::xyz_to_lab(mat3_vec(m, rgb), crate::colour::D65.to_xyz_unit_y())
-        }
+        Some(m) => crate::metrics::xyz_to_lab(mat3_vec(m, rgb), crate::colour::D65.to_xyz_unit_y()),
     }
 }
 

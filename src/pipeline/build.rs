@@ -180,8 +180,8 @@ pub fn output_tags(spec: &PipelineSpec) -> Vec<(String, String)> {
 }
 
 /// One line about a display other than the default SDR BT.709 one: what
-/// the output signal is, and that the fast paths decline it (the `f64`
-/// reference maps every frame; the trace's `kernel` column says so).
+/// the output signal is, and what of the fast paths declines it (the
+/// trace's `kernel` column says what mapped each frame).
 pub fn display_note(spec: &PipelineSpec) -> Option<String> {
     let d = &spec.display;
     if d.transfer.is_none() && d.primaries == crate::model::DisplayPrimaries::Bt709 {
@@ -193,12 +193,14 @@ pub fn display_note(spec: &PipelineSpec) -> Option<String> {
         .unwrap_or("the output's SDR encoding");
     let fast = if spec.kernel.mode == crate::kernel::KernelMode::Reference {
         String::new()
-    } else {
+    } else if d.is_hdr() {
         format!(
-            "; kernel {}: the fast paths (tables, SIMD, the fused Y'CbCr pass) take SDR BT.709 \
-             displays only, so the f64 reference maps every frame",
+            "; kernel {}: the fused Y'CbCr pass and the tables decline PQ/HLG displays, \
+             simd maps them (PQ/HLG encoded in f64)",
             format!("{:?}", spec.kernel.mode).to_lowercase()
         )
+    } else {
+        "; the fused Y'CbCr pass declines a wide-gamut display (tables and simd map it)".into()
     };
     Some(format!(
         "display: {} gamut in a {} signal, {t}, peak {} cd/m², black {} cd/m²{fast}",
@@ -299,7 +301,7 @@ pub fn create_sink(
             make_parent(Path::new(&options.pattern))?;
             Ok(Box::new(PngSequenceSink::create(options)?))
         }
-        OutputSpec::Null => Ok(Box::new(NullSink::default())),
+        OutputSpec::Null => Ok(Box::new(NullSink::for_display(&spec.display))),
     }
 }
 
@@ -309,19 +311,42 @@ pub fn kernel(spec: &PipelineSpec) -> Arc<dyn Kernel> {
 }
 
 /// Discards every frame (benchmarks: the pipeline without an encoder). It
-/// asks for what the video sink takes (8-bit BT.709 4:2:0 Y'CbCr), so a run
-/// to null does the same work as a run to video, minus the encoder.
+/// asks for what the video sink takes (8-bit BT.709 4:2:0 Y'CbCr; 10-bit
+/// PQ/HLG for an HDR display), so a run to null does the same work as a run
+/// to video, minus the encoder.
 #[derive(Debug, Default)]
 pub struct NullSink {
     frames: u64,
+    /// The HDR display's encoding, if any.
+    hdr: Option<crate::model::OutputEncoding>,
+}
+
+impl NullSink {
+    /// The null sink of a run on `display`.
+    pub fn for_display(display: &crate::model::Display) -> Self {
+        NullSink {
+            frames: 0,
+            hdr: display
+                .transfer
+                .map(|t| t.encoding())
+                .filter(|e| e.is_hdr()),
+        }
+    }
 }
 
 impl FrameSink for NullSink {
     fn format(&self) -> OutputFormat {
-        OutputFormat::Yuv {
-            bits: 8,
-            chroma: crate::io::Chroma::Cs420,
-            encoding: crate::model::Encoding::Bt1886.into(),
+        match self.hdr {
+            Some(encoding) => OutputFormat::Yuv {
+                bits: 10,
+                chroma: crate::io::Chroma::Cs420,
+                encoding,
+            },
+            None => OutputFormat::Yuv {
+                bits: 8,
+                chroma: crate::io::Chroma::Cs420,
+                encoding: crate::model::Encoding::Bt1886.into(),
+            },
         }
     }
     fn write(&mut self, _frame: OutputFrame) -> Result<(), IoError> {
