@@ -352,3 +352,36 @@ fn a_4000_master_on_the_1000_display_keeps_its_ramp_in_order() {
     }
     assert_eq!(frames, 10);
 }
+
+/// The HDR10 video (x265 with one thread) and its trace are the same bytes
+/// for 1 and 4 workers, with the auto kernel (`simd` on this display).
+#[test]
+fn hdr_output_is_identical_for_any_worker_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut out = Vec::new();
+    for workers in [1, 4] {
+        // MP4 (Matroska writes a random segment UID), the same names.
+        let d = dir.path().join(format!("w{workers}"));
+        std::fs::create_dir_all(&d).unwrap();
+        let (path, trace) = (d.join("t.mp4"), d.join("t.csv"));
+        tunnel_hdr(
+            &path,
+            &[
+                &format!("workers={workers}"),
+                "output.threads=1",
+                "input.duration_s=1",
+                &format!("trace={}", trace.display()),
+            ],
+        );
+        out.push((
+            std::fs::read(&path).unwrap(),
+            std::fs::read_to_string(&trace).unwrap(),
+        ));
+    }
+    assert!(
+        out[0].1.contains(",simd,"),
+        "the auto kernel maps HDR with simd"
+    );
+    assert_eq!(out[0].1, out[1].1, "traces differ");
+    assert!(out[0].0 == out[1].0, "videos differ");
+}

@@ -3,14 +3,14 @@
 //! apply. Light is absolute (cd/m²) linear BT.2020 RGB; `ΔE_ITP = 1` is about
 //! one just-noticeable difference.
 //!
-//! ICtCp is BT.2100's (Table 6/7, PQ variant): BT.2020 RGB → LMS with the
+//! ICtCp is BT.2100's (its PQ variant): BT.2020 RGB → LMS with the
 //! crosstalk matrix, PQ inverse EOTF on each of L, M, S (absolute, 10 000
 //! cd/m² = 1), then I, Ct, Cp. BT.2124 §2: `T = 0.5·Ct`, `P = Cp`,
 //! `ΔE_ITP = 720·√(ΔI² + ΔT² + ΔP²)`.
 
 use crate::colour::transfer::pq_encode;
 
-/// ICtCp of linear BT.2020 RGB in cd/m² (BT.2100 Table 6 and 7).
+/// ICtCp of linear BT.2020 RGB in cd/m² (ITU-R BT.2100, PQ variant).
 pub fn ictcp(rgb: [f64; 3]) -> [f64; 3] {
     let [r, g, b] = rgb.map(|c| c.max(0.0));
     let l = (1688.0 * r + 2146.0 * g + 262.0 * b) / 4096.0;

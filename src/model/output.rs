@@ -148,7 +148,7 @@ pub fn encode_rgb(rgb: [f64; 3], enc: Encoding) -> [f64; 3] {
 /// cd/m² per channel:
 ///
 /// * PQ: `E′ = ((c₁ + c₂·Y^m₁)/(1 + c₃·Y^m₁))^m₂` with `Y = F/10000`
-///   (ST 2084 eq. 5.2, BT.2100 Table 4 inverse EOTF);
+///   (the inverse EOTF of SMPTE ST 2084 and BT.2100 Table 4);
 /// * HLG: the inverse of BT.2100's HLG EOTF with nominal peak `L_W = peak`
 ///   and `L_B = 0` (the panel's black is in `F`): scene light
 ///   `E = F / (L_W·Y_S^(γ−1))`, `Y_S = (Y_D/L_W)^(1/γ)` (inverse OOTF, Table 5,
