@@ -47,6 +47,9 @@ pub fn check(args: CheckArgs) -> CliResult {
         "  display: peak {} cd/m², flare {}, adaptation {}",
         spec.display.peak, spec.display.flare, spec.display.adaptation
     );
+    if let Some(note) = adaptone::pipeline::build::display_note(&spec) {
+        println!("           {}", note.trim_start_matches("display: "));
+    }
     println!("  output:  {}", spec.output.describe());
     if let Some(plan) = &pre.streams {
         println!("  streams: {}", plan.describe());
