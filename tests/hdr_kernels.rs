@@ -149,9 +149,10 @@ fn fast_strategies_on_hdr_displays_state_their_error() {
     }
 }
 
-/// PQ and HLG 16-bit output of the fast strategies is the `f64` encoding of
-/// their display-linear result (so within the display-linear error above),
-/// and the same for any split of the frame.
+/// PQ and HLG 16-bit output of the fast strategies: HLG is the `f64`
+/// encoding of their display-linear result, PQ the display's PQ table of it
+/// (`kernel::oetf::PqTable`, within 2·10⁻⁶ of signal: at most one 16-bit
+/// code from the `f64` encoding); the same for any split of the frame.
 #[test]
 fn hdr_encoded_output_of_the_fast_paths() {
     let p = ModelParams::default();
@@ -167,10 +168,19 @@ fn hdr_encoded_output_of_the_fast_paths() {
         k.map(&px, OutputBuffer::DisplayLinear(&mut lin));
         let mut whole = vec![[0u16; 3]; px.len()];
         k.map(&px, OutputBuffer::Encoded16(&mut whole, enc));
+        let mut differ = 0;
         for (o, l) in whole.iter().zip(&lin) {
             let want = encode_output(l.map(f64::from), enc, &fp.display).map(|v| quantize(v, 16));
-            assert_eq!(*o, want);
+            for c in 0..3 {
+                let d = (o[c] as i32 - want[c] as i32).abs();
+                assert!(d <= (enc == OutputEncoding::Pq) as i32, "{o:?} vs {want:?}");
+                differ += (d > 0) as usize;
+            }
         }
+        eprintln!(
+            "{enc:?}: {differ} of {} codes one off the f64 encoding",
+            3 * px.len()
+        );
         let mut parts = vec![[0u16; 3]; px.len()];
         for (a, b) in px.chunks(333).zip(parts.chunks_mut(333)) {
             k.map(a, OutputBuffer::Encoded16(b, enc));

@@ -26,7 +26,7 @@ use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
 use crate::colour::{D65, Mat3, mat3_mul, matrix::IDENTITY};
 use crate::io::PixelSpace;
-use crate::model::{Encoding, FrameParams};
+use crate::model::{Encoding, FrameParams, OutputEncoding};
 use std::sync::{Arc, OnceLock};
 
 /// Pixels per block.
@@ -81,8 +81,10 @@ pub struct Consts {
     pub to_container: Option<[[f32; 3]; 3]>,
     /// Scene rods modelled (false: `|slope|·B_rod < ROD_EPS`).
     pub rods: bool,
-    /// The display (for the `f64` encoding of PQ/HLG output, see [`dispatch_map_isa`]).
+    /// The display (for the `f64` encoding of HLG output, see [`dispatch_map_isa`]).
     pub display: crate::model::DisplayParams,
+    /// The PQ signal table of this display, for a PQ display.
+    pub pq: Option<Arc<super::oetf::PqTable>>,
 }
 
 fn m32(m: &Mat3) -> [[f32; 3]; 3] {
@@ -132,6 +134,8 @@ impl Consts {
             to_container: d.gamut_to_container.as_ref().map(m32),
             rods: fp.slope.abs() * fp.state.b_rod >= ROD_EPS,
             display: *d,
+            pq: (d.transfer == Some(crate::model::DisplayTransfer::Pq))
+                .then(|| Arc::new(super::oetf::PqTable::new(d.peak, d.black))),
         }
     }
 
@@ -597,9 +601,28 @@ pub fn dispatch_map_isa<T: Tone>(
     input: &[[f32; 3]],
     out: OutputBuffer<'_>,
 ) {
-    // PQ and HLG (absolute, and HLG's OOTF mixes channels) are encoded in
-    // `f64` from the display-linear block: no table.
+    // PQ: the display's PQ table on the display-linear result. HLG (its
+    // OOTF mixes channels), or PQ for a display whose table was not built:
+    // the `f64` encoding.
     let out = match out {
+        OutputBuffer::Encoded16(dst, OutputEncoding::Pq) if k.pq.is_some() => {
+            let t = k.pq.as_deref().expect("checked");
+            let mut lin = vec![[0f32; 3]; dst.len()];
+            dispatch_map_isa(want, k, tone, input, OutputBuffer::DisplayLinear(&mut lin));
+            for (src, dst) in lin.chunks(LANES).zip(dst.chunks_mut(LANES)) {
+                let mut ch = [[0f32; LANES]; 3];
+                for (i, p) in src.iter().enumerate() {
+                    for c in 0..3 {
+                        ch[c][i] = p[c];
+                    }
+                }
+                let e = ch.map(|c| t.encode_block(&c));
+                for (i, o) in dst.iter_mut().enumerate() {
+                    *o = [0, 1, 2].map(|c| e[c][i].clamp(0.0, 1.0).mul_add(65535.0, 0.5) as u16);
+                }
+            }
+            return;
+        }
         OutputBuffer::Encoded16(dst, enc) if enc.is_hdr() => {
             let mut lin = vec![[0f32; 3]; dst.len()];
             dispatch_map_isa(want, k, tone, input, OutputBuffer::DisplayLinear(&mut lin));

@@ -224,9 +224,82 @@ impl OetfF {
     }
 }
 
+/// Interpolated table of the PQ signal of display-linear light on one
+/// display: `x ∈ [0, 1]` → `PQ(black + (peak − black)·x)` (SMPTE ST 2084
+/// inverse EOTF, absolute), built per frame for the fast paths' 16-bit
+/// output. Log-spaced nodes as [`OetfF`] (128 per octave down to 2⁻⁴⁰,
+/// linear interpolation); below 2⁻⁴⁰ the value at 0, at and above 1 the
+/// value at 1.
+#[derive(Clone, Debug)]
+pub struct PqTable {
+    base: f32,
+    base_bits: u32,
+    at_zero: f32,
+    at_one: f32,
+    v: Vec<f32>,
+}
+
+impl PqTable {
+    pub fn new(peak: f64, black: f64) -> Self {
+        let f = |x: f64| crate::colour::transfer::pq_encode(black + (peak - black) * x);
+        let base = 2f32.powi(-40);
+        let base_bits = base.to_bits();
+        let n = (1.0f32.to_bits() - base_bits) >> SHIFT;
+        let v = (0..=n)
+            .map(|b| f(f32::from_bits(base_bits + (b << SHIFT)) as f64) as f32)
+            .collect();
+        PqTable {
+            base,
+            base_bits,
+            at_zero: f(0.0) as f32,
+            at_one: f(1.0) as f32,
+            v,
+        }
+    }
+
+    /// The signal of display-linear `x` (NaN → the value at 0).
+    #[inline(always)]
+    pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
+        let last = self.v.len() - 2;
+        let mut out = [0f32; N];
+        for i in 0..N {
+            let (j, w) = index(x[i], self.base_bits);
+            let j = j.min(last);
+            let (a, b) = (self.v[j], self.v[j + 1]);
+            let r = (b - a).mul_add(w, a);
+            let r = if x[i] >= 1.0 { self.at_one } else { r };
+            out[i] = if x[i] >= self.base { r } else { self.at_zero };
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The PQ table against the `f64` encoding: within 2·10⁻⁶ of signal
+    /// (a thirtieth of a 16-bit code) from 0 to the peak, for a black of 0
+    /// (PQ at its steepest) and of 0.005 cd/m².
+    #[test]
+    fn pq_table_error_bound() {
+        for (peak, black) in [(1000.0, 0.005), (1000.0, 0.0), (4000.0, 0.005)] {
+            let t = PqTable::new(peak, black);
+            let f = |x: f64| crate::colour::transfer::pq_encode(black + (peak - black) * x);
+            let mut worst: f64 = 0.0;
+            let mut x = 1e-9f32;
+            while x < 1.0 {
+                let got = t.encode_block(&[x])[0] as f64;
+                worst = worst.max((got - f(x as f64)).abs());
+                x *= 1.000_71;
+            }
+            assert!(worst <= 2e-6, "{peak} {black}: {worst:e}");
+            assert_eq!(
+                t.encode_block(&[0.0, 1.0, 2.0, f32::NAN]),
+                [f(0.0) as f32, f(1.0) as f32, f(1.0) as f32, f(0.0) as f32]
+            );
+        }
+    }
 
     #[test]
     fn interpolated_error_bound() {
