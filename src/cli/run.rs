@@ -47,6 +47,9 @@ pub fn check(args: CheckArgs) -> CliResult {
         "  display: peak {} cd/m², flare {}, adaptation {}",
         spec.display.peak, spec.display.flare, spec.display.adaptation
     );
+    if let Some(note) = adaptone::pipeline::build::display_note(&spec) {
+        println!("           {}", note.trim_start_matches("display: "));
+    }
     println!("  output:  {}", spec.output.describe());
     if let Some(plan) = &pre.streams {
         println!("  streams: {}", plan.describe());
@@ -87,6 +90,9 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             );
             for n in &info.notes {
                 tracing::info!("  {n}");
+            }
+            if let Some(line) = adaptone::pipeline::build::display_note(&spec) {
+                tracing::info!("{line}");
             }
         }
     });

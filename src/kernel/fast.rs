@@ -26,8 +26,7 @@ use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
 use crate::colour::{D65, Mat3, mat3_mul, matrix::IDENTITY};
 use crate::io::PixelSpace;
-use crate::model::output::XYZ_TO_BT709;
-use crate::model::{Encoding, FrameParams};
+use crate::model::{Encoding, FrameParams, OutputEncoding};
 use std::sync::{Arc, OnceLock};
 
 /// Pixels per block.
@@ -71,12 +70,21 @@ pub struct Consts {
     pub w_z: f32,
     pub inv_wx: f32,
     pub inv_wz: f32,
-    /// Display XYZ (cd/m², before von Kries) → linear BT.709 RGB relative to
-    /// the display: `rgb = q·xyz + o` (S19 + S20 folded).
+    /// Display XYZ (cd/m², before von Kries) → linear RGB of the display's
+    /// gamut (BT.709 by default) relative to the display: `rgb = q·xyz + o`
+    /// (S19 + S20 folded).
     pub q: [[f32; 3]; 3],
     pub o: [f32; 3],
+    /// The Y row of the gamut's RGB → XYZ matrix (S21's luminance).
+    pub gamut_w: [f32; 3],
+    /// Gamut RGB → the signal's primaries, when they differ (P3 in BT.2020).
+    pub to_container: Option<[[f32; 3]; 3]>,
     /// Scene rods modelled (false: `|slope|·B_rod < ROD_EPS`).
     pub rods: bool,
+    /// The display (for the `f64` encoding of HLG output, see [`dispatch_map_isa`]).
+    pub display: crate::model::DisplayParams,
+    /// The PQ signal table of this display, for a PQ display.
+    pub pq: Option<Arc<super::oetf::PqTable>>,
 }
 
 fn m32(m: &Mat3) -> [[f32; 3]; 3] {
@@ -89,10 +97,12 @@ impl Consts {
         let n = fp.n;
         let vk = fp.von_kries.unwrap_or(IDENTITY);
         let span = d.peak - d.black;
-        let m = mat3_mul(&XYZ_TO_BT709, &vk).map(|r| r.map(|v| v / span));
+        // The display's gamut matrix (for BT.709 the very constant of S20).
+        let g = &d.xyz_to_gamut;
+        let m = mat3_mul(g, &vk).map(|r| r.map(|v| v / span));
         let w65 = D65.to_xyz_unit_y();
         let o: [f64; 3] = std::array::from_fn(|i| {
-            -d.black * (0..3).map(|j| XYZ_TO_BT709[i][j] * w65[j]).sum::<f64>() / span
+            -d.black * (0..3).map(|j| g[i][j] * w65[j]).sum::<f64>() / span
         });
         let w = fp.scene_white;
         Consts {
@@ -120,7 +130,12 @@ impl Consts {
             inv_wz: (1.0 / w[2]) as f32,
             q: m32(&m),
             o: o.map(|v| v as f32),
+            gamut_w: d.gamut_y.map(|v| v as f32),
+            to_container: d.gamut_to_container.as_ref().map(m32),
             rods: fp.slope.abs() * fp.state.b_rod >= ROD_EPS,
+            display: *d,
+            pq: (d.transfer == Some(crate::model::DisplayTransfer::Pq))
+                .then(|| Arc::new(super::oetf::PqTable::new(d.peak, d.black))),
         }
     }
 
@@ -376,9 +391,20 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
     }
     if !inside {
         for i in 0..LANES {
-            let g = gamut([rgb[0][i], rgb[1][i], rgb[2][i]]);
+            let g = gamut_with([rgb[0][i], rgb[1][i], rgb[2][i]], k.gamut_w);
             for c in 0..3 {
                 rgb[c][i] = g[c];
+            }
+        }
+    }
+    if let Some(m) = &k.to_container {
+        // A gamut inside the signal's (P3 in BT.2020): exact up to rounding.
+        for i in 0..LANES {
+            let v = [rgb[0][i], rgb[1][i], rgb[2][i]];
+            for c in 0..3 {
+                rgb[c][i] = m[c][0]
+                    .mul_add(v[0], m[c][1].mul_add(v[1], m[c][2] * v[2]))
+                    .clamp(0.0, 1.0);
             }
         }
     }
@@ -389,7 +415,12 @@ pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32;
 /// colours unchanged; non-finite → black.
 #[inline(always)]
 pub fn gamut(rgb: [f32; 3]) -> [f32; 3] {
-    let w = BT709_Y.map(|v| v as f32);
+    gamut_with(rgb, BT709_Y.map(|v| v as f32))
+}
+
+/// [`gamut`] with the luminance weights `w` of the display's primaries.
+#[inline(always)]
+pub fn gamut_with(rgb: [f32; 3], w: [f32; 3]) -> [f32; 3] {
     let inside = (rgb[0] >= 0.0 && rgb[0] <= 1.0)
         & (rgb[1] >= 0.0 && rgb[1] <= 1.0)
         & (rgb[2] >= 0.0 && rgb[2] <= 1.0);
@@ -437,7 +468,8 @@ fn map_frame<F: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
             }
         }
         OutputBuffer::Encoded16(dst, e) => {
-            let t = enc.table_f(e);
+            // HDR encodings were handled by `dispatch_map_isa`.
+            let t = enc.table_f(e.sdr().unwrap_or(Encoding::Bt1886));
             for (src, dst) in input.chunks(LANES).zip(dst.chunks_mut(LANES)) {
                 let rgb = block(src);
                 let q = |ch: &[f32; LANES]| {
@@ -569,6 +601,39 @@ pub fn dispatch_map_isa<T: Tone>(
     input: &[[f32; 3]],
     out: OutputBuffer<'_>,
 ) {
+    // PQ: the display's PQ table on the display-linear result. HLG (its
+    // OOTF mixes channels), or PQ for a display whose table was not built:
+    // the `f64` encoding.
+    let out = match out {
+        OutputBuffer::Encoded16(dst, OutputEncoding::Pq) if k.pq.is_some() => {
+            let t = k.pq.as_deref().expect("checked");
+            let mut lin = vec![[0f32; 3]; dst.len()];
+            dispatch_map_isa(want, k, tone, input, OutputBuffer::DisplayLinear(&mut lin));
+            for (src, dst) in lin.chunks(LANES).zip(dst.chunks_mut(LANES)) {
+                let mut ch = [[0f32; LANES]; 3];
+                for (i, p) in src.iter().enumerate() {
+                    for c in 0..3 {
+                        ch[c][i] = p[c];
+                    }
+                }
+                let e = ch.map(|c| t.encode_block(&c));
+                for (i, o) in dst.iter_mut().enumerate() {
+                    *o = [0, 1, 2].map(|c| e[c][i].clamp(0.0, 1.0).mul_add(65535.0, 0.5) as u16);
+                }
+            }
+            return;
+        }
+        OutputBuffer::Encoded16(dst, enc) if enc.is_hdr() => {
+            let mut lin = vec![[0f32; 3]; dst.len()];
+            dispatch_map_isa(want, k, tone, input, OutputBuffer::DisplayLinear(&mut lin));
+            for (o, l) in dst.iter_mut().zip(&lin) {
+                let e = crate::model::output::encode_output(l.map(f64::from), enc, &k.display);
+                *o = e.map(|v| crate::model::output::quantize(v, 16));
+            }
+            return;
+        }
+        other => other,
+    };
     let have = isa();
     let use_isa = match (want, have) {
         (Isa::Avx512, Isa::Avx512) => Isa::Avx512,

@@ -300,7 +300,12 @@ impl super::Kernel for LutKernel {
         "lut"
     }
 
+    /// Declines PQ and HLG displays to `simd` (the decisions say so): see
+    /// [`super::auto::Auto::prepare`].
     fn prepare(&self, fp: &FrameParams, space: &crate::io::PixelSpace) -> Box<dyn PreparedKernel> {
+        if super::auto::hdr_display(fp) {
+            return Box::new(super::simd::PreparedSimd::new(fp, space));
+        }
         Box::new(PreparedLut::new(fp, space, self.0))
     }
 }

@@ -13,16 +13,16 @@
 use super::actor::{self, ActorSettings, Stated};
 use super::control::{Control, Stage, StageError};
 use crate::colour::Primaries;
-use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
+use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
     Chroma, Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
     SinkSummary, YuvPlanes,
 };
 use crate::kernel::auto::{KernelConfig, KernelMode};
 use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
-use crate::model::Encoding;
 use crate::model::statistic::frame_statistic;
 use crate::model::{Display, DisplayParams, FrameParams};
+use crate::model::{Encoding, OutputEncoding};
 use crate::pipeline::config::ModelSpec;
 use crate::trace::{TraceFile, TraceRow};
 use anyhow::anyhow;
@@ -469,11 +469,12 @@ impl ToneMap<'_> {
         if let FramePixels::Yuv(planes) = &frame.pixels
             && fast
             && fused_input(planes)
+            && params.display.is_sdr_bt709()
             && format
                 == (OutputFormat::Yuv {
                     bits: 8,
                     chroma: Chroma::Cs420,
-                    encoding: Encoding::Bt1886,
+                    encoding: Encoding::Bt1886.into(),
                 })
         {
             use crate::kernel::yuv::{FusedStrategy, FusedYuv};
@@ -523,8 +524,11 @@ impl ToneMap<'_> {
             } => {
                 let mut rgb = vec![[0u16; 3]; n];
                 prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
-                let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
-                let (y, u, v) = rgb16_to_planes(
+                // The display's signal primaries (BT.709 for SDR by default,
+                // BT.2020 for PQ/HLG) and their matrix, as the sink tags them.
+                let container = params.display.container;
+                let (matrix, range) = (container.yuv_matrix(), YuvRange::Limited);
+                let (mut y, u, v) = rgb16_to_planes(
                     &rgb,
                     frame.width,
                     frame.height,
@@ -533,16 +537,29 @@ impl ToneMap<'_> {
                     bits,
                     chroma.shifts(),
                 );
-                let transfer = match encoding {
-                    Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
-                    Encoding::Srgb => Transfer::Srgb { white: peak },
-                };
+                if encoding == OutputEncoding::Pq {
+                    // Shared chroma must not decode above the display's peak.
+                    let e_peak = crate::colour::transfer::pq_encode(params.display.peak);
+                    crate::colour::ycbcr::limit_luma(
+                        &mut y,
+                        &u,
+                        &v,
+                        frame.width,
+                        frame.height,
+                        matrix,
+                        range,
+                        bits,
+                        chroma.shifts(),
+                        e_peak,
+                    );
+                }
+                let transfer = encoding.transfer(peak);
                 OutputPixels::Yuv(YuvPlanes {
                     signal: Signal {
                         matrix,
                         range,
                         transfer,
-                        primaries: Primaries::BT709,
+                        primaries: container.primaries(),
                         bits,
                     },
                     chroma,
