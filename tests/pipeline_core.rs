@@ -122,6 +122,7 @@ fn settings(workers: usize, trace: Option<PathBuf>, init: Init) -> RunSettings {
             mode: adaptone::kernel::auto::KernelMode::Reference,
             ..Default::default()
         },
+        resume: None,
     }
 }
 

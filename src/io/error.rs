@@ -33,6 +33,13 @@ pub enum IoError {
     },
     #[error("{}: cannot write: {reason}", path.display())]
     Write { path: PathBuf, reason: String },
+    /// A source could not be positioned at a frame (a split run's chunk).
+    #[error("{what}: cannot seek to frame {frame}: {reason}")]
+    Seek {
+        what: String,
+        frame: u64,
+        reason: String,
+    },
     // --- video (src/io/video) ---
     /// A video frame could not be decoded (corrupt or truncated data), or the
     /// stream ended before what its container promised. `frame` is the

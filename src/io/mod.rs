@@ -40,6 +40,34 @@ pub trait FrameSource: Send {
     /// The next frame, `Ok(None)` at the end. An error names the file and the
     /// frame index where reading failed; every frame before it was delivered.
     fn next_frame(&mut self) -> Result<Option<Frame>, IoError>;
+
+    /// True when the frame last delivered can start a chunk of a split run:
+    /// after [`FrameSource::seek_frame`] to it, the source delivers it and
+    /// every later frame exactly as an unbroken read does (a video keyframe;
+    /// any frame of a sequence).
+    fn seek_point(&self) -> bool {
+        true
+    }
+
+    /// Positions the source so that the next frame delivered is frame
+    /// `index` (whose timestamp a full read gave as `pts`), with that index.
+    /// The default reads and drops the frames before it (correct for any
+    /// source, but as slow as reading them); video files and sequences seek.
+    fn seek_frame(&mut self, index: u64, pts: Timestamp) -> Result<(), IoError> {
+        let _ = pts;
+        let mut read = 0u64;
+        while read < index {
+            if self.next_frame()?.is_none() {
+                return Err(IoError::Seek {
+                    what: self.info().description.clone(),
+                    frame: index,
+                    reason: format!("the source ends after {read} frames"),
+                });
+            }
+            read += 1;
+        }
+        Ok(())
+    }
 }
 
 /// What a sink wants the tone-mapping stage to produce.

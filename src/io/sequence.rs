@@ -557,6 +557,22 @@ impl FrameSource for SequenceSource {
         let img = self.read_image(&path)?;
         self.make_frame(k, &path, img).map(Some)
     }
+
+    /// Any frame: the next one read is file `start + index`.
+    fn seek_frame(&mut self, index: u64, _pts: Timestamp) -> Result<(), IoError> {
+        if index >= self.count {
+            return Err(IoError::Seek {
+                what: self.pattern.to_string(),
+                frame: index,
+                reason: format!("the sequence has {} frames", self.count),
+            });
+        }
+        if index > 0 {
+            self.pending = None;
+        }
+        self.next = index;
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -185,6 +185,30 @@ impl Adaptation {
         }
     }
 
+    /// Resumes a filter from what [`Adaptation::raw`] returned: the state
+    /// after the last frame (`None` before the first frame) and the exposure
+    /// clock. With the same `params` and `init`, the resumed filter advances
+    /// exactly as the original would have.
+    pub fn resume(
+        params: ModelParams,
+        init: Init,
+        state: Option<AdaptationState>,
+        exposure: f64,
+    ) -> Self {
+        Adaptation {
+            params,
+            init,
+            state,
+            exposure,
+        }
+    }
+
+    /// The filter's own mutable state, for a checkpoint: the state after the
+    /// last frame (`None` before the first) and the exposure clock (s).
+    pub fn raw(&self) -> (Option<AdaptationState>, f64) {
+        (self.state, self.exposure)
+    }
+
     pub fn params(&self) -> &ModelParams {
         &self.params
     }

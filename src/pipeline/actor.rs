@@ -10,6 +10,7 @@
 //! It is generic over the payload that travels with a frame, so it cannot
 //! touch pixels: it only moves them.
 
+use super::checkpoint::{ActorCheckpoint, Bits};
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
 use crate::colour::Xy;
@@ -59,18 +60,140 @@ pub struct ActorOutcome {
     pub nonfinite: u64,
 }
 
-/// Runs the actor until its input closes or the run aborts.
+/// The actor's whole mutable state between two frames: the adaptation
+/// filter, the previous frame's timestamp and the next frame's index.
+/// [`ActorState::checkpoint`] and [`ActorState::resume`] are the only ways
+/// it goes out and comes back (a split run's chunks start from them).
+#[derive(Clone, Debug)]
+pub struct ActorState {
+    adaptation: Adaptation,
+    prev: Option<Timestamp>,
+    next: u64,
+}
+
+/// One frame through the actor.
+#[derive(Clone, Copy, Debug)]
+pub struct Step {
+    pub adapted: crate::model::AdaptedFrame,
+    pub params: FrameParams,
+    pub dt: crate::units::Seconds,
+}
+
+impl ActorState {
+    /// The state before the first frame.
+    pub fn new(model: &ModelSpec) -> Self {
+        ActorState {
+            adaptation: Adaptation::new(model.params, model.init),
+            prev: None,
+            next: 0,
+        }
+    }
+
+    /// Resumes from a checkpoint made by [`ActorState::checkpoint`] in a run
+    /// with the same model settings.
+    pub fn resume(model: &ModelSpec, c: &ActorCheckpoint) -> Result<Self, String> {
+        let prev = match c.prev_pts {
+            None => None,
+            Some(p) => Some(p.timestamp().ok_or_else(|| {
+                format!("prev_pts has an invalid time base {}/{}", p.num, p.den)
+            })?),
+        };
+        Ok(ActorState {
+            adaptation: Adaptation::resume(
+                model.params,
+                model.init,
+                c.adaptation.map(Into::into),
+                c.exposure.0,
+            ),
+            prev,
+            next: c.next_frame,
+        })
+    }
+
+    /// The state before the next frame.
+    pub fn checkpoint(&self) -> ActorCheckpoint {
+        let (state, exposure) = self.adaptation.raw();
+        ActorCheckpoint {
+            next_frame: self.next,
+            adaptation: state.map(Into::into),
+            exposure: Bits(exposure),
+            prev_pts: self.prev.map(Into::into),
+        }
+    }
+
+    /// The index of the next frame.
+    pub fn next_frame(&self) -> u64 {
+        self.next
+    }
+
+    /// Advances by one frame (the next one, at `pts`): its `dt` from the
+    /// previous frame's timestamp (`model.onset` for the first), its state
+    /// and its parameters.
+    pub fn step(
+        &mut self,
+        s: &ActorSettings,
+        pts: Timestamp,
+        stat: &FrameStatistic,
+        white: Option<Xy>,
+    ) -> Result<Step, StageError> {
+        let t = pts.seconds();
+        let dt = match self.prev {
+            None => s.model.onset,
+            Some(p) => pts.since(&p),
+        };
+        let adapted = self.adaptation.advance(stat, dt).map_err(|e| {
+            let error = match (e, self.prev) {
+                (TimeError::Negative(_), Some(p)) => anyhow!(
+                    "timestamps go backwards: {t} s comes after frame {} at {} s",
+                    self.next.saturating_sub(1),
+                    p.seconds()
+                ),
+                (e, _) => anyhow!(e),
+            };
+            StageError {
+                stage: Stage::Adaptation,
+                frame: Some(self.next),
+                pts_s: Some(t),
+                error,
+            }
+        })?;
+        let white = scene_white(s.model.scene_white, white);
+        let params = FrameParams::new(&adapted, &s.display, white, &s.model.params);
+        self.prev = Some(pts);
+        self.next += 1;
+        Ok(Step {
+            adapted,
+            params,
+            dt,
+        })
+    }
+
+    /// The trace row of a frame that went through [`ActorState::step`].
+    pub fn row(index: u64, pts: Timestamp, stat: FrameStatistic, step: &Step) -> TraceRow {
+        TraceRow {
+            frame: index,
+            pts_s: pts.seconds(),
+            dt_s: step.dt.get(),
+            stat,
+            adapted: step.adapted,
+            params: step.params,
+            decisions: None,
+        }
+    }
+}
+
+/// Runs the actor until its input closes or the run aborts, from `start`
+/// (a fresh [`ActorState::new`], or a resumed checkpoint: frame indices then
+/// start at its `next_frame`).
 pub async fn run<P: Send + 'static>(
     mut rx: tokio::sync::mpsc::Receiver<Stated<P>>,
     tx: crossbeam_channel::Sender<Adapted<P>>,
     s: ActorSettings,
     control: Arc<Control>,
+    start: ActorState,
 ) -> ActorOutcome {
-    let p = s.model.params;
-    let mut adaptation = Adaptation::new(p, s.model.init);
+    let mut state = start;
     let mut pending: BTreeMap<u64, Stated<P>> = BTreeMap::new();
-    let mut next = 0u64;
-    let mut prev: Option<Timestamp> = None;
     let mut out = ActorOutcome::default();
 
     'outer: while let Some(msg) = rx.recv().await {
@@ -78,47 +201,19 @@ pub async fn run<P: Send + 'static>(
             break;
         }
         pending.insert(msg.index, msg);
-        while let Some(m) = pending.remove(&next) {
-            let t = m.pts.seconds();
-            let dt = match prev {
-                None => s.model.onset,
-                Some(p) => m.pts.since(&p),
-            };
-            let adapted = match adaptation.advance(&m.stat, dt) {
-                Ok(a) => a,
+        while let Some(m) = pending.remove(&state.next_frame()) {
+            let step = match state.step(&s, m.pts, &m.stat, m.white) {
+                Ok(st) => st,
                 Err(e) => {
-                    let error = match (e, prev) {
-                        (TimeError::Negative(_), Some(p)) => anyhow!(
-                            "timestamps go backwards: {t} s comes after frame {} at {} s",
-                            next.saturating_sub(1),
-                            p.seconds()
-                        ),
-                        (e, _) => anyhow!(e),
-                    };
-                    control.fail(StageError {
-                        stage: Stage::Adaptation,
-                        frame: Some(m.index),
-                        pts_s: Some(t),
-                        error,
-                    });
+                    control.fail(e);
                     break 'outer;
                 }
             };
-            let white = scene_white(s.model.scene_white, m.white);
-            let params = FrameParams::new(&adapted, &s.display, white, &p);
             out.nonfinite += m.stat.nonfinite;
-            let trace = s.trace.then(|| TraceRow {
-                frame: m.index,
-                pts_s: t,
-                dt_s: dt.get(),
-                stat: m.stat,
-                adapted,
-                params,
-                decisions: None,
-            });
+            let trace = s.trace.then(|| ActorState::row(m.index, m.pts, m.stat, &step));
             let job = Adapted {
                 index: m.index,
-                params,
+                params: step.params,
                 trace,
                 payload: m.payload,
             };
@@ -126,11 +221,10 @@ pub async fn run<P: Send + 'static>(
             if tokio::task::block_in_place(|| tx.send(job).is_err()) {
                 break 'outer;
             }
-            prev = Some(m.pts);
-            next += 1;
             out.frames += 1;
         }
     }
+    let next = state.next_frame();
     drop(tx);
     if !control.aborted() && !pending.is_empty() {
         control.fail(StageError {

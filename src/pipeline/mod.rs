@@ -2,6 +2,7 @@
 //! (`docs/ARCHITECTURE.md`).
 
 pub mod actor;
+pub mod checkpoint;
 pub mod build;
 pub mod config;
 pub mod control;
@@ -55,6 +56,7 @@ pub fn run_spec(
         progress,
         handle_signals,
         kernel: spec.kernel,
+        resume: None,
     };
     Ok(run(
         opened.source,

@@ -10,7 +10,8 @@
 //! time are bounded by the queue sizes and worker counts, never by the
 //! length of the input (see [`frames_in_flight_bound`]).
 
-use super::actor::{self, ActorSettings, Stated};
+use super::actor::{self, ActorSettings, ActorState, Stated};
+use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
 use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
@@ -60,6 +61,10 @@ pub struct RunSettings {
     /// decode and statistic of video frames; the others take the fast
     /// Y'CbCr paths where the input and output allow).
     pub kernel: KernelConfig,
+    /// Start from this actor checkpoint instead of a fresh state (a chunk of
+    /// a split run, `docs/SCALE.md`): the source must then deliver the
+    /// frames from its `next_frame` on, with their indices in the whole run.
+    pub resume: Option<ActorCheckpoint>,
 }
 
 /// What a run did.
@@ -145,6 +150,24 @@ pub fn run(
     };
 
     let progress = ProgressSink::new(settings.progress, frame_count);
+    let start = match &settings.resume {
+        None => ActorState::new(&settings.model),
+        Some(c) => match ActorState::resume(&settings.model, c) {
+            Ok(s) => s,
+            Err(e) => {
+                return Err(RunError::Failed {
+                    error: StageError {
+                        stage: Stage::Adaptation,
+                        frame: Some(c.next_frame),
+                        pts_s: None,
+                        error: anyhow!("cannot resume from the checkpoint: {e}"),
+                    },
+                    report: Box::default(),
+                });
+            }
+        },
+    };
+    let first_index = start.next_frame();
 
     std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).
@@ -197,7 +220,7 @@ pub fn run(
         let sink_handle = std::thread::Builder::new()
             .name("sink".into())
             .spawn_scoped(scope, move || {
-                sink_stage(sink, trace_file, out_rx, &c, prog)
+                sink_stage(sink, trace_file, out_rx, &c, prog, first_index)
             })
             .expect("spawning the sink thread");
 
@@ -212,7 +235,7 @@ pub fn run(
                 let signals = settings
                     .handle_signals
                     .then(|| tokio::spawn(watch_signals(control.clone())));
-                let r = actor::run(stat_rx, job_tx, actor_settings, control.clone()).await;
+                let r = actor::run(stat_rx, job_tx, actor_settings, control.clone(), start).await;
                 if let Some(s) = signals {
                     s.abort();
                 }
@@ -345,27 +368,7 @@ fn stats_stage(
         if c.aborted() {
             break;
         }
-        let stat = match &frame.pixels {
-            // Fast path: the statistic straight from the planes (within
-            // 5·10⁻⁴ of the reference, `kernel::yuv`), and the frame stays
-            // Y'CbCr for the fused tone-mapping pass.
-            FramePixels::Yuv(planes) if fast && stride == 1 && fused_input(planes) => {
-                crate::kernel::yuv::fast_statistic_yuv(planes, p)
-            }
-            _ => {
-                // Reference path: decode once here and hand the linear frame
-                // on (the tone-mapping stage would decode it again).
-                if let FramePixels::Yuv(_) = &frame.pixels {
-                    let (space, data) = frame.linear();
-                    let data = data.into_owned();
-                    frame.pixels = FramePixels::Linear { space, data };
-                }
-                let (space, data) = frame.linear();
-                let m = space.to_xyz();
-                let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
-                frame_statistic(&data, frame.width, to_xyz, stride, p)
-            }
-        };
+        let stat = frame_stat(&mut frame, p, stride, fast);
         let msg = Stated {
             index: frame.index,
             pts: frame.pts,
@@ -375,6 +378,37 @@ fn stats_stage(
         };
         if tx.blocking_send(msg).is_err() {
             break;
+        }
+    }
+}
+
+/// The statistic of a frame as the statistics stage computes it. Unless
+/// the fast path takes the frame (it stays Y'CbCr), a Y'CbCr frame is
+/// decoded to linear light here and handed on so (the tone-mapping stage
+/// would decode it again).
+pub fn frame_stat(
+    frame: &mut Frame,
+    p: &crate::model::ModelParams,
+    stride: usize,
+    fast: bool,
+) -> crate::model::FrameStatistic {
+    match &frame.pixels {
+        // Fast path: the statistic straight from the planes (within
+        // 5·10⁻⁴ of the reference, `kernel::yuv`), and the frame stays
+        // Y'CbCr for the fused tone-mapping pass.
+        FramePixels::Yuv(planes) if fast && stride == 1 && fused_input(planes) => {
+            crate::kernel::yuv::fast_statistic_yuv(planes, p)
+        }
+        _ => {
+            if let FramePixels::Yuv(_) = &frame.pixels {
+                let (space, data) = frame.linear();
+                let data = data.into_owned();
+                frame.pixels = FramePixels::Linear { space, data };
+            }
+            let (space, data) = frame.linear();
+            let m = space.to_xyz();
+            let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
+            frame_statistic(&data, frame.width, to_xyz, stride, p)
         }
     }
 }
@@ -445,6 +479,43 @@ pub struct ToneMap<'a> {
 }
 
 impl ToneMap<'_> {
+    /// The planes of a frame the fused Y'CbCr pass maps, if it does.
+    fn fused<'f>(&self, frame: &'f Frame) -> Option<&'f YuvPlanes> {
+        match &frame.pixels {
+            FramePixels::Yuv(planes)
+                if self.config.mode != KernelMode::Reference
+                    && fused_input(planes)
+                    && self.format
+                        == (OutputFormat::Yuv {
+                            bits: 8,
+                            chroma: Chroma::Cs420,
+                            encoding: Encoding::Bt1886,
+                        }) =>
+            {
+                Some(planes)
+            }
+            _ => None,
+        }
+    }
+
+    /// What [`ToneMap::frame`] decides for this frame, without mapping a
+    /// pixel (the kernel is prepared, its decisions read): a split run's
+    /// plan pass writes the same trace as a full run.
+    pub fn decisions(&self, params: &FrameParams, frame: &Frame) -> KernelDecisions {
+        if self.fused(frame).is_some() {
+            let strategy = crate::kernel::yuv::FusedStrategy::for_budget(self.config.max_delta_e);
+            return KernelDecisions {
+                strategy: strategy.name(),
+                ..fused_decisions(params)
+            };
+        }
+        let space = match &frame.pixels {
+            FramePixels::Linear { space, .. } => *space,
+            FramePixels::Yuv(p) => crate::io::PixelSpace::LinearRgb(p.signal.primaries),
+        };
+        self.kernel.prepare(params, &space).decisions()
+    }
+
     /// Tone-maps one frame into the sink's format; also returns what the kernel
     /// decided. Unless the mode is `reference`, Y'CbCr input going to 8-bit
     /// 4:2:0 BT.1886 video takes the fused pass (`kernel::yuv::FusedYuv`: one
@@ -460,17 +531,7 @@ impl ToneMap<'_> {
             peak,
             config,
         } = *self;
-        let fast = config.mode != KernelMode::Reference;
-        if let FramePixels::Yuv(planes) = &frame.pixels
-            && fast
-            && fused_input(planes)
-            && format
-                == (OutputFormat::Yuv {
-                    bits: 8,
-                    chroma: Chroma::Cs420,
-                    encoding: Encoding::Bt1886,
-                })
-        {
+        if let Some(planes) = self.fused(frame) {
             use crate::kernel::yuv::{FusedStrategy, FusedYuv};
             let strategy = FusedStrategy::for_budget(config.max_delta_e);
             let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
@@ -567,9 +628,10 @@ fn sink_stage(
     rx: cb::Receiver<Written>,
     c: &Control,
     progress: &ProgressSink,
+    first_index: u64,
 ) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>, bool) {
     let mut pending: BTreeMap<u64, Written> = BTreeMap::new();
-    let mut next = 0u64;
+    let mut next = first_index;
     let mut written = 0u64;
     let mut failed = false;
     'recv: for w in rx {

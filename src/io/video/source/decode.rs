@@ -216,6 +216,7 @@ impl VideoSource {
         self.last_duration = f.packet().duration;
         let pixels = self.convert().map_err(&frame_err)?;
         self.last_pts = Some(pts);
+        self.last_key = self.decoded.is_key();
         self.stats.delivered += 1;
         Ok(Some(Frame {
             index,
