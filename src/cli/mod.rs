@@ -4,6 +4,7 @@ mod bench;
 mod regress;
 mod run;
 mod sample;
+mod split;
 mod still;
 mod trace;
 
@@ -30,6 +31,13 @@ pub enum Command {
     Run(run::RunArgs),
     /// Validate a pipeline file without running it.
     Check(run::CheckArgs),
+    /// Split run, step 1: the cheap sequential pass (decode, statistic,
+    /// adaptation) writing the trace and DIR/plan.json with the chunks.
+    Plan(split::PlanArgs),
+    /// Split run, step 2: render one chunk (or all) of a plan from its checkpoint.
+    Render(split::RenderArgs),
+    /// Split run, step 3: check the chunks and join them into the output.
+    Join(split::JoinArgs),
     /// Work with traces (per-frame adaptation state).
     #[command(subcommand)]
     Trace(trace::TraceCommand),
@@ -107,6 +115,9 @@ pub fn main() -> ExitCode {
         Command::Still(args) => still::run(args),
         Command::Run(args) => run::run(args, cli.quiet),
         Command::Check(args) => run::check(args),
+        Command::Plan(args) => split::plan(args),
+        Command::Render(args) => split::render(args, cli.quiet),
+        Command::Join(args) => split::join(args),
         Command::Trace(cmd) => trace::run(cmd),
         Command::Plot(args) => trace::plot(args),
         Command::Regress(args) => regress::run(args),

@@ -262,6 +262,14 @@ pub struct ExrSequenceSinkOptions {
 }
 
 impl ExrSequenceSinkOptions {
+    /// What the sink made from these options takes.
+    pub fn format(&self) -> OutputFormat {
+        match self.values {
+            ExrValues::DisplayLinear => OutputFormat::DisplayLinear,
+            ExrValues::Encoded => OutputFormat::Rgb16(self.encoding),
+        }
+    }
+
     /// Options for `pattern`, everything else default.
     pub fn new(pattern: impl Into<String>) -> Self {
         ExrSequenceSinkOptions {
@@ -344,10 +352,7 @@ fn pixels_name(p: &OutputPixels) -> &'static str {
 
 impl FrameSink for ExrSequenceSink {
     fn format(&self) -> OutputFormat {
-        match self.opts.values {
-            ExrValues::DisplayLinear => OutputFormat::DisplayLinear,
-            ExrValues::Encoded => OutputFormat::Rgb16(self.opts.encoding),
-        }
+        self.opts.format()
     }
 
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
@@ -445,7 +450,20 @@ fn default_bits() -> u32 {
     8
 }
 
+fn png_format(bits: u32, encoding: Encoding) -> OutputFormat {
+    if bits == 16 {
+        OutputFormat::Rgb16(encoding)
+    } else {
+        OutputFormat::Rgb8(encoding)
+    }
+}
+
 impl PngSequenceSinkOptions {
+    /// What the sink made from these options takes.
+    pub fn format(&self) -> OutputFormat {
+        png_format(self.bits, self.encoding)
+    }
+
     /// Options for `pattern`, everything else default (8-bit sRGB).
     pub fn new(pattern: impl Into<String>) -> Self {
         PngSequenceSinkOptions {
@@ -490,11 +508,7 @@ impl PngSequenceSink {
 
 impl FrameSink for PngSequenceSink {
     fn format(&self) -> OutputFormat {
-        if self.bits == 16 {
-            OutputFormat::Rgb16(self.encoding)
-        } else {
-            OutputFormat::Rgb8(self.encoding)
-        }
+        png_format(self.bits, self.encoding)
     }
 
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {

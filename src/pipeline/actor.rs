@@ -102,7 +102,7 @@ impl ActorState {
             adaptation: Adaptation::resume(
                 model.params,
                 model.init,
-                c.adaptation.map(Into::into),
+                c.adaptation.as_ref().map(Into::into),
                 c.exposure.0,
             ),
             prev,

@@ -38,7 +38,7 @@ impl Preflight {
 }
 
 /// The timestamps CSV a sequence output writes.
-fn sequence_timestamps(pattern: &str, explicit: &Option<std::path::PathBuf>) -> std::path::PathBuf {
+pub(crate) fn sequence_timestamps(pattern: &str, explicit: &Option<std::path::PathBuf>) -> std::path::PathBuf {
     explicit.clone().unwrap_or_else(|| {
         Path::new(pattern)
             .parent()
@@ -256,6 +256,17 @@ pub fn create_sink(
             Ok(Box::new(PngSequenceSink::create(options)?))
         }
         OutputSpec::Null => Ok(Box::new(NullSink::default())),
+    }
+}
+
+/// What the pipeline's output takes from the tone-mapping stage (the
+/// format of the sink [`create_sink`] makes), known without creating it.
+pub fn output_format(spec: &PipelineSpec) -> OutputFormat {
+    match &spec.output {
+        OutputSpec::Video { options, .. } => options.format(),
+        OutputSpec::ExrSequence(o) => o.format(),
+        OutputSpec::PngSequence(o) => o.format(),
+        OutputSpec::Null => NullSink::default().format(),
     }
 }
 

@@ -44,7 +44,7 @@ impl<'de> Deserialize<'de> for Bits {
 }
 
 /// The four adaptation scalars, bit-exact.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StateBits {
     pub a_cone: Bits,
@@ -53,7 +53,7 @@ pub struct StateBits {
     pub b_rod: Bits,
     /// The same values in decimal, for people (ignored when read).
     #[serde(default)]
-    pub decimal: [f64; 4],
+    pub decimal: String,
 }
 
 impl From<AdaptationState> for StateBits {
@@ -63,13 +63,13 @@ impl From<AdaptationState> for StateBits {
             a_rod: Bits(s.a_rod),
             b_cone: Bits(s.b_cone),
             b_rod: Bits(s.b_rod),
-            decimal: [s.a_cone, s.a_rod, s.b_cone, s.b_rod],
+            decimal: format!("{:e} {:e} {:e} {:e}", s.a_cone, s.a_rod, s.b_cone, s.b_rod),
         }
     }
 }
 
-impl From<StateBits> for AdaptationState {
-    fn from(s: StateBits) -> Self {
+impl From<&StateBits> for AdaptationState {
+    fn from(s: &StateBits) -> Self {
         AdaptationState {
             a_cone: s.a_cone.0,
             a_rod: s.a_rod.0,
@@ -168,7 +168,10 @@ mod tests {
         };
         let mut j: serde_json::Value = serde_json::to_value(&c).unwrap();
         let back: ActorCheckpoint = serde_json::from_value(j.clone()).unwrap();
-        assert_eq!(back.adaptation.map(AdaptationState::from), c.adaptation.map(Into::into));
+        assert_eq!(
+            back.adaptation.as_ref().map(AdaptationState::from),
+            c.adaptation.as_ref().map(AdaptationState::from)
+        );
         assert_eq!(back.prev_pts, c.prev_pts);
         j["extra"] = 1.into();
         assert!(serde_json::from_value::<ActorCheckpoint>(j).is_err());

@@ -3,6 +3,7 @@
 
 pub mod actor;
 pub mod checkpoint;
+pub mod split;
 pub mod build;
 pub mod config;
 pub mod control;

@@ -577,6 +577,17 @@ pub fn parse(
     if sets.is_empty() {
         return parse_text(text, name, base);
     }
+    let new_text = resolved_text(text, name, sets)?;
+    parse_text(&new_text, &format!("{name} (after --set)"), base)
+}
+
+/// The pipeline text with the `--set` overrides applied (relative paths
+/// given with `--set` made absolute), which [`parse`] reads with no
+/// overrides as it reads `text` with them.
+pub fn resolved_text(text: &str, name: &str, sets: &[String]) -> Result<String, ConfigError> {
+    if sets.is_empty() {
+        return Ok(text.to_string());
+    }
     // Overrides: the file as a tree, keys set, the tree back to YAML, then the
     // typed parse of the result. Syntax errors of the file itself keep their
     // own locations.
@@ -601,7 +612,7 @@ pub fn parse(
     if new_text.len() > MAX_PIPELINE_BYTES {
         return Err(too_large(&format!("{name} (after --set)"), new_text.len()));
     }
-    parse_text(&new_text, &format!("{name} (after --set)"), base)
+    Ok(new_text)
 }
 
 /// Keys whose values are paths: relative values given with `--set` are

@@ -146,6 +146,7 @@ pub fn plan(
         super::super::Container::Mp4 => "MP4",
         super::super::Container::Matroska => "Matroska",
         super::super::Container::Mov => "QuickTime (MOV)",
+        super::super::Container::Nut => "NUT",
     };
     let mut kept = Vec::new();
     let mut dropped = Vec::new();

@@ -140,14 +140,14 @@ impl VideoSink {
             .map_err(|e| ferr("cannot add the stream", e))?;
         // MP4/MOV keep the input time base, up to MP4_MAX_TIMESCALE.
         let track_base = match self.container {
-            Container::Matroska => time_base,
+            Container::Matroska | Container::Nut => time_base,
             Container::Mp4 | Container::Mov => mp4_track_base(time_base),
         };
         stream.set_time_base(rational_of(track_base).unwrap_or(enc_rational));
         if let Some(r) = rate {
             stream.set_avg_frame_rate(r);
         }
-        if opts.codec == VideoCodec::Libx265 && self.container != Container::Matroska {
+        if opts.codec == VideoCodec::Libx265 && matches!(self.container, Container::Mp4 | Container::Mov) {
             // SAFETY: the stream was just created by avformat_new_stream and its
             // codecpar is allocated; the header is not written yet, so setting
             // the tag is what `-tag:v hvc1` does. hvc1 (parameter sets in the
@@ -195,7 +195,7 @@ impl VideoSink {
             st.set_metadata(md);
         }
         let mut hopts = Dictionary::new();
-        if self.container != Container::Matroska {
+        if matches!(self.container, Container::Mp4 | Container::Mov) {
             if opts.faststart {
                 hopts.set("movflags", "+faststart");
             }

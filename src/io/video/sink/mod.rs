@@ -7,17 +7,18 @@ use super::{ffmpeg_path, init, rational_of, time_base_of};
 use crate::colour::ycbcr::Signal;
 use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes};
 use crate::io::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, atomic};
-use crate::model::Encoding;
 use ffmpeg_next as ffmpeg;
 use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
 use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 
+mod concat;
 mod encode;
 mod options;
 mod timebase;
 
 use options::SUPPORTED_CONTAINERS;
+pub use concat::{ConcatSummary, concat_segments};
 pub use options::{Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSinkOptions};
 
 use super::remux::{Passthrough, StreamPlan};
@@ -81,6 +82,9 @@ pub struct VideoSink {
     tags: Vec<(String, String)>,
     /// The plan's shift in the video's time base (ticks), once known.
     video_shift: i64,
+    /// The shift of every timestamp without a stream plan (a split run's
+    /// segment gets the whole run's, so the segments join in place).
+    shift: Option<Timestamp>,
 }
 
 impl VideoSink {
@@ -233,6 +237,7 @@ impl VideoSink {
             plan: None,
             tags: Vec::new(),
             video_shift: 0,
+            shift: None,
         })
     }
 
@@ -255,6 +260,12 @@ impl VideoSink {
 
     /// Container tags to write (for example `comment`; libavformat writes
     /// its own `encoder` tag over any given here).
+    /// Shifts every timestamp by `shift` (rounded down to a tick), as a
+    /// stream plan's shift would, without carrying other streams.
+    pub fn set_shift(&mut self, shift: Timestamp) {
+        self.shift = Some(shift);
+    }
+
     pub fn set_tags(&mut self, tags: Vec<(String, String)>) {
         self.tags = tags;
     }
@@ -400,15 +411,7 @@ impl VideoSink {
 
 impl FrameSink for VideoSink {
     fn format(&self) -> OutputFormat {
-        let encoding = match self.opts.signal.transfer {
-            TransferName::Srgb => Encoding::Srgb,
-            _ => Encoding::Bt1886,
-        };
-        OutputFormat::Yuv {
-            bits: self.opts.bits,
-            chroma: self.chroma(),
-            encoding,
-        }
+        self.opts.format()
     }
 
     /// Encodes one frame. Its timestamp is kept exactly: the first frame's
@@ -426,7 +429,9 @@ impl FrameSink for VideoSink {
             self.video_shift = self
                 .plan
                 .as_ref()
-                .map(|p| super::remux::rescale_floor(p.shift, tb))
+                .map(|p| p.shift)
+                .or(self.shift)
+                .map(|s| super::remux::rescale_floor(s, tb))
                 .unwrap_or(0);
         }
         let ticks = match frame.pts.rescale_exact(tb) {

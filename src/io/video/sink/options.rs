@@ -52,11 +52,14 @@ pub enum Container {
     Matroska,
     /// `.mov`: as `.mp4`.
     Mov,
+    /// `.nut`: keeps any time base exactly; the video-only segments of a
+    /// split run (`docs/SCALE.md`), joined into one of the others.
+    Nut,
 }
 
 /// What the sink writes, for error messages.
 pub(crate) const SUPPORTED_CONTAINERS: &str =
-    ".mp4 / .m4v (MP4), .mkv (Matroska), .mov (QuickTime)";
+    ".mp4 / .m4v (MP4), .mkv (Matroska), .mov (QuickTime), .nut (NUT)";
 
 impl Container {
     /// The container for a file name's extension.
@@ -66,6 +69,7 @@ impl Container {
             "mp4" | "m4v" => Some(Container::Mp4),
             "mkv" => Some(Container::Matroska),
             "mov" => Some(Container::Mov),
+            "nut" => Some(Container::Nut),
             _ => None,
         }
     }
@@ -76,6 +80,7 @@ impl Container {
             Container::Mp4 => "mp4",
             Container::Matroska => "matroska",
             Container::Mov => "mov",
+            Container::Nut => "nut",
         }
     }
 }
@@ -175,6 +180,21 @@ pub struct VideoSinkOptions {
     /// Keep the input's absolute timestamps (a video input's first frame at
     /// its own time) instead of starting the output at 0. Default false.
     pub keep_start_time: bool,
+}
+
+impl VideoSinkOptions {
+    /// What the sink made from these options takes.
+    pub fn format(&self) -> crate::io::OutputFormat {
+        let encoding = match self.signal.transfer {
+            TransferName::Srgb => crate::model::Encoding::Srgb,
+            _ => crate::model::Encoding::Bt1886,
+        };
+        crate::io::OutputFormat::Yuv {
+            bits: self.bits,
+            chroma: self.codec.chroma(),
+            encoding,
+        }
+    }
 }
 
 impl Default for VideoSinkOptions {
