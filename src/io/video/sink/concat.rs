@@ -127,6 +127,22 @@ pub fn concat_segments(
             .map_err(|e| werr(format!("cannot write the header: {e}")))?;
         let out_tb = octx.stream(0).map(|s| s.time_base()).unwrap_or(in_tb);
         let mut packets = 0u64;
+        // Decode timestamps: the segments' containers need not store them
+        // (NUT derives them, and leaves the first ones unset), so they are
+        // made again from the presentation times, as libavformat does for
+        // a stream with `delay` reordered frames, but across the segments:
+        // each packet's dts is the smallest of the last `delay + 1` pts
+        // (increasing, never after its pts).
+        let delay = {
+            let (ictx, vi, _) = open_in(first)?;
+            // SAFETY: the stream's codecpar is owned by the open context.
+            let d = ictx
+                .stream(vi)
+                .map(|s| unsafe { (*s.parameters().as_ptr()).video_delay })
+                .unwrap_or(0);
+            d.max(4) as usize
+        };
+        let mut window: Vec<i64> = Vec::with_capacity(delay + 2);
         for seg in segments {
             let (mut ictx, vi, tb) = open_in(seg)?;
             let mut p = ffmpeg::Packet::empty();
@@ -148,6 +164,20 @@ pub fn concat_segments(
                 p.set_stream(0);
                 p.set_position(-1);
                 p.rescale_ts(tb, out_tb);
+                let Some(pts) = p.pts() else {
+                    return Err(IoError::Decode {
+                        path: seg.clone(),
+                        format: "video segment",
+                        reason: "a packet has no timestamp".into(),
+                    });
+                };
+                if window.is_empty() {
+                    window.extend((0..delay).map(|j| pts - (delay - j) as i64));
+                }
+                let at = window.partition_point(|&v| v < pts);
+                window.insert(at, pts);
+                let dts = window.remove(0);
+                p.set_dts(Some(dts));
                 if let Some(pass) = pass.as_mut() {
                     let t = p.dts().or(p.pts()).map(|d| d as f64 * f64::from(out_tb));
                     pass.pump(&mut octx, Some(t.unwrap_or(f64::NEG_INFINITY)))
