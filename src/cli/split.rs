@@ -14,7 +14,11 @@ pub struct PlanArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
     /// Cut into this many chunks of about equal length.
-    #[arg(long, conflicts_with = "chunk_seconds", required_unless_present = "chunk_seconds")]
+    #[arg(
+        long,
+        conflicts_with = "chunk_seconds",
+        required_unless_present = "chunk_seconds"
+    )]
     pub chunks: Option<u32>,
     /// Cut into chunks of about this many seconds.
     #[arg(long)]
@@ -66,7 +70,11 @@ pub fn plan(args: PlanArgs) -> CliResult {
     let chunking = match (args.chunks, args.chunk_seconds) {
         (Some(n), _) => Chunking::Count(n),
         (None, Some(s)) => Chunking::Seconds(s),
-        (None, None) => return Err(Failure::usage(anyhow::anyhow!("give --chunks or --chunk-seconds"))),
+        (None, None) => {
+            return Err(Failure::usage(anyhow::anyhow!(
+                "give --chunks or --chunk-seconds"
+            )));
+        }
     };
     if let Some(e) = &args.emit
         && e != "slurm"

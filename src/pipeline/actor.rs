@@ -92,12 +92,13 @@ impl ActorState {
     /// Resumes from a checkpoint made by [`ActorState::checkpoint`] in a run
     /// with the same model settings.
     pub fn resume(model: &ModelSpec, c: &ActorCheckpoint) -> Result<Self, String> {
-        let prev = match c.prev_pts {
-            None => None,
-            Some(p) => Some(p.timestamp().ok_or_else(|| {
-                format!("prev_pts has an invalid time base {}/{}", p.num, p.den)
-            })?),
-        };
+        let prev =
+            match c.prev_pts {
+                None => None,
+                Some(p) => Some(p.timestamp().ok_or_else(|| {
+                    format!("prev_pts has an invalid time base {}/{}", p.num, p.den)
+                })?),
+            };
         Ok(ActorState {
             adaptation: Adaptation::resume(
                 model.params,
@@ -210,7 +211,9 @@ pub async fn run<P: Send + 'static>(
                 }
             };
             out.nonfinite += m.stat.nonfinite;
-            let trace = s.trace.then(|| ActorState::row(m.index, m.pts, m.stat, &step));
+            let trace = s
+                .trace
+                .then(|| ActorState::row(m.index, m.pts, m.stat, &step));
             let job = Adapted {
                 index: m.index,
                 params: step.params,

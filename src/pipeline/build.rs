@@ -38,7 +38,10 @@ impl Preflight {
 }
 
 /// The timestamps CSV a sequence output writes.
-pub(crate) fn sequence_timestamps(pattern: &str, explicit: &Option<std::path::PathBuf>) -> std::path::PathBuf {
+pub(crate) fn sequence_timestamps(
+    pattern: &str,
+    explicit: &Option<std::path::PathBuf>,
+) -> std::path::PathBuf {
     explicit.clone().unwrap_or_else(|| {
         Path::new(pattern)
             .parent()

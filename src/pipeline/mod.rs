@@ -2,12 +2,12 @@
 //! (`docs/ARCHITECTURE.md`).
 
 pub mod actor;
-pub mod checkpoint;
-pub mod split;
 pub mod build;
+pub mod checkpoint;
 pub mod config;
 pub mod control;
 pub mod run;
+pub mod split;
 
 pub use control::{Control, Stage, StageError};
 pub use run::{Progress, RunError, RunReport, RunSettings, frames_in_flight_bound, run};

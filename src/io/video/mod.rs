@@ -71,7 +71,8 @@ pub mod tags;
 pub use probe::{ColourTags, ProbeReport, probe};
 pub use remux::{Pick, StreamKey, StreamPlan, StreamsOptions};
 pub use sink::{
-    ConcatSummary, Container, concat_segments, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSink, VideoSinkOptions,
+    ConcatSummary, Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSink,
+    VideoSinkOptions, concat_segments,
 };
 pub use source::{
     ErrorPolicy, MAX_VIDEO_DIMENSION, MAX_VIDEO_PIXELS, VideoSource, VideoSourceOptions, VideoStats,

@@ -5,9 +5,9 @@
 //! the chunks' traces, which must equal the plan pass's.
 
 use super::{ChunkPaths, PLAN_TRACE, Plan, SplitError, chunk_status};
+use crate::io::IoError;
 use crate::io::atomic::write_atomically;
 use crate::io::video::{Container, concat_segments, remux};
-use crate::io::IoError;
 use crate::pipeline::build;
 use crate::pipeline::config::{InputSpec, OutputSpec};
 use std::path::{Path, PathBuf};
@@ -91,7 +91,12 @@ pub fn join(dir: &Path, out: Option<&Path>) -> Result<JoinReport, SplitError> {
             }
             let segments: Vec<PathBuf> = chunk_paths.iter().map(|p| p.segment.clone()).collect();
             let _claim = crate::io::lock::OutputLock::claim(&out)?;
-            let s = concat_segments(&segments, &out, streams.as_ref(), &build::output_tags(&spec))?;
+            let s = concat_segments(
+                &segments,
+                &out,
+                streams.as_ref(),
+                &build::output_tags(&spec),
+            )?;
             (s.path, s.other_packets)
         }
         OutputSpec::ExrSequence(_) | OutputSpec::PngSequence(_) => {
@@ -114,14 +119,17 @@ pub fn join(dir: &Path, out: Option<&Path>) -> Result<JoinReport, SplitError> {
             concat_csv(&parts, &ts)?;
             (ts, 0)
         }
-        OutputSpec::Null => return Err(SplitError::Usage("output.kind null: nothing to join".into())),
+        OutputSpec::Null => {
+            return Err(SplitError::Usage(
+                "output.kind null: nothing to join".into(),
+            ));
+        }
     };
     // The trace: the rows that rendered the chunks, checked against the plan's.
     let traces: Vec<PathBuf> = chunk_paths.iter().map(|p| p.trace.clone()).collect();
     let joined = concat_text(&traces)?;
     let planned = dir.join(PLAN_TRACE);
-    let planned_text =
-        std::fs::read_to_string(&planned).map_err(|e| IoError::open(&planned, e))?;
+    let planned_text = std::fs::read_to_string(&planned).map_err(|e| IoError::open(&planned, e))?;
     if joined != planned_text {
         return Err(SplitError::Chunks(format!(
             "the chunks' traces differ from the plan pass's {} (a chunk was rendered with \
@@ -161,7 +169,10 @@ fn concat_text(parts: &[PathBuf]) -> Result<String, IoError> {
                 out.push('\n');
             }
             Some(first) if first != h => {
-                return Err(IoError::write(p, "its header differs from the first chunk's"));
+                return Err(IoError::write(
+                    p,
+                    "its header differs from the first chunk's",
+                ));
             }
             Some(_) => {}
         }

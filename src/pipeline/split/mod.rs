@@ -81,7 +81,10 @@ impl PipelineSource {
     /// Reads a pipeline file with its overrides.
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, SplitError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
-            SplitError::Usage(format!("{}: cannot read the pipeline file: {e}", path.display()))
+            SplitError::Usage(format!(
+                "{}: cannot read the pipeline file: {e}",
+                path.display()
+            ))
         })?;
         let name = path.display().to_string();
         let text = config::resolved_text(&text, &name, sets)?;
@@ -92,7 +95,10 @@ impl PipelineSource {
             parent
         };
         let base = std::fs::canonicalize(parent).map_err(|e| {
-            SplitError::Usage(format!("{}: cannot resolve the folder: {e}", parent.display()))
+            SplitError::Usage(format!(
+                "{}: cannot resolve the folder: {e}",
+                parent.display()
+            ))
         })?;
         Ok(PipelineSource { name, base, text })
     }
@@ -241,9 +247,13 @@ impl Plan {
             path: path.clone(),
             reason,
         };
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| bad(format!("cannot read the plan: {e} (made by adaptone plan … -o DIR)")))?;
-        let plan: Plan = serde_json::from_str(&text).map_err(|e| bad(format!("not a valid plan: {e}")))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            bad(format!(
+                "cannot read the plan: {e} (made by adaptone plan … -o DIR)"
+            ))
+        })?;
+        let plan: Plan =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a valid plan: {e}")))?;
         if plan.version != PLAN_VERSION {
             return Err(bad(format!(
                 "plan version {} (this adaptone reads version {PLAN_VERSION})",
@@ -251,11 +261,15 @@ impl Plan {
             )));
         }
         if plan.id != plan.compute_id() {
-            return Err(bad("the plan was edited (its id does not match its contents)".into()));
+            return Err(bad(
+                "the plan was edited (its id does not match its contents)".into(),
+            ));
         }
         let mut next = 0u64;
         for (k, c) in plan.chunks.iter().enumerate() {
-            if c.index as usize != k || c.first_frame != next || c.frames == 0
+            if c.index as usize != k
+                || c.first_frame != next
+                || c.frames == 0
                 || c.checkpoint.next_frame != c.first_frame
             {
                 return Err(bad(format!("chunk {k} does not follow the one before it")));

@@ -3,7 +3,7 @@
 //! trace (the kernel is prepared for each frame to record its decisions, as
 //! a full run's trace does) and `plan.json` with the chunks.
 
-use super::{Chunk, Plan, PipelineSource, SplitError, PLAN_TRACE, PLAN_VERSION, write_json};
+use super::{Chunk, PLAN_TRACE, PLAN_VERSION, PipelineSource, Plan, SplitError, write_json};
 use crate::io::{Frame, FrameSource, Timestamp};
 use crate::model::DisplayParams;
 use crate::pipeline::actor::{ActorSettings, ActorState};
@@ -73,7 +73,10 @@ pub fn plan(
     trace_result?;
     let frames = pts.len() as u64;
     if frames == 0 {
-        return Err(SplitError::Usage(format!("{}: the input has no frame", spec.source)));
+        return Err(SplitError::Usage(format!(
+            "{}: the input has no frame",
+            spec.source
+        )));
     }
     let starts = choose_starts(&points, &pts, chunking);
     let mut chunks = Vec::new();
@@ -128,11 +131,7 @@ pub fn plan(
     })
 }
 
-type PassResult = (
-    Vec<SeekPoint>,
-    Vec<Timestamp>,
-    Result<(), SplitError>,
-);
+type PassResult = (Vec<SeekPoint>, Vec<Timestamp>, Result<(), SplitError>);
 
 /// Reads every frame (the source on its own thread), computes its
 /// statistic and advances the actor; writes the trace.

@@ -32,7 +32,10 @@ pub struct RenderOptions {
 pub enum RenderOutcome {
     /// Already rendered for this plan (every checksum right).
     Skipped,
-    Rendered { frames: u64, seconds: f64 },
+    Rendered {
+        frames: u64,
+        seconds: f64,
+    },
 }
 
 /// Renders chunk `k` of the plan in `dir`.

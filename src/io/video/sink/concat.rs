@@ -89,7 +89,10 @@ pub fn concat_segments(
             }
             let mut md = ist.metadata().to_owned();
             if md.get("encoder").is_none() {
-                md.set("encoder", &format!("adaptone {}", env!("CARGO_PKG_VERSION")));
+                md.set(
+                    "encoder",
+                    &format!("adaptone {}", env!("CARGO_PKG_VERSION")),
+                );
             }
             ost.set_metadata(md);
             // SAFETY: the stream was just created; its codecpar is allocated

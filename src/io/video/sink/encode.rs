@@ -147,7 +147,9 @@ impl VideoSink {
         if let Some(r) = rate {
             stream.set_avg_frame_rate(r);
         }
-        if opts.codec == VideoCodec::Libx265 && matches!(self.container, Container::Mp4 | Container::Mov) {
+        if opts.codec == VideoCodec::Libx265
+            && matches!(self.container, Container::Mp4 | Container::Mov)
+        {
             // SAFETY: the stream was just created by avformat_new_stream and its
             // codecpar is allocated; the header is not written yet, so setting
             // the tag is what `-tag:v hvc1` does. hvc1 (parameter sets in the

@@ -17,8 +17,8 @@ mod encode;
 mod options;
 mod timebase;
 
-use options::SUPPORTED_CONTAINERS;
 pub use concat::{ConcatSummary, concat_segments};
+use options::SUPPORTED_CONTAINERS;
 pub use options::{Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSinkOptions};
 
 use super::remux::{Passthrough, StreamPlan};
