@@ -7,14 +7,17 @@
 #
 #   scripts/setup.sh            # libraries needed to build and test
 #   scripts/setup.sh --cli      # also the ffmpeg/ffprobe, x265 and mkvmerge CLIs (tests, benchmarks)
+#   scripts/setup.sh --slurm    # also Slurm and MUNGE (scripts/slurm-test.sh, the real-Slurm test)
 set -euo pipefail
 
 want_cli=0
+want_slurm=0
 for a in "$@"; do
   case "$a" in
     --cli) want_cli=1 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
-    *) echo "setup.sh: unknown option '$a' (expected --cli)" >&2; exit 2 ;;
+    --slurm) want_slurm=1 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown option '$a' (expected --cli or --slurm)" >&2; exit 2 ;;
   esac
 done
 
@@ -46,9 +49,15 @@ if [ "$want_cli" = 1 ]; then
   command -v x265 >/dev/null 2>&1 || missing+=(x265)
   command -v mkvmerge >/dev/null 2>&1 || missing+=(mkvtoolnix)
 fi
+# A single-node Slurm for scripts/slurm-test.sh (Debian: slurm-wlm 22.05, munge).
+if [ "$want_slurm" = 1 ]; then
+  { command -v slurmctld && command -v slurmd && command -v sbatch; } >/dev/null 2>&1 || missing+=(slurm-wlm)
+  command -v munged >/dev/null 2>&1 || missing+=(munge)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   extra=""; [ "$want_cli" = 1 ] && extra=", ffmpeg, x265 and mkvmerge CLIs"
+  [ "$want_slurm" = 1 ] && extra="$extra, Slurm and MUNGE"
   echo "setup: system packages present (FFmpeg dev libraries, libclang$extra)."
   exit 0
 fi

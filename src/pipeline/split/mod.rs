@@ -230,6 +230,9 @@ pub struct Plan {
     pub resolved: Vec<String>,
     pub input: Vec<FileIdentity>,
     pub frames: u64,
+    /// Frame size, pixels (for resource estimates).
+    pub width: usize,
+    pub height: usize,
     pub chunks: Vec<Chunk>,
     /// Wall time of the plan pass, seconds.
     pub plan_seconds: f64,

@@ -69,6 +69,7 @@ pub fn plan(
     build::preflight(&spec).map_err(|e| SplitError::Usage(e.to_string()))?;
     std::fs::create_dir_all(dir).map_err(|e| crate::io::IoError::write(dir, e))?;
     let opened = build::open_source(&spec)?;
+    let (width, height) = (opened.info.width, opened.info.height);
     let (points, pts, trace_result) = pass(&spec, opened.source, &dir.join(PLAN_TRACE))?;
     trace_result?;
     let frames = pts.len() as u64;
@@ -117,6 +118,8 @@ pub fn plan(
         pipeline,
         input,
         frames,
+        width,
+        height,
         chunks,
         plan_seconds: 0.0,
     };
