@@ -89,7 +89,17 @@ pub fn join(dir: &Path, out: Option<&Path>) -> Result<JoinReport, SplitError> {
             if let Some(w) = streams.as_ref().and_then(|p| p.dropped_warning()) {
                 tracing::warn!("{w}");
             }
-            let segments: Vec<PathBuf> = chunk_paths.iter().map(|p| p.segment.clone()).collect();
+            // Each segment's first frame at its input time, shifted as the
+            // single run's sink shifts every frame.
+            let shift = streams.as_ref().map(|p| p.shift);
+            let mut segments = Vec::new();
+            for (c, p) in plan.chunks.iter().zip(&chunk_paths) {
+                let t = c.first_pts.timestamp().ok_or_else(|| {
+                    SplitError::Usage(format!("chunk {}: invalid first_pts", c.index))
+                })?;
+                let ticks = t.ticks - shift.map(|s| remux::rescale_floor(s, t.base)).unwrap_or(0);
+                segments.push((p.segment.clone(), crate::io::Timestamp::new(ticks, t.base)));
+            }
             let _claim = crate::io::lock::OutputLock::claim(&out)?;
             let s = concat_segments(
                 &segments,

@@ -16,12 +16,14 @@ pub struct ConcatSummary {
 }
 
 /// Writes `out` (its container from the extension) from `segments` in
-/// order: their video packets copied with their timestamps (each segment
-/// already has the whole run's), the streams of `plan` copied from the
-/// input, `tags` as container tags. Written to a temporary name and moved
-/// into place when complete.
+/// order: their video packets copied, each segment placed so that its
+/// first frame (a keyframe, first in presentation order) is at its
+/// `Timestamp` (the segment's muxer may have moved its timestamps to make
+/// them non-negative); the streams of `plan` copied from the input, `tags`
+/// as container tags. Written to a temporary name and moved into place
+/// when complete.
 pub fn concat_segments(
-    segments: &[PathBuf],
+    segments: &[(PathBuf, Timestamp)],
     out: &Path,
     plan: Option<&StreamPlan>,
     tags: &[(String, String)],
@@ -36,9 +38,10 @@ pub fn concat_segments(
             .unwrap_or_else(|| "(no extension)".into()),
         supported: SUPPORTED_CONTAINERS,
     })?;
-    let first = segments
+    let first = &segments
         .first()
-        .ok_or_else(|| IoError::write(out, "no segment to join"))?;
+        .ok_or_else(|| IoError::write(out, "no segment to join"))?
+        .0;
     let werr = |reason: String| IoError::write(out, reason);
     let open_in = |p: &Path| -> Result<(format::context::Input, usize, Rational), IoError> {
         let ictx = format::input(ffmpeg_path(p)?).map_err(|e| IoError::Decode {
@@ -146,8 +149,12 @@ pub fn concat_segments(
             d.max(4) as usize
         };
         let mut window: Vec<i64> = Vec::with_capacity(delay + 2);
-        for seg in segments {
+        for (seg, start) in segments {
             let (mut ictx, vi, tb) = open_in(seg)?;
+            let start_out = rational_of(start.base)
+                .map(|b| start.ticks.rescale_with(b, out_tb, ffmpeg::Rounding::NearInfinity))
+                .ok_or_else(|| werr(format!("bad time base {}/{}", start.base.num, start.base.den)))?;
+            let mut offset: Option<i64> = None;
             let mut p = ffmpeg::Packet::empty();
             loop {
                 match p.read(&mut ictx) {
@@ -174,6 +181,8 @@ pub fn concat_segments(
                         reason: "a packet has no timestamp".into(),
                     });
                 };
+                let pts = pts + *offset.get_or_insert(start_out - pts);
+                p.set_pts(Some(pts));
                 if window.is_empty() {
                     window.extend((0..delay).map(|j| pts - (delay - j) as i64));
                 }
