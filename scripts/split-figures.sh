@@ -7,7 +7,8 @@
 #
 # Prints: the single run's time, the plan pass's, render --all with 1 and 2
 # local jobs, the join's, per frame; whether the traces are identical; and
-# ΔE00 of the split (lossy) output against the single run's decode.
+# ΔE00 of the split (lossy) output against the single run's decode (slow at
+# 4K: about 3 min a comparison; SKIP_DE=1 leaves it out).
 # Uses target/release (built if missing). Needs the ffmpeg CLI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -51,11 +52,15 @@ cmp -s single.csv split.csv && same=identical || same=DIFFERENT
 r2=$(t "$A" render plan2 --all --jobs 2 --workers 1)
 "$A" join plan2 >/dev/null 2>&1
 cmp -s single.csv split2.csv && same2=identical || same2=DIFFERENT
-de=$("$DE" single.mkv split.mkv)
-# The scale of the coding error itself: the single run against its lossless twin.
-"$A" run p.yaml --set output.path=lossless.mkv --set output.lossless=true --set trace=lossless.csv >/dev/null 2>&1
-de0=$("$DE" lossless.mkv single.mkv)
-de1=$("$DE" lossless.mkv split.mkv)
+if [ "${SKIP_DE:-0}" = 1 ]; then
+  de="(skipped, SKIP_DE=1)"; de0=$de; de1=$de
+else
+  de=$("$DE" single.mkv split.mkv)
+  # The scale of the coding error itself: the single run against its lossless twin.
+  "$A" run p.yaml --set output.path=lossless.mkv --set output.lossless=true --set trace=lossless.csv >/dev/null 2>&1
+  de0=$("$DE" lossless.mkv single.mkv)
+  de1=$("$DE" lossless.mkv split.mkv)
+fi
 echo "input: $FRAMES frames $SIZE HDR10 (HEVC 10-bit), 2 chunks, $(nproc) cores"
 printf '%-34s %8.2f s  %7s ms/frame\n' "single run (adaptone run)" "$run" "$(per "$run")"
 printf '%-34s %8.2f s  %7s ms/frame  (%.1fx cheaper than the run)\n' "plan pass" "$plan" "$(per "$plan")" "$(echo "$run / $plan" | bc -l)"

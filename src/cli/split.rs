@@ -59,6 +59,12 @@ pub struct JoinArgs {
 }
 
 fn fail(e: SplitError) -> Failure {
+    if let SplitError::Run(adaptone::pipeline::RunError::Interrupted { .. }) = e {
+        return Failure {
+            code: 130,
+            error: e.into(),
+        };
+    }
     if e.is_usage() {
         Failure::usage(e)
     } else {

@@ -5,7 +5,7 @@
 
 use super::{Chunk, PLAN_TRACE, PLAN_VERSION, PipelineSource, Plan, SplitError, write_json};
 use crate::io::{Frame, FrameSource, Timestamp};
-use crate::model::DisplayParams;
+use crate::model::{DisplayParams, FrameStatistic};
 use crate::pipeline::actor::{ActorSettings, ActorState};
 use crate::pipeline::checkpoint::{ActorCheckpoint, Pts};
 use crate::pipeline::config::{OutputSpec, PipelineSpec};
@@ -164,7 +164,11 @@ fn pass(
     let mut state = ActorState::new(&spec.model);
     let mut points = Vec::new();
     let mut all_pts = Vec::new();
-    let (tx, rx) = crossbeam_channel::bounded::<(Frame, bool)>(2);
+    // source thread → statistics pool (the pipeline's `workers`, each frame
+    // on one thread as in a run) → here, in frame order: actor and trace.
+    let workers = spec.workers.max(1);
+    let (tx, rx) = crossbeam_channel::bounded::<(Frame, bool)>(spec.queue.max(1));
+    let (stx, srx) = crossbeam_channel::bounded::<(Frame, bool, FrameStatistic)>(workers + 1);
     let result = std::thread::scope(|scope| {
         let reader = scope.spawn(move || -> Result<(), crate::io::IoError> {
             while let Some(f) = source.next_frame()? {
@@ -175,42 +179,70 @@ fn pass(
             }
             Ok(())
         });
-        let mut result: Result<(), SplitError> = Ok(());
-        for (mut frame, key) in rx.iter() {
-            if frame.index != state.next_frame() {
-                result = Err(StageError {
-                    stage: Stage::Source,
-                    frame: Some(frame.index),
-                    pts_s: Some(frame.pts.seconds()),
-                    error: anyhow!("the source skipped to frame {}", frame.index),
+        for _ in 0..workers {
+            let (rx, stx) = (rx.clone(), stx.clone());
+            scope.spawn(move || {
+                for (mut frame, key) in rx {
+                    let stat = frame_stat(&mut frame, &p, stride, fast);
+                    if stx.send((frame, key, stat)).is_err() {
+                        break;
+                    }
                 }
-                .into());
-                break;
-            }
-            if key || frame.index == 0 {
-                points.push(SeekPoint {
-                    index: frame.index,
-                    pts: frame.pts,
-                    checkpoint: state.checkpoint(),
-                });
-            }
-            let stat = frame_stat(&mut frame, &p, stride, fast);
-            let step = match state.step(&settings, frame.pts, &stat, frame.white) {
-                Ok(s) => s,
-                Err(e) => {
-                    result = Err(e.into());
-                    break;
-                }
-            };
-            let mut row = ActorState::row(frame.index, frame.pts, stat, &step);
-            row.decisions = Some(tm.decisions(&step.params, &frame));
-            if let Err(e) = trace.row(&row) {
-                result = Err(crate::io::IoError::write(trace_path, e).into());
-                break;
-            }
-            all_pts.push(frame.pts);
+            });
         }
-        drop(rx);
+        drop((rx, stx));
+        let mut result: Result<(), SplitError> = Ok(());
+        let (started, mut last_log) = (Instant::now(), Instant::now());
+        let mut pending = std::collections::BTreeMap::new();
+        'recv: for (frame, key, stat) in srx.iter() {
+            pending.insert(frame.index, (frame, key, stat));
+            while let Some((frame, key, stat)) = pending.remove(&state.next_frame()) {
+                if last_log.elapsed().as_secs() >= 10 {
+                    last_log = Instant::now();
+                    let n = frame.index;
+                    tracing::info!(
+                        "plan: frame {n}, {:.1} frames/s",
+                        n as f64 / started.elapsed().as_secs_f64().max(1e-9)
+                    );
+                }
+                if key || frame.index == 0 {
+                    points.push(SeekPoint {
+                        index: frame.index,
+                        pts: frame.pts,
+                        checkpoint: state.checkpoint(),
+                    });
+                }
+                let step = match state.step(&settings, frame.pts, &stat, frame.white) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        result = Err(e.into());
+                        break 'recv;
+                    }
+                };
+                let mut row = ActorState::row(frame.index, frame.pts, stat, &step);
+                row.decisions = Some(tm.decisions(&step.params, &frame));
+                if let Err(e) = trace.row(&row) {
+                    result = Err(crate::io::IoError::write(trace_path, e).into());
+                    break 'recv;
+                }
+                all_pts.push(frame.pts);
+            }
+        }
+        if result.is_ok()
+            && let Some(&k) = pending.keys().next()
+        {
+            result = Err(StageError {
+                stage: Stage::Source,
+                frame: Some(state.next_frame()),
+                pts_s: None,
+                error: anyhow!(
+                    "frame {} never arrived (the source went on at frame {k})",
+                    state.next_frame()
+                ),
+            }
+            .into());
+        }
+        drop(srx);
         let read = reader
             .join()
             .unwrap_or_else(|_| Err(crate::io::IoError::write(trace_path, "the reader panicked")));
