@@ -123,6 +123,7 @@ fn settings(workers: usize, trace: Option<PathBuf>, init: Init) -> RunSettings {
             mode: adaptone::kernel::auto::KernelMode::Reference,
             ..Default::default()
         },
+        resume: None,
     }
 }
 

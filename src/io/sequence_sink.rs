@@ -266,6 +266,14 @@ pub struct ExrSequenceSinkOptions {
 }
 
 impl ExrSequenceSinkOptions {
+    /// What the sink made from these options takes.
+    pub fn format(&self) -> OutputFormat {
+        match self.values {
+            ExrValues::DisplayLinear => OutputFormat::DisplayLinear,
+            ExrValues::Encoded => OutputFormat::Rgb16(self.encoding),
+        }
+    }
+
     /// Options for `pattern`, everything else default.
     pub fn new(pattern: impl Into<String>) -> Self {
         ExrSequenceSinkOptions {
@@ -349,10 +357,7 @@ fn pixels_name(p: &OutputPixels) -> &'static str {
 
 impl FrameSink for ExrSequenceSink {
     fn format(&self) -> OutputFormat {
-        match self.opts.values {
-            ExrValues::DisplayLinear => OutputFormat::DisplayLinear,
-            ExrValues::Encoded => OutputFormat::Rgb16(self.opts.encoding),
-        }
+        self.opts.format()
     }
 
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
@@ -466,7 +471,21 @@ fn default_bits() -> u32 {
     8
 }
 
+fn png_format(bits: u32, encoding: OutputEncoding) -> OutputFormat {
+    match encoding {
+        e if bits == 16 => OutputFormat::Rgb16(e),
+        OutputEncoding::Sdr(e) => OutputFormat::Rgb8(e),
+        // Refused by `create`.
+        _ => OutputFormat::Rgb8(Encoding::default()),
+    }
+}
+
 impl PngSequenceSinkOptions {
+    /// What the sink made from these options takes.
+    pub fn format(&self) -> OutputFormat {
+        png_format(self.bits, self.encoding)
+    }
+
     /// Options for `pattern`, everything else default (8-bit sRGB).
     pub fn new(pattern: impl Into<String>) -> Self {
         PngSequenceSinkOptions {
@@ -524,12 +543,7 @@ impl PngSequenceSink {
 
 impl FrameSink for PngSequenceSink {
     fn format(&self) -> OutputFormat {
-        match self.encoding {
-            e if self.bits == 16 => OutputFormat::Rgb16(e),
-            OutputEncoding::Sdr(e) => OutputFormat::Rgb8(e),
-            // Refused by `create`.
-            _ => OutputFormat::Rgb8(Encoding::default()),
-        }
+        png_format(self.bits, self.encoding)
     }
 
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {

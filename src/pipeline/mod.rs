@@ -3,9 +3,11 @@
 
 pub mod actor;
 pub mod build;
+pub mod checkpoint;
 pub mod config;
 pub mod control;
 pub mod run;
+pub mod split;
 pub mod white;
 
 pub use control::{Control, Stage, StageError};
@@ -56,6 +58,7 @@ pub fn run_spec(
         progress,
         handle_signals,
         kernel: spec.kernel,
+        resume: None,
     };
     Ok(run(
         opened.source,

@@ -13,10 +13,12 @@ use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
 use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 
+mod concat;
 mod encode;
 mod options;
 mod timebase;
 
+pub use concat::{ConcatSummary, concat_segments};
 use options::SUPPORTED_CONTAINERS;
 pub use options::{Container, MasteringDisplayOptions, OutputSignal, VideoCodec, VideoSinkOptions};
 
@@ -84,6 +86,9 @@ pub struct VideoSink {
     /// Measured content light level of the frames written (max over frames
     /// of the brightest pixel's largest channel, of the frame averages), cd/m².
     light: Option<(f64, f64)>,
+    /// The shift of every timestamp without a stream plan (a split run's
+    /// segment gets the whole run's, so the segments join in place).
+    shift: Option<Timestamp>,
 }
 
 impl VideoSink {
@@ -238,6 +243,7 @@ impl VideoSink {
             tags: Vec::new(),
             video_shift: 0,
             light: None,
+            shift: None,
         })
     }
 
@@ -260,6 +266,12 @@ impl VideoSink {
 
     /// Container tags to write (for example `comment`; libavformat writes
     /// its own `encoder` tag over any given here).
+    /// Shifts every timestamp by `shift` (rounded down to a tick), as a
+    /// stream plan's shift would, without carrying other streams.
+    pub fn set_shift(&mut self, shift: Timestamp) {
+        self.shift = Some(shift);
+    }
+
     pub fn set_tags(&mut self, tags: Vec<(String, String)>) {
         self.tags = tags;
     }
@@ -415,17 +427,7 @@ impl VideoSink {
 
 impl FrameSink for VideoSink {
     fn format(&self) -> OutputFormat {
-        let encoding = match self.opts.signal.transfer {
-            TransferName::Srgb => OutputEncoding::Sdr(Encoding::Srgb),
-            TransferName::Pq => OutputEncoding::Pq,
-            TransferName::Hlg => OutputEncoding::Hlg,
-            _ => OutputEncoding::Sdr(Encoding::Bt1886),
-        };
-        OutputFormat::Yuv {
-            bits: self.opts.bits,
-            chroma: self.chroma(),
-            encoding,
-        }
+        self.opts.format()
     }
 
     /// Encodes one frame. Its timestamp is kept exactly: the first frame's
@@ -448,7 +450,9 @@ impl FrameSink for VideoSink {
             self.video_shift = self
                 .plan
                 .as_ref()
-                .map(|p| super::remux::rescale_floor(p.shift, tb))
+                .map(|p| p.shift)
+                .or(self.shift)
+                .map(|s| super::remux::rescale_floor(s, tb))
                 .unwrap_or(0);
         }
         let ticks = match frame.pts.rescale_exact(tb) {
