@@ -148,6 +148,51 @@ fn png_sequence_split_in_1_2_7_chunks_is_byte_identical() {
     }
 }
 
+/// The adapted white (issue 10) is actor state too: a scene whose white is
+/// estimated and changes (daylight → tungsten in the middle) splits into the
+/// same trace and the same frames.
+const SWITCH: &str = "input:
+  kind: synthetic
+  scene: illuminant-switch
+  width: 48
+  height: 27
+  fps: 4
+  duration_s: 12
+  illuminant_switch:
+    switch_s: 4
+    back_s: 9
+model:
+  scene_white: auto
+output:
+  kind: png-sequence
+  path: x/f_%04d.png
+";
+
+#[test]
+fn estimated_white_split_in_2_7_chunks_is_byte_identical() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("p.yaml"), SWITCH).unwrap();
+    single_and_split(d.path(), "p.yaml", "{}/f_%04d.png", &[2, 7]);
+    let trace = String::from_utf8(read(&d.path().join("single.trace.csv"))).unwrap();
+    let head: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let wx = head.iter().position(|h| *h == "white_x").unwrap();
+    let xs: Vec<f64> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(wx).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        xs[16] > xs[15] + 0.03 && xs[35] > xs[17],
+        "the white moves: {xs:?}"
+    );
+    for n in [2, 7] {
+        same_folders(
+            &d.path().join("single"),
+            &d.path().join(format!("split-{n}")),
+        );
+    }
+}
+
 #[test]
 fn exr_sequence_of_vfr_input_split_is_byte_identical() {
     // Variable frame times (a synthetic scene with explicit times): every

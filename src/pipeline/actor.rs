@@ -10,7 +10,7 @@
 //! It is generic over the payload that travels with a frame, so it cannot
 //! touch pixels: it only moves them.
 
-use super::checkpoint::{ActorCheckpoint, Bits, WhiteBits};
+use super::checkpoint::{ActorCheckpoint, Bits};
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
 use crate::io::Timestamp;
@@ -162,7 +162,9 @@ impl ActorState {
                 error,
             }
         })?;
-        let white = self.white.advance(white, dt.get(), adapted.state.a_cone, &s.model.chromatic);
+        let white = self
+            .white
+            .advance(white, dt.get(), adapted.state.a_cone, &s.model.chromatic);
         let params = FrameParams::new(&adapted, &s.display, white.rendered, &s.model.params);
         self.prev = Some(pts);
         self.next += 1;

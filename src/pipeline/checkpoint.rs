@@ -191,6 +191,13 @@ mod tests {
                 .into(),
             ),
             exposure: Bits(0.1),
+            white: Some(
+                crate::model::chromatic::WhiteFilter {
+                    fast: [1.0, 2.0, 1.0 / 3.0],
+                    slow: [-0.5, 0.25, 7.0],
+                }
+                .into(),
+            ),
             prev_pts: Some(Pts {
                 ticks: 5,
                 num: 1,
@@ -204,6 +211,7 @@ mod tests {
             c.adaptation.as_ref().map(AdaptationState::from)
         );
         assert_eq!(back.prev_pts, c.prev_pts);
+        assert_eq!(back.white, c.white);
         j["extra"] = 1.into();
         assert!(serde_json::from_value::<ActorCheckpoint>(j).is_err());
     }

@@ -170,7 +170,8 @@ fn pass(
     // on one thread as in a run) → here, in frame order: actor and trace.
     let workers = spec.workers.max(1);
     let (tx, rx) = crossbeam_channel::bounded::<(Frame, bool)>(spec.queue.max(1));
-    let (stx, srx) = crossbeam_channel::bounded::<(Frame, bool, (FrameStatistic, WhiteGoal))>(workers + 1);
+    let (stx, srx) =
+        crossbeam_channel::bounded::<(Frame, bool, (FrameStatistic, WhiteGoal))>(workers + 1);
     let result = std::thread::scope(|scope| {
         let reader = scope.spawn(move || -> Result<(), crate::io::IoError> {
             while let Some(f) = source.next_frame()? {

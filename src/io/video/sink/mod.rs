@@ -7,7 +7,6 @@ use super::{ffmpeg_path, init, rational_of, time_base_of};
 use crate::colour::ycbcr::Signal;
 use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes};
 use crate::io::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, atomic};
-use crate::model::{Encoding, OutputEncoding};
 use ffmpeg_next as ffmpeg;
 use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
 use std::collections::{HashMap, VecDeque};
