@@ -196,7 +196,7 @@ pub fn display_note(spec: &PipelineSpec) -> Option<String> {
     } else if d.is_hdr() {
         format!(
             "; kernel {}: the fused Y'CbCr pass and the tables decline PQ/HLG displays, \
-             simd maps them (PQ/HLG encoded in f64)",
+             simd maps them (PQ through a table of the display, HLG in f64)",
             format!("{:?}", spec.kernel.mode).to_lowercase()
         )
     } else {
