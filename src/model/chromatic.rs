@@ -191,7 +191,7 @@ pub fn effective_white(w_a: Xy, d: f64) -> Xy {
 /// log chromaticity of a fixed surface approaches its adapted value
 /// exponentially with the stated half-lives. (Filtering LMS, the output's
 /// approach was 27 % slower than stated on the illuminant-switch scene, since
-/// `1/x` is not linear; filtering gains, 13 % faster; log gains, within 6 %.)
+/// `1/x` is not linear; filtering gains, 13 % faster; log gains, within 4 %.)
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WhiteFilter {
