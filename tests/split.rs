@@ -227,8 +227,11 @@ fn vfr_clip(path: &Path) {
     );
 }
 
-/// Every frame of a video: (pts, Y, Cb, Cr).
-fn frames(path: &Path) -> Vec<(adaptone::io::Timestamp, Vec<u16>, Vec<u16>, Vec<u16>)> {
+/// A decoded frame: (pts, Y, Cb, Cr).
+type Decoded = (adaptone::io::Timestamp, Vec<u16>, Vec<u16>, Vec<u16>);
+
+/// Every frame of a video.
+fn frames(path: &Path) -> Vec<Decoded> {
     let mut s = VideoSource::open(path, &VideoSourceOptions::default()).unwrap();
     let mut v = Vec::new();
     while let Some(f) = s.next_frame().unwrap() {

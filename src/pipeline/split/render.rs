@@ -131,13 +131,16 @@ pub fn render_chunk(
     })
 }
 
+/// A chunk's sink and (for sequences) the frame files it writes.
+type ChunkSink = (Box<dyn FrameSink>, Option<Vec<PathBuf>>);
+
 /// The sink of a chunk, and (for sequences) the frame files it writes.
 fn chunk_sink(
     spec: &PipelineSpec,
     opened: &build::OpenedSource,
     paths: &ChunkPaths,
     chunk: &Chunk,
-) -> Result<(Box<dyn FrameSink>, Option<Vec<PathBuf>>), SplitError> {
+) -> Result<ChunkSink, SplitError> {
     let names = |pattern: &str, start: u64| -> Result<Vec<PathBuf>, IoError> {
         let p = crate::io::pattern::FramePattern::parse(pattern)?;
         Ok((chunk.first_frame..chunk.first_frame + chunk.frames)

@@ -79,7 +79,9 @@ pub fn emit(dir: &Path, plan: &Plan, spec: &PipelineSpec) -> Result<Vec<PathBuf>
          set -euo pipefail\n\
          ADAPTONE=${{ADAPTONE:-{exe}}}\n\
          exec \"$ADAPTONE\" join {d}\n",
-        header("Submit after the render array: sbatch --dependency=afterok:ARRAY_JOB_ID join.sbatch"),
+        header(
+            "Submit after the render array: sbatch --dependency=afterok:ARRAY_JOB_ID join.sbatch"
+        ),
         logs = logs.display(),
         exe = sh(&exe),
     );
@@ -94,7 +96,11 @@ pub fn emit(dir: &Path, plan: &Plan, spec: &PipelineSpec) -> Result<Vec<PathBuf>
         j = sh(&dir_abs.join(JOIN_SBATCH).display().to_string()),
     );
     let mut written = Vec::new();
-    for (name, text) in [(RENDER_SBATCH, render), (JOIN_SBATCH, join), (SUBMIT, submit)] {
+    for (name, text) in [
+        (RENDER_SBATCH, render),
+        (JOIN_SBATCH, join),
+        (SUBMIT, submit),
+    ] {
         let path = dir_abs.join(name);
         crate::io::atomic::write_atomically(
             &path,

@@ -152,8 +152,17 @@ pub fn concat_segments(
         for (seg, start) in segments {
             let (mut ictx, vi, tb) = open_in(seg)?;
             let start_out = rational_of(start.base)
-                .map(|b| start.ticks.rescale_with(b, out_tb, ffmpeg::Rounding::NearInfinity))
-                .ok_or_else(|| werr(format!("bad time base {}/{}", start.base.num, start.base.den)))?;
+                .map(|b| {
+                    start
+                        .ticks
+                        .rescale_with(b, out_tb, ffmpeg::Rounding::NearInfinity)
+                })
+                .ok_or_else(|| {
+                    werr(format!(
+                        "bad time base {}/{}",
+                        start.base.num, start.base.den
+                    ))
+                })?;
             let mut offset: Option<i64> = None;
             let mut p = ffmpeg::Packet::empty();
             loop {

@@ -615,7 +615,7 @@ impl FrameSource for VideoSource {
                 self.input.as_mut_ptr(),
                 self.stream_index as i32,
                 target.ticks,
-                ffmpeg::ffi::AVSEEK_FLAG_BACKWARD as i32,
+                ffmpeg::ffi::AVSEEK_FLAG_BACKWARD,
             )
         };
         if r < 0 {
