@@ -488,3 +488,46 @@ fn a_killed_render_leaves_no_finished_chunk_and_its_retry_matches() {
     assert!(read(&dir.join("split.csv")) == read(&dir.join("single.csv")));
     same_folders(&dir.join("single"), &dir.join("split"));
 }
+
+#[test]
+fn chunk_seconds_cuts_at_the_first_frame_after_each_multiple() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    std::fs::write(dir.join("p.yaml"), TUNNEL).unwrap();
+    ok(
+        dir,
+        &["plan", "p.yaml", "--chunk-seconds", "0.25", "-o", "plan"],
+    );
+    let plan: serde_json::Value =
+        serde_json::from_slice(&read(&dir.join("plan/plan.json"))).unwrap();
+    let chunks = plan["chunks"].as_array().unwrap();
+    let starts: Vec<u64> = chunks
+        .iter()
+        .map(|c| c["first_frame"].as_u64().unwrap())
+        .collect();
+    // Frame k is at k/30 s: the first frames at or after 0.25, 0.5, 0.75 s.
+    let expected: Vec<u64> = [0.0, 0.25, 0.5, 0.75]
+        .iter()
+        .map(|t: &f64| (0..30u64).find(|&k| k as f64 / 30.0 >= *t).unwrap())
+        .collect();
+    assert_eq!(starts, expected);
+    let frames: u64 = chunks.iter().map(|c| c["frames"].as_u64().unwrap()).sum();
+    assert_eq!(frames, 30);
+    // Chunk 0 starts before the first frame (no state, no previous time);
+    // the others from the state the previous chunk's last frame left.
+    assert!(chunks[0]["checkpoint"]["adaptation"].is_null());
+    assert!(chunks[0]["checkpoint"]["prev_pts"].is_null());
+    for c in &chunks[1..] {
+        assert!(c["checkpoint"]["adaptation"]["a_cone"].is_string());
+        assert_eq!(c["checkpoint"]["next_frame"], c["first_frame"]);
+        assert_eq!(
+            c["checkpoint"]["prev_pts"]["ticks"].as_i64().unwrap() + 1,
+            c["first_pts"]["ticks"].as_i64().unwrap()
+        );
+    }
+    let r = adaptone(
+        dir,
+        &["plan", "p.yaml", "--chunk-seconds", "-1", "-o", "plan2"],
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+}
