@@ -9,7 +9,9 @@
 //! (the display model of S20).
 
 pub mod ciede2000;
+pub mod itp;
 pub mod scenes;
+pub mod white;
 
 pub use ciede2000::{Lab, ciede2000};
 

@@ -13,26 +13,22 @@
 use super::checkpoint::{ActorCheckpoint, Bits};
 use super::config::ModelSpec;
 use super::control::{Control, Stage, StageError};
-use crate::colour::Xy;
 use crate::io::Timestamp;
+use crate::model::chromatic::{FrameWhite, WhiteGoal, WhiteState};
 use crate::model::{Adaptation, DisplayParams, FrameParams, FrameStatistic, TimeError};
 use crate::trace::TraceRow;
 use anyhow::anyhow;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-/// The scene white of a frame: the configured one, else the source's, else D65.
-pub fn scene_white(configured: Option<Xy>, frame: Option<Xy>) -> Xy {
-    configured.or(frame).unwrap_or(crate::colour::D65)
-}
-
 /// A frame's statistic, on its way to the actor.
 pub struct Stated<P> {
     pub index: u64,
     pub pts: Timestamp,
     pub stat: FrameStatistic,
-    /// The source's scene white, if any.
-    pub white: Option<Xy>,
+    /// The frame's white: fixed, or estimated from its pixels
+    /// ([`super::white::SceneWhite`] decides which, in the statistic stage).
+    pub white: WhiteGoal,
     pub payload: P,
 }
 
@@ -67,6 +63,8 @@ pub struct ActorOutcome {
 #[derive(Clone, Debug)]
 pub struct ActorState {
     adaptation: Adaptation,
+    /// The adapted white (issue 10).
+    white: WhiteState,
     prev: Option<Timestamp>,
     next: u64,
 }
@@ -77,6 +75,7 @@ pub struct Step {
     pub adapted: crate::model::AdaptedFrame,
     pub params: FrameParams,
     pub dt: crate::units::Seconds,
+    pub white: FrameWhite,
 }
 
 impl ActorState {
@@ -84,6 +83,7 @@ impl ActorState {
     pub fn new(model: &ModelSpec) -> Self {
         ActorState {
             adaptation: Adaptation::new(model.params, model.init),
+            white: WhiteState::default(),
             prev: None,
             next: 0,
         }
@@ -106,6 +106,9 @@ impl ActorState {
                 c.adaptation.as_ref().map(Into::into),
                 c.exposure.0,
             ),
+            white: WhiteState {
+                filter: c.white.as_ref().map(Into::into),
+            },
             prev,
             next: c.next_frame,
         })
@@ -118,6 +121,7 @@ impl ActorState {
             next_frame: self.next,
             adaptation: state.map(Into::into),
             exposure: Bits(exposure),
+            white: self.white.filter.map(Into::into),
             prev_pts: self.prev.map(Into::into),
         }
     }
@@ -135,7 +139,7 @@ impl ActorState {
         s: &ActorSettings,
         pts: Timestamp,
         stat: &FrameStatistic,
-        white: Option<Xy>,
+        white: WhiteGoal,
     ) -> Result<Step, StageError> {
         let t = pts.seconds();
         let dt = match self.prev {
@@ -158,14 +162,17 @@ impl ActorState {
                 error,
             }
         })?;
-        let white = scene_white(s.model.scene_white, white);
-        let params = FrameParams::new(&adapted, &s.display, white, &s.model.params);
+        let white = self
+            .white
+            .advance(white, dt.get(), adapted.state.a_cone, &s.model.chromatic);
+        let params = FrameParams::new(&adapted, &s.display, white.rendered, &s.model.params);
         self.prev = Some(pts);
         self.next += 1;
         Ok(Step {
             adapted,
             params,
             dt,
+            white,
         })
     }
 
@@ -178,6 +185,7 @@ impl ActorState {
             stat,
             adapted: step.adapted,
             params: step.params,
+            white: step.white,
             decisions: None,
         }
     }

@@ -12,6 +12,7 @@
 
 use crate::io::{TimeBase, Timestamp};
 use crate::model::AdaptationState;
+use crate::model::chromatic::WhiteFilter;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// An `f64` stored as the hex digits of its bits (`"3ff0000000000000"` is 1),
@@ -79,6 +80,32 @@ impl From<&StateBits> for AdaptationState {
     }
 }
 
+/// The adapted white's filter (log von Kries gains), bit-exact.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WhiteBits {
+    pub fast: [Bits; 3],
+    pub slow: [Bits; 3],
+}
+
+impl From<WhiteFilter> for WhiteBits {
+    fn from(f: WhiteFilter) -> Self {
+        WhiteBits {
+            fast: f.fast.map(Bits),
+            slow: f.slow.map(Bits),
+        }
+    }
+}
+
+impl From<&WhiteBits> for WhiteFilter {
+    fn from(b: &WhiteBits) -> Self {
+        WhiteFilter {
+            fast: b.fast.map(|v| v.0),
+            slow: b.slow.map(|v| v.0),
+        }
+    }
+}
+
 /// An exact timestamp: `ticks · num/den` seconds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -118,6 +145,10 @@ pub struct ActorCheckpoint {
     pub adaptation: Option<StateBits>,
     /// The exposure clock (`Init::Dark`), seconds.
     pub exposure: Bits,
+    /// The adapted white's filter (issue 10); `None` before the first frame
+    /// with an estimated white.
+    #[serde(default)]
+    pub white: Option<WhiteBits>,
     /// The previous frame's timestamp (its `dt` is measured from it); `None`
     /// before the first frame (`model.onset` is then used).
     pub prev_pts: Option<Pts>,
@@ -160,6 +191,13 @@ mod tests {
                 .into(),
             ),
             exposure: Bits(0.1),
+            white: Some(
+                crate::model::chromatic::WhiteFilter {
+                    fast: [1.0, 2.0, 1.0 / 3.0],
+                    slow: [-0.5, 0.25, 7.0],
+                }
+                .into(),
+            ),
             prev_pts: Some(Pts {
                 ticks: 5,
                 num: 1,
@@ -173,6 +211,7 @@ mod tests {
             c.adaptation.as_ref().map(AdaptationState::from)
         );
         assert_eq!(back.prev_pts, c.prev_pts);
+        assert_eq!(back.white, c.white);
         j["extra"] = 1.into();
         assert!(serde_json::from_value::<ActorCheckpoint>(j).is_err());
     }

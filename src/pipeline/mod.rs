@@ -8,6 +8,7 @@ pub mod config;
 pub mod control;
 pub mod run;
 pub mod split;
+pub mod white;
 
 pub use control::{Control, Stage, StageError};
 pub use run::{Progress, RunError, RunReport, RunSettings, frames_in_flight_bound, run};

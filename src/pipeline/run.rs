@@ -14,16 +14,16 @@ use super::actor::{self, ActorSettings, ActorState, Stated};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
 use crate::colour::Primaries;
-use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange, rgb16_to_planes};
+use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
     Chroma, Frame, FramePixels, FrameSink, FrameSource, OutputFormat, OutputFrame, OutputPixels,
     SinkSummary, YuvPlanes,
 };
 use crate::kernel::auto::{KernelConfig, KernelMode};
 use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
-use crate::model::Encoding;
 use crate::model::statistic::frame_statistic;
 use crate::model::{Display, DisplayParams, FrameParams};
+use crate::model::{Encoding, OutputEncoding};
 use crate::pipeline::config::ModelSpec;
 use crate::trace::{TraceFile, TraceRow};
 use anyhow::anyhow;
@@ -179,11 +179,14 @@ pub fn run(
 
         // 2. Statistics pool.
         let stride = settings.model.stat_stride;
+        let policy = settings.model.scene_white;
         for i in 0..workers {
             let (rx, tx, c) = (frame_rx.clone(), stat_tx.clone(), control.clone());
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
-                .spawn_scoped(scope, move || stats_stage(rx, tx, &c, &p, stride, fast))
+                .spawn_scoped(scope, move || {
+                    stats_stage(rx, tx, &c, &p, stride, fast, policy)
+                })
                 .expect("spawning a statistics thread");
         }
         drop(frame_rx);
@@ -363,17 +366,19 @@ fn stats_stage(
     p: &crate::model::ModelParams,
     stride: usize,
     fast: bool,
+    policy: super::white::SceneWhite,
 ) {
     for StatMsg { mut frame } in rx {
         if c.aborted() {
             break;
         }
         let stat = frame_stat(&mut frame, p, stride, fast);
+        let white = super::white::frame_goal(policy, &frame, p);
         let msg = Stated {
             index: frame.index,
             pts: frame.pts,
             stat,
-            white: frame.white,
+            white,
             payload: frame,
         };
         if tx.blocking_send(msg).is_err() {
@@ -480,16 +485,17 @@ pub struct ToneMap<'a> {
 
 impl ToneMap<'_> {
     /// The planes of a frame the fused Y'CbCr pass maps, if it does.
-    fn fused<'f>(&self, frame: &'f Frame) -> Option<&'f YuvPlanes> {
+    fn fused<'f>(&self, params: &FrameParams, frame: &'f Frame) -> Option<&'f YuvPlanes> {
         match &frame.pixels {
             FramePixels::Yuv(planes)
                 if self.config.mode != KernelMode::Reference
                     && fused_input(planes)
+                    && params.display.is_sdr_bt709()
                     && self.format
                         == (OutputFormat::Yuv {
                             bits: 8,
                             chroma: Chroma::Cs420,
-                            encoding: Encoding::Bt1886,
+                            encoding: Encoding::Bt1886.into(),
                         }) =>
             {
                 Some(planes)
@@ -502,7 +508,7 @@ impl ToneMap<'_> {
     /// pixel (the kernel is prepared, its decisions read): a split run's
     /// plan pass writes the same trace as a full run.
     pub fn decisions(&self, params: &FrameParams, frame: &Frame) -> KernelDecisions {
-        if self.fused(frame).is_some() {
+        if self.fused(params, frame).is_some() {
             let strategy = crate::kernel::yuv::FusedStrategy::for_budget(self.config.max_delta_e);
             return KernelDecisions {
                 strategy: strategy.name(),
@@ -531,7 +537,7 @@ impl ToneMap<'_> {
             peak,
             config,
         } = *self;
-        if let Some(planes) = self.fused(frame) {
+        if let Some(planes) = self.fused(params, frame) {
             use crate::kernel::yuv::{FusedStrategy, FusedYuv};
             let strategy = FusedStrategy::for_budget(config.max_delta_e);
             let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
@@ -579,8 +585,11 @@ impl ToneMap<'_> {
             } => {
                 let mut rgb = vec![[0u16; 3]; n];
                 prepared.map(&input, OutputBuffer::Encoded16(&mut rgb, encoding));
-                let (matrix, range) = (YuvMatrix::Bt709, YuvRange::Limited);
-                let (y, u, v) = rgb16_to_planes(
+                // The display's signal primaries (BT.709 for SDR by default,
+                // BT.2020 for PQ/HLG) and their matrix, as the sink tags them.
+                let container = params.display.container;
+                let (matrix, range) = (container.yuv_matrix(), YuvRange::Limited);
+                let (mut y, u, v) = rgb16_to_planes(
                     &rgb,
                     frame.width,
                     frame.height,
@@ -589,16 +598,29 @@ impl ToneMap<'_> {
                     bits,
                     chroma.shifts(),
                 );
-                let transfer = match encoding {
-                    Encoding::Bt1886 => Transfer::Bt1886 { white: peak },
-                    Encoding::Srgb => Transfer::Srgb { white: peak },
-                };
+                if encoding == OutputEncoding::Pq {
+                    // Shared chroma must not decode above the display's peak.
+                    let e_peak = crate::colour::transfer::pq_encode(params.display.peak);
+                    crate::colour::ycbcr::limit_luma(
+                        &mut y,
+                        &u,
+                        &v,
+                        frame.width,
+                        frame.height,
+                        matrix,
+                        range,
+                        bits,
+                        chroma.shifts(),
+                        e_peak,
+                    );
+                }
+                let transfer = encoding.transfer(peak);
                 OutputPixels::Yuv(YuvPlanes {
                     signal: Signal {
                         matrix,
                         range,
                         transfer,
-                        primaries: Primaries::BT709,
+                        primaries: container.primaries(),
                         bits,
                     },
                     chroma,

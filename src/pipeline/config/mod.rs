@@ -19,11 +19,17 @@ use crate::io::sequence_sink::{ExrSequenceSinkOptions, ExrValues, PngSequenceSin
 use crate::io::timestamps::{ExactSeconds, FrameRate};
 use crate::io::video::StreamsOptions;
 use crate::io::video::{
-    ErrorPolicy, PrimariesName, TransferName, VideoCodec, VideoSinkOptions, VideoSourceOptions,
+    ErrorPolicy, MasteringDisplayOptions, PrimariesName, TransferName, VideoCodec,
+    VideoSinkOptions, VideoSourceOptions,
 };
 use crate::kernel::auto::KernelConfig;
-use crate::model::{AdaptationState, Display, Encoding, Init, ModelParams};
-use crate::synth::{DarkRoomParams, SyntheticScene, TunnelParams};
+use crate::model::chromatic::ChromaticParams;
+use crate::model::{
+    AdaptationState, Display, DisplayPreset, DisplayPrimaries, DisplayTransfer, Encoding, Init,
+    ModelParams, OutputEncoding,
+};
+use crate::pipeline::white::SceneWhite;
+use crate::synth::{DarkRoomParams, IlluminantParams, SyntheticScene, TunnelParams};
 use crate::units::Seconds;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, Visitor};
@@ -34,6 +40,9 @@ use std::path::{Path, PathBuf};
 mod input;
 mod model;
 mod output;
+mod schema;
+
+pub use schema::*;
 
 use input::{sequence_input, synthetic_input, video_input};
 use model::{display_spec, model_spec};
@@ -112,288 +121,6 @@ pub(super) fn pos<T>(s: &Spanned<T>) -> (u64, u64) {
 }
 
 // ---------------------------------------------------------------------------
-// Scalar helpers
-
-/// `workers: auto | N`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Workers {
-    #[default]
-    Auto,
-    Count(u64),
-}
-
-impl<'de> Deserialize<'de> for Workers {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl Visitor<'_> for V {
-            type Value = Workers;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("`auto` or a number of worker threads")
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Workers, E> {
-                Ok(Workers::Count(v))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Workers, E> {
-                u64::try_from(v).map(Workers::Count).map_err(|_| {
-                    E::custom(format!(
-                        "{v} workers is not possible; expected `auto` or N ≥ 1"
-                    ))
-                })
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<Workers, E> {
-                match v {
-                    "auto" => Ok(Workers::Auto),
-                    _ => Err(E::custom(format!(
-                        "'{v}': expected `auto` or a number of worker threads"
-                    ))),
-                }
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// A chromaticity written `[x, y]` or `d65`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WhitePoint(pub Xy);
-
-impl<'de> Deserialize<'de> for WhitePoint {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = WhitePoint;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("`d65` or a chromaticity [x, y]")
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<WhitePoint, E> {
-                match v.to_ascii_lowercase().as_str() {
-                    "d65" => Ok(WhitePoint(crate::colour::D65)),
-                    _ => Err(E::custom(format!("'{v}': expected `d65` or [x, y]"))),
-                }
-            }
-            fn visit_seq<A: de::SeqAccess<'de>>(self, mut a: A) -> Result<WhitePoint, A::Error> {
-                let x: f64 = a
-                    .next_element()?
-                    .ok_or_else(|| de::Error::custom("expected [x, y]"))?;
-                let y: f64 = a
-                    .next_element()?
-                    .ok_or_else(|| de::Error::custom("expected [x, y]"))?;
-                if a.next_element::<f64>()?.is_some() {
-                    return Err(de::Error::custom("expected exactly two numbers [x, y]"));
-                }
-                if !(x > 0.0 && y > 0.0 && x + y < 1.0) {
-                    return Err(de::Error::custom(format!(
-                        "[{x}, {y}] is not a chromaticity"
-                    )));
-                }
-                Ok(WhitePoint(Xy::new(x, y)))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-// ---------------------------------------------------------------------------
-// The file's schema
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum InputKind {
-    Video,
-    ExrSequence,
-    HdrSequence,
-    Synthetic,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum OutputKind {
-    Video,
-    ExrSequence,
-    PngSequence,
-    Null,
-}
-
-#[derive(Deserialize)]
-struct KindOnly<K> {
-    kind: Spanned<K>,
-}
-
-#[derive(Deserialize)]
-struct Probe {
-    input: KindOnly<InputKind>,
-    output: KindOnly<OutputKind>,
-}
-
-/// `input: { kind: video, … }` (fields of [`VideoSourceOptions`]).
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct VideoInputFile {
-    pub kind: Spanned<InputKind>,
-    pub path: Spanned<PathBuf>,
-    pub matrix: Option<YuvMatrix>,
-    pub range: Option<YuvRange>,
-    pub transfer: Option<TransferName>,
-    pub primaries: Option<PrimariesName>,
-    pub hlg_peak: Option<Spanned<f64>>,
-    pub sdr_white: Option<Spanned<f64>>,
-    pub on_error: Option<ErrorPolicy>,
-    pub allow_duplicate_timestamps: Option<bool>,
-    pub threads: Option<u32>,
-}
-
-/// `input: { kind: exr-sequence | hdr-sequence, … }` (fields of [`SequenceSourceOptions`]).
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SequenceInputFile {
-    pub kind: Spanned<InputKind>,
-    /// Frame pattern: `f_%04d.exr` or `f_####.exr`.
-    pub path: Spanned<String>,
-    pub start: Option<u64>,
-    pub count: Option<Spanned<u64>>,
-    pub end: Option<u64>,
-    pub fps: Option<Spanned<FrameRate>>,
-    /// CSV with a `pts_s` column, one row per frame.
-    pub timestamps: Option<Spanned<PathBuf>>,
-    /// cd/m² per unit for relative data.
-    pub luminance_scale: Option<Spanned<f64>>,
-    pub allow_duplicate_timestamps: Option<bool>,
-    /// OpenEXR multi-part frames: the part, by name or index (`part: 4`,
-    /// `part: rgba_left`).
-    #[serde(default, deserialize_with = "crate::io::exr::part_name")]
-    pub part: Option<String>,
-    /// OpenEXR multi-view frames: the view, e.g. `left`.
-    pub view: Option<Spanned<String>>,
-}
-
-/// `input: { kind: synthetic, scene: tunnel | dark-room, … }`
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SyntheticInputFile {
-    pub kind: Spanned<InputKind>,
-    pub scene: Spanned<Scene>,
-    pub width: Option<Spanned<usize>>,
-    pub height: Option<Spanned<usize>>,
-    pub duration_s: Option<Spanned<ExactSeconds>>,
-    pub fps: Option<Spanned<FrameRate>>,
-    /// Explicit frame times in seconds (instead of `fps` and `duration_s`).
-    pub timestamps_s: Option<Spanned<Vec<ExactSeconds>>>,
-    /// The tunnel's own parameters (walking speed, luminances, …).
-    pub tunnel: Option<Spanned<TunnelParams>>,
-    /// The dark room's own parameters (direction, luminances, …).
-    pub dark_room: Option<Spanned<DarkRoomParams>>,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scene {
-    Tunnel,
-    DarkRoom,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum InitKind {
-    Steady,
-    Dark,
-    Given,
-}
-
-/// `model:`
-#[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
-pub struct ModelFile {
-    pub init: Option<Spanned<InitKind>>,
-    pub a_cone: Option<Spanned<f64>>,
-    pub a_rod: Option<Spanned<f64>>,
-    pub b_cone: Option<Spanned<f64>>,
-    pub b_rod: Option<Spanned<f64>>,
-    /// For `init: dark|given`: time from stimulus onset to the first frame, s.
-    pub onset_s: Option<Spanned<f64>>,
-    /// Scene white for von Kries (default: the source's, else D65).
-    pub scene_white: Option<Spanned<WhitePoint>>,
-    /// Sample every N-th pixel of every N-th row for the statistic (default 1).
-    pub stat_stride: Option<Spanned<u64>>,
-    /// The model's constants (time constants, half-bleach levels, …).
-    pub constants: Option<Spanned<ModelParams>>,
-}
-
-/// `display:`
-#[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
-pub struct DisplayFile {
-    pub peak: Option<Spanned<f64>>,
-    pub black: Option<Spanned<f64>>,
-    pub flare: Option<Spanned<f64>>,
-    pub adaptation: Option<Spanned<f64>>,
-}
-
-/// `output: { kind: video, … }` (fields of [`VideoSinkOptions`]).
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct VideoOutputFile {
-    pub kind: Spanned<OutputKind>,
-    pub path: Spanned<PathBuf>,
-    pub codec: Option<Spanned<VideoCodec>>,
-    pub crf: Option<Spanned<f32>>,
-    pub preset: Option<Spanned<String>>,
-    /// 8 (default) or 10 (libx265 only).
-    pub bits: Option<Spanned<u32>>,
-    pub lossless: Option<bool>,
-    pub faststart: Option<bool>,
-    pub threads: Option<u32>,
-    /// Keep the input's absolute timestamps instead of starting at 0.
-    pub keep_start_time: Option<bool>,
-}
-
-/// `output: { kind: exr-sequence | png-sequence, … }`
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct SequenceOutputFile {
-    pub kind: Spanned<OutputKind>,
-    pub path: Spanned<String>,
-    pub start: Option<u64>,
-    /// EXR only.
-    pub values: Option<Spanned<ExrValues>>,
-    /// EXR only.
-    pub sample_type: Option<Spanned<SampleType>>,
-    /// EXR only.
-    pub compression: Option<Spanned<ExrCompression>>,
-    /// PNG only: 8 (default) or 16.
-    pub bits: Option<Spanned<u32>>,
-    pub encoding: Option<Encoding>,
-    /// Where to write the frames' timestamps CSV (default: next to the frames).
-    pub timestamps: Option<PathBuf>,
-}
-
-/// `output: { kind: null }`
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct NullOutputFile {
-    pub kind: Spanned<OutputKind>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct PipelineFile<I, O> {
-    input: I,
-    #[serde(default)]
-    model: ModelFile,
-    #[serde(default)]
-    display: DisplayFile,
-    output: O,
-    trace: Option<Spanned<PathBuf>>,
-    /// A PNG plot of the trace, drawn after the run (needs `trace`).
-    plot: Option<Spanned<PathBuf>>,
-    workers: Option<Spanned<Workers>>,
-    queue: Option<Spanned<u64>>,
-    /// Tone-mapping strategy: `{ mode: auto | reference | simd | lut, max_delta_e: 0.5 }`.
-    kernel: Option<Spanned<KernelConfig>>,
-    /// The input's other streams, chapters and metadata (video to video).
-    streams: Option<Spanned<StreamsOptions>>,
-}
-
-// ---------------------------------------------------------------------------
 // The validated, resolved pipeline
 
 /// What to read.
@@ -422,6 +149,9 @@ impl InputSpec {
                     "synthetic dark room ({:?}) {}×{}",
                     p.direction, p.width, p.height
                 )
+            }
+            InputSpec::Synthetic(SyntheticScene::IlluminantSwitch(p)) => {
+                format!("synthetic illuminant switch {}×{}", p.width, p.height)
             }
         }
     }
@@ -466,7 +196,8 @@ pub struct ModelSpec {
     pub params: ModelParams,
     pub init: Init,
     pub onset: Seconds,
-    pub scene_white: Option<Xy>,
+    pub scene_white: SceneWhite,
+    pub chromatic: ChromaticParams,
     pub stat_stride: usize,
 }
 
@@ -709,7 +440,9 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
                 }
                 OutputKind::Null => {
                     let f: PipelineFile<$I, NullOutputFile> = yaml_from_str(text).map_err(yaml)?;
-                    build(f, name, base, $conv_in, |_o, _n, _b| Ok(OutputSpec::Null))
+                    build(f, name, base, $conv_in, |_o, _n, _b, _d| {
+                        Ok(OutputSpec::Null)
+                    })
                 }
             }
         };
@@ -724,18 +457,21 @@ fn parse_typed(text: &str, name: &str, base: &Path) -> Result<PipelineSpec, Conf
 }
 
 type Conv<T, S> = fn(T, &str, &Path) -> Result<S, ConfigError>;
+/// An output section's conversion: it also sees the display, whose
+/// transfer and primaries fix the output's signal.
+type ConvOut<T> = fn(T, &str, &Path, &Display) -> Result<OutputSpec, ConfigError>;
 
 fn build<I, O>(
     f: PipelineFile<I, O>,
     name: &str,
     base: &Path,
     conv_in: Conv<I, InputSpec>,
-    conv_out: Conv<O, OutputSpec>,
+    conv_out: ConvOut<O>,
 ) -> Result<PipelineSpec, ConfigError> {
     let input = conv_in(f.input, name, base)?;
-    let output = conv_out(f.output, name, base)?;
     let model = model_spec(f.model, name)?;
     let display = display_spec(f.display, name)?;
+    let output = conv_out(f.output, name, base, &display)?;
     let workers = match f.workers {
         None
         | Some(Spanned {

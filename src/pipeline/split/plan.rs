@@ -5,6 +5,7 @@
 
 use super::{Chunk, PLAN_TRACE, PLAN_VERSION, PipelineSource, Plan, SplitError, write_json};
 use crate::io::{Frame, FrameSource, Timestamp};
+use crate::model::chromatic::WhiteGoal;
 use crate::model::{DisplayParams, FrameStatistic};
 use crate::pipeline::actor::{ActorSettings, ActorState};
 use crate::pipeline::checkpoint::{ActorCheckpoint, Pts};
@@ -158,6 +159,7 @@ fn pass(
     };
     let fast = spec.kernel.mode != crate::kernel::auto::KernelMode::Reference;
     let stride = spec.model.stat_stride;
+    let policy = spec.model.scene_white;
     let mut trace = TraceFile::create(trace_path).map_err(|e| {
         crate::io::IoError::write(trace_path, format!("cannot create the trace: {e}"))
     })?;
@@ -168,7 +170,8 @@ fn pass(
     // on one thread as in a run) → here, in frame order: actor and trace.
     let workers = spec.workers.max(1);
     let (tx, rx) = crossbeam_channel::bounded::<(Frame, bool)>(spec.queue.max(1));
-    let (stx, srx) = crossbeam_channel::bounded::<(Frame, bool, FrameStatistic)>(workers + 1);
+    let (stx, srx) =
+        crossbeam_channel::bounded::<(Frame, bool, (FrameStatistic, WhiteGoal))>(workers + 1);
     let result = std::thread::scope(|scope| {
         let reader = scope.spawn(move || -> Result<(), crate::io::IoError> {
             while let Some(f) = source.next_frame()? {
@@ -184,7 +187,8 @@ fn pass(
             scope.spawn(move || {
                 for (mut frame, key) in rx {
                     let stat = frame_stat(&mut frame, &p, stride, fast);
-                    if stx.send((frame, key, stat)).is_err() {
+                    let white = crate::pipeline::white::frame_goal(policy, &frame, &p);
+                    if stx.send((frame, key, (stat, white))).is_err() {
                         break;
                     }
                 }
@@ -196,7 +200,7 @@ fn pass(
         let mut pending = std::collections::BTreeMap::new();
         'recv: for (frame, key, stat) in srx.iter() {
             pending.insert(frame.index, (frame, key, stat));
-            while let Some((frame, key, stat)) = pending.remove(&state.next_frame()) {
+            while let Some((frame, key, (stat, white))) = pending.remove(&state.next_frame()) {
                 if last_log.elapsed().as_secs() >= 10 {
                     last_log = Instant::now();
                     let n = frame.index;
@@ -212,7 +216,7 @@ fn pass(
                         checkpoint: state.checkpoint(),
                     });
                 }
-                let step = match state.step(&settings, frame.pts, &stat, frame.white) {
+                let step = match state.step(&settings, frame.pts, &stat, white) {
                     Ok(s) => s,
                     Err(e) => {
                         result = Err(e.into());

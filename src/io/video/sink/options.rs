@@ -180,14 +180,23 @@ pub struct VideoSinkOptions {
     /// Keep the input's absolute timestamps (a video input's first frame at
     /// its own time) instead of starting the output at 0. Default false.
     pub keep_start_time: bool,
+    /// `max_cll`/`max_fall` are an upper bound (the display's peak: the
+    /// stream is written in one pass): measure the light level of the
+    /// frames written and log both at the end. Set by the pipeline for
+    /// PQ/HLG displays.
+    #[serde(skip)]
+    pub measure_light_level: bool,
 }
 
 impl VideoSinkOptions {
     /// What the sink made from these options takes.
     pub fn format(&self) -> crate::io::OutputFormat {
+        use crate::model::{Encoding, OutputEncoding};
         let encoding = match self.signal.transfer {
-            TransferName::Srgb => crate::model::Encoding::Srgb,
-            _ => crate::model::Encoding::Bt1886,
+            TransferName::Srgb => OutputEncoding::Sdr(Encoding::Srgb),
+            TransferName::Pq => OutputEncoding::Pq,
+            TransferName::Hlg => OutputEncoding::Hlg,
+            _ => OutputEncoding::Sdr(Encoding::Bt1886),
         };
         crate::io::OutputFormat::Yuv {
             bits: self.bits,
@@ -212,6 +221,7 @@ impl Default for VideoSinkOptions {
             faststart: false,
             threads: 0,
             keep_start_time: false,
+            measure_light_level: false,
         }
     }
 }
