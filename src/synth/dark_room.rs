@@ -233,8 +233,6 @@ impl super::Scene for DarkRoomScene {
         } else {
             &self.room
         };
-        let start = y0 * self.params.width;
-        let n = out.len().min(src.len().saturating_sub(start));
-        out[..n].copy_from_slice(&src[start..start + n]);
+        super::copy_rows(src, self.params.width, y0, out);
     }
 }

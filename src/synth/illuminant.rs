@@ -199,9 +199,7 @@ impl super::Scene for IlluminantScene {
         } else {
             &self.tungsten
         };
-        let start = y0 * self.params.width;
-        let n = out.len().min(src.len().saturating_sub(start));
-        out[..n].copy_from_slice(&src[start..start + n]);
+        super::copy_rows(src, self.params.width, y0, out);
     }
     fn white(&self) -> Option<Xy> {
         None

@@ -301,6 +301,14 @@ impl FrameSource for SyntheticSource {
     }
 }
 
+/// Rows `y0 …` of a pre-rendered picture (`width` pixels per row) into `out`
+/// (a scene made of fixed pictures).
+pub(crate) fn copy_rows(picture: &[[f32; 3]], width: usize, y0: usize, out: &mut [[f32; 3]]) {
+    let start = y0 * width;
+    let n = out.len().min(picture.len().saturating_sub(start));
+    out[..n].copy_from_slice(&picture[start..start + n]);
+}
+
 /// Renders the whole picture, splitting the rows among `threads` threads.
 pub fn render_parallel(scene: &dyn Scene, t: f64, out: &mut [[f32; 3]], threads: usize) {
     let (w, h) = (scene.width(), scene.height());
