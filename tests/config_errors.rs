@@ -39,6 +39,9 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("workers zero", format!("{io}workers: 0\n"), 6, 10, &["workers"]),
         ("unknown init", format!("{io}model:\n  init: sleepy\n"), 7, 9, &["sleepy", "steady"]),
         ("bad rate text", "input:\n  kind: synthetic\n  scene: tunnel\n  fps: 24000/0\noutput: {kind: null}\n".into(), 4, 8, &["frame rate", "> 0"]),
+        ("chromatic out of range", format!("{io}model:\n  chromatic:\n    fast_share: 2\n"), 8, 5, &["model.chromatic", "fast_share"]),
+        ("unknown scene white", format!("{io}model:\n  scene_white: blue\n"), 7, 16, &["blue", "estimate"]),
+        ("illuminant back before switch", "input:\n  kind: synthetic\n  scene: illuminant-switch\n  illuminant_switch:\n    back_s: 5\noutput: {kind: null}\n".into(), 5, 5, &["back_s", "switch_s"]),
         ("10-bit x264", "input: {kind: synthetic, scene: tunnel}\noutput:\n  kind: video\n  path: out.mp4\n  bits: 10\n".into(), 5, 9, &["libx265"]),
     ]
 }

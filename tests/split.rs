@@ -576,3 +576,87 @@ fn chunk_seconds_cuts_at_the_first_frame_after_each_multiple() {
     );
     assert_eq!(r.code, 2, "{}", r.stderr);
 }
+
+/// A movie made by other tools (x265's CLI for the video, mkvmerge for the
+/// file: AC-3 5.1 and AAC audio, SRT subtitles, chapters, a font), split in
+/// 2 chunks and joined: the same streams, chapters and video frame times as
+/// the single run's output.
+#[test]
+fn mkvmerge_movie_with_sound_subtitles_and_chapters_splits_like_a_single_run() {
+    need_ffmpeg();
+    let d = tempfile::tempdir().unwrap();
+    let out = Command::new("bash")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/real-shapes.sh"
+        ))
+        .arg(d.path())
+        .arg("movie-hdr10-mkvmerge")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "real-shapes.sh: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let yaml = "input:\n  kind: video\n  path: movie-hdr10-mkvmerge.mkv\n\
+                output:\n  kind: video\n  path: o.mkv\n  codec: libx264\n  preset: ultrafast\n";
+    std::fs::write(d.path().join("m.yaml"), yaml).unwrap();
+    single_and_split(d.path(), "m.yaml", "{}.mkv", &[2]);
+    let probe = |name: &str, what: &[&str]| -> serde_json::Value {
+        let o = Command::new("ffprobe")
+            .args(["-v", "error", "-of", "json"])
+            .args(what)
+            .arg(d.path().join(name))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let streams = |name: &str| -> Vec<(String, String, String)> {
+        let v = probe(name, &["-show_streams"]);
+        v["streams"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| {
+                let f = |k: &str| s[k].as_str().unwrap_or("").to_string();
+                (
+                    f("codec_type"),
+                    f("codec_name"),
+                    s["tags"]["language"].as_str().unwrap_or("").to_string(),
+                )
+            })
+            .collect()
+    };
+    let (single, split) = (streams("single.mkv"), streams("split-2.mkv"));
+    assert_eq!(single, split);
+    for kind in ["audio", "subtitle", "attachment"] {
+        assert!(single.iter().any(|s| s.0 == kind), "no {kind}: {single:?}");
+    }
+    let chapters = |name: &str| {
+        probe(name, &["-show_chapters"])["chapters"]
+            .as_array()
+            .unwrap()
+            .len()
+    };
+    assert_eq!(chapters("single.mkv"), 2);
+    assert_eq!(chapters("split-2.mkv"), 2);
+    let times = |name: &str| -> Vec<String> {
+        let v = probe(
+            name,
+            &["-select_streams", "v", "-show_entries", "packet=pts_time"],
+        );
+        let mut t: Vec<String> = v["packets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["pts_time"].as_str().unwrap_or("").to_string())
+            .collect();
+        t.sort();
+        t
+    };
+    let t = times("single.mkv");
+    assert!(t.len() > 60, "{t:?}");
+    assert_eq!(t, times("split-2.mkv"));
+}
