@@ -8,6 +8,7 @@ pub mod config;
 pub mod control;
 pub mod run;
 pub mod split;
+pub mod stats;
 pub mod white;
 
 pub use control::{Control, Stage, StageError};

@@ -13,6 +13,7 @@
 use super::actor::{self, ActorSettings, ActorState, Stated};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
+use super::stats::{StatMsg, fused_input};
 use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
@@ -21,7 +22,6 @@ use crate::io::{
 };
 use crate::kernel::auto::{KernelConfig, KernelMode};
 use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
-use crate::model::statistic::frame_statistic;
 use crate::model::{Display, DisplayParams, FrameParams};
 use crate::model::{Encoding, OutputEncoding};
 use crate::pipeline::config::ModelSpec;
@@ -105,10 +105,6 @@ pub fn frames_in_flight_bound(workers: usize, queue: usize) -> usize {
     4 * queue + 2 * workers + 2 * (workers + queue) + 2
 }
 
-struct StatMsg {
-    frame: Frame,
-}
-
 /// Runs source → sink through the model. Blocks until done.
 pub fn run(
     source: Box<dyn FrameSource>,
@@ -185,7 +181,7 @@ pub fn run(
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
                 .spawn_scoped(scope, move || {
-                    stats_stage(rx, tx, &c, &p, stride, fast, policy)
+                    super::stats::stats_stage(rx, tx, &c, &p, stride, fast, policy)
                 })
                 .expect("spawning a statistics thread");
         }
@@ -357,70 +353,6 @@ fn source_stage(mut source: Box<dyn FrameSource>, tx: cb::Sender<StatMsg>, c: &C
         }
     }
     n
-}
-
-fn stats_stage(
-    rx: cb::Receiver<StatMsg>,
-    tx: tokio::sync::mpsc::Sender<Stated<Frame>>,
-    c: &Control,
-    p: &crate::model::ModelParams,
-    stride: usize,
-    fast: bool,
-    policy: super::white::SceneWhite,
-) {
-    for StatMsg { mut frame } in rx {
-        if c.aborted() {
-            break;
-        }
-        let stat = frame_stat(&mut frame, p, stride, fast);
-        let white = super::white::frame_goal(policy, &frame, p);
-        let msg = Stated {
-            index: frame.index,
-            pts: frame.pts,
-            stat,
-            white,
-            payload: frame,
-        };
-        if tx.blocking_send(msg).is_err() {
-            break;
-        }
-    }
-}
-
-/// The statistic of a frame as the statistics stage computes it. Unless
-/// the fast path takes the frame (it stays Y'CbCr), a Y'CbCr frame is
-/// decoded to linear light here and handed on so (the tone-mapping stage
-/// would decode it again).
-pub fn frame_stat(
-    frame: &mut Frame,
-    p: &crate::model::ModelParams,
-    stride: usize,
-    fast: bool,
-) -> crate::model::FrameStatistic {
-    match &frame.pixels {
-        // Fast path: the statistic straight from the planes (within
-        // 5·10⁻⁴ of the reference, `kernel::yuv`), and the frame stays
-        // Y'CbCr for the fused tone-mapping pass.
-        FramePixels::Yuv(planes) if fast && stride == 1 && fused_input(planes) => {
-            crate::kernel::yuv::fast_statistic_yuv(planes, p)
-        }
-        _ => {
-            if let FramePixels::Yuv(_) = &frame.pixels {
-                let (space, data) = frame.linear();
-                let data = data.into_owned();
-                frame.pixels = FramePixels::Linear { space, data };
-            }
-            let (space, data) = frame.linear();
-            let m = space.to_xyz();
-            let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
-            frame_statistic(&data, frame.width, to_xyz, stride, p)
-        }
-    }
-}
-
-/// Y'CbCr input the fused passes take: 4:2:0, a separable transfer (not HLG).
-fn fused_input(p: &YuvPlanes) -> bool {
-    p.chroma == Chroma::Cs420 && !matches!(p.signal.transfer, Transfer::Hlg { .. })
 }
 
 /// A tone-mapped frame and its trace row, on their way to the sink.

@@ -10,7 +10,8 @@ use crate::model::{DisplayParams, FrameStatistic};
 use crate::pipeline::actor::{ActorSettings, ActorState};
 use crate::pipeline::checkpoint::{ActorCheckpoint, Pts};
 use crate::pipeline::config::{OutputSpec, PipelineSpec};
-use crate::pipeline::run::{ToneMap, frame_stat};
+use crate::pipeline::run::ToneMap;
+use crate::pipeline::stats::frame_stat;
 use crate::pipeline::{Stage, StageError, build};
 use crate::trace::TraceFile;
 use anyhow::anyhow;
@@ -186,9 +187,8 @@ fn pass(
             let (rx, stx) = (rx.clone(), stx.clone());
             scope.spawn(move || {
                 for (mut frame, key) in rx {
-                    let stat = frame_stat(&mut frame, &p, stride, fast);
-                    let white = crate::pipeline::white::frame_goal(policy, &frame, &p);
-                    if stx.send((frame, key, (stat, white))).is_err() {
+                    let stat = frame_stat(&mut frame, &p, stride, fast, policy);
+                    if stx.send((frame, key, stat)).is_err() {
                         break;
                     }
                 }
