@@ -131,6 +131,15 @@ impl PreparedKernel for Chosen {
     fn map(&self, input: &[[f32; 3]], out: OutputBuffer<'_>) {
         self.inner.map(input, out)
     }
+    fn map_yuv420_8(
+        &self,
+        input: &[[f32; 3]],
+        width: usize,
+        height: usize,
+        out: &mut crate::io::YuvPlanes,
+    ) -> bool {
+        self.inner.map_yuv420_8(input, width, height, out)
+    }
     fn decisions(&self) -> KernelDecisions {
         self.decisions
     }

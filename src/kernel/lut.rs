@@ -284,6 +284,17 @@ impl PreparedKernel for PreparedLut {
         dispatch_map(&self.consts, &self.lut, input, out)
     }
 
+    fn map_yuv420_8(
+        &self,
+        input: &[[f32; 3]],
+        width: usize,
+        height: usize,
+        out: &mut crate::io::YuvPlanes,
+    ) -> bool {
+        super::yuv420::map_linear_420(&self.consts, &self.lut, input, width, height, out);
+        true
+    }
+
     fn decisions(&self) -> KernelDecisions {
         self.decisions
     }

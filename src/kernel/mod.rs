@@ -15,7 +15,9 @@ pub mod lut3d;
 pub mod oetf;
 pub mod reference;
 pub mod simd;
+pub mod statistic;
 pub mod yuv;
+pub mod yuv420;
 
 pub use auto::{Auto, KernelConfig, KernelMode, kernel_for};
 
@@ -62,6 +64,21 @@ pub trait PreparedKernel: Send + Sync {
     /// Maps `input` (linear pixels in the prepared space, cd/m²) into `out`
     /// (same length).
     fn map(&self, input: &[[f32; 3]], out: OutputBuffer<'_>);
+
+    /// Maps a whole linear frame (`width × height`) straight into 8-bit
+    /// BT.709 limited-range 4:2:0 planes with BT.1886
+    /// ([`yuv420::map_linear_420`]), if this kernel has that pass (the fast
+    /// strategies do); `false`: it has not, and `out` is untouched. Only for
+    /// an SDR BT.709 display (the caller checks).
+    fn map_yuv420_8(
+        &self,
+        _input: &[[f32; 3]],
+        _width: usize,
+        _height: usize,
+        _out: &mut crate::io::YuvPlanes,
+    ) -> bool {
+        false
+    }
 
     /// What was decided for this frame (for the pipeline's trace).
     fn decisions(&self) -> KernelDecisions {

@@ -50,6 +50,17 @@ impl PreparedKernel for PreparedSimd {
         dispatch_map(&self.consts, &Direct, input, out)
     }
 
+    fn map_yuv420_8(
+        &self,
+        input: &[[f32; 3]],
+        width: usize,
+        height: usize,
+        out: &mut crate::io::YuvPlanes,
+    ) -> bool {
+        super::yuv420::map_linear_420(&self.consts, &Direct, input, width, height, out);
+        true
+    }
+
     fn decisions(&self) -> KernelDecisions {
         self.decisions
     }

@@ -32,7 +32,7 @@
 
 use super::approx::log2;
 use super::decode::Decoder;
-use super::fast::{Consts, Direct, Encoders, LANES, Tone};
+use super::fast::{Consts, Direct, LANES, Tone};
 use super::lut::{Lut, LutShape};
 use super::lut3d::{Interp, Lut3dShape, NodeEval, YuvLut3d};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
@@ -248,13 +248,19 @@ impl FusedYuv {
 
     /// An empty output frame for `input`'s size.
     pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes {
-        let (cw, ch) = Chroma::Cs420.plane_size(input.width, input.height);
+        Self::empty_output(input.width, input.height, self.peak)
+    }
+
+    /// An empty BT.709 8-bit 4:2:0 frame of `width × height` for a display
+    /// of `peak` cd/m² (what the fused passes write).
+    pub fn empty_output(width: usize, height: usize, peak: f64) -> YuvPlanes {
+        let (cw, ch) = Chroma::Cs420.plane_size(width, height);
         YuvPlanes {
-            signal: bt709_out_signal(self.peak),
+            signal: bt709_out_signal(peak),
             chroma: Chroma::Cs420,
-            width: input.width,
-            height: input.height,
-            y: vec![0; input.width * input.height],
+            width,
+            height,
+            y: vec![0; width * height],
             u: vec![0; cw * ch],
             v: vec![0; cw * ch],
         }
@@ -310,6 +316,13 @@ impl FusedYuv {
         }
     }
 
+    fn strip<'a>(&'a self, input: &'a YuvPlanes) -> super::yuv420::YuvStrip<'a> {
+        super::yuv420::YuvStrip {
+            decoder: &self.decoder,
+            input,
+        }
+    }
+
     fn rows_with<T: Tone>(
         &self,
         tone: &T,
@@ -330,10 +343,9 @@ impl FusedYuv {
             super::fast::Isa::Avx512 => unsafe {
                 rows_avx512(self, tone, input, cy0, y_out, u_out, v_out)
             },
-            _ => rows_generic(
-                self,
+            _ => super::yuv420::rows(
+                &self.strip(input),
                 |px: &[[f32; 3]]| super::fast::block_baseline(&self.consts, tone, px),
-                input,
                 cy0,
                 y_out,
                 u_out,
@@ -361,7 +373,7 @@ macro_rules! fused_isa_variant {
             // The block is a separate function for this ISA: inlined into
             // this loop, LLVM does not vectorise it.
             let block = |px: &[[f32; 3]]| super::fast::$block(&k.consts, tone, px);
-            rows_generic(k, block, input, cy0, y_out, u_out, v_out)
+            super::yuv420::rows(&k.strip(input), block, cy0, y_out, u_out, v_out)
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -379,97 +391,6 @@ fused_isa_variant!(
     block_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
-
-/// Luma and chroma weights of the BT.709 output in `f32`.
-const KR: f32 = 0.2126;
-const KB: f32 = 0.0722;
-
-#[inline(always)]
-fn q8(v: f32) -> u16 {
-    let v = if v.is_nan() { 0.0 } else { v };
-    (v + 0.5).floor().clamp(0.0, 255.0) as u16
-}
-
-#[inline(always)]
-fn rows_generic<B: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
-    k: &FusedYuv,
-    block: B,
-    input: &YuvPlanes,
-    cy0: usize,
-    y_out: &mut [u16],
-    u_out: &mut [u16],
-    v_out: &mut [u16],
-) {
-    let (w, h) = (input.width, input.height);
-    let cw = w.div_ceil(2);
-    let rows = u_out.len() / cw.max(1);
-    let oetf = Encoders::get().table_f(Encoding::Bt1886);
-    let (sx, sy) = input.chroma.shifts();
-    let (icw, _) = input.chroma.plane_size(w, h);
-    const BLOCKS: usize = LANES / 4;
-    for r in 0..rows {
-        let cy = cy0 + r;
-        for bx0 in (0..cw).step_by(BLOCKS) {
-            // Up to 8 blocks = 16 pixels: lane 4·b + (2·dy + dx).
-            let (mut cy_, mut cu, mut cv) = ([0u16; LANES], [0u16; LANES], [0u16; LANES]);
-            let mut valid = [false; LANES];
-            for b in 0..BLOCKS {
-                let bx = bx0 + b;
-                if bx >= cw {
-                    break;
-                }
-                for d in 0..4 {
-                    let (x, y) = (2 * bx + (d & 1), 2 * cy + (d >> 1));
-                    if x < w && y < h {
-                        let ci = (y >> sy) * icw + (x >> sx);
-                        cy_[4 * b + d] = input.y[y * w + x];
-                        cu[4 * b + d] = input.u[ci];
-                        cv[4 * b + d] = input.v[ci];
-                        valid[4 * b + d] = true;
-                    }
-                }
-            }
-            let mut px = k.decoder.decode_block(&cy_, &cu, &cv);
-            for i in 0..LANES {
-                if !valid[i] {
-                    px[i] = [0.0; 3];
-                }
-            }
-            let rgb = block(&px);
-            // Not `rgb.map(..)`: `array::map`'s closure wrapper is compiled
-            // without this function's target features (measured: a third of
-            // this loop's time went to software `fmaf` calls).
-            let e = [
-                oetf.encode_block(&rgb[0]),
-                oetf.encode_block(&rgb[1]),
-                oetf.encode_block(&rgb[2]),
-            ];
-            for b in 0..BLOCKS {
-                let bx = bx0 + b;
-                if bx >= cw {
-                    break;
-                }
-                let (mut cb, mut cr, mut n) = (0.0f32, 0.0f32, 0.0f32);
-                for d in 0..4 {
-                    let i = 4 * b + d;
-                    if !valid[i] {
-                        continue;
-                    }
-                    let (rr, gg, bb) = (e[0][i], e[1][i], e[2][i]);
-                    let yy = KR * rr + (1.0 - KR - KB) * gg + KB * bb;
-                    cb += (bb - yy) / (2.0 * (1.0 - KB));
-                    cr += (rr - yy) / (2.0 * (1.0 - KR));
-                    n += 1.0;
-                    let (x, y) = (2 * bx + (d & 1), 2 * r + (d >> 1));
-                    y_out[y * w + x] = q8(16.0 + 219.0 * yy);
-                }
-                let ci = r * cw + bx;
-                u_out[ci] = q8(128.0 + 224.0 * cb / n);
-                v_out[ci] = q8(128.0 + 224.0 * cr / n);
-            }
-        }
-    }
-}
 
 /// The reference of the fused path (see the module docs), `f64`, slow.
 pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {

@@ -416,6 +416,13 @@ pub struct ToneMap<'a> {
 }
 
 impl ToneMap<'_> {
+    /// What SDR video sinks take: 8-bit BT.1886 4:2:0 Y'CbCr.
+    const SDR_420: OutputFormat = OutputFormat::Yuv {
+        bits: 8,
+        chroma: Chroma::Cs420,
+        encoding: OutputEncoding::Sdr(Encoding::Bt1886),
+    };
+
     /// The planes of a frame the fused Y'CbCr pass maps, if it does.
     fn fused<'f>(&self, params: &FrameParams, frame: &'f Frame) -> Option<&'f YuvPlanes> {
         match &frame.pixels {
@@ -423,12 +430,7 @@ impl ToneMap<'_> {
                 if self.config.mode != KernelMode::Reference
                     && fused_input(planes)
                     && params.display.is_sdr_bt709()
-                    && self.format
-                        == (OutputFormat::Yuv {
-                            bits: 8,
-                            chroma: Chroma::Cs420,
-                            encoding: Encoding::Bt1886.into(),
-                        }) =>
+                    && self.format == Self::SDR_420 =>
             {
                 Some(planes)
             }
@@ -494,6 +496,16 @@ impl ToneMap<'_> {
         }
         let prepared = kernel.prepare(params, &space);
         let decisions = prepared.decisions();
+        // The fast strategies map a linear frame straight into the 8-bit
+        // 4:2:0 planes of an SDR BT.709 video (`kernel::yuv420`); the
+        // reference kernel has no such pass and takes the general arm below.
+        if format == Self::SDR_420 && params.display.is_sdr_bt709() {
+            let mut out =
+                crate::kernel::yuv::FusedYuv::empty_output(frame.width, frame.height, peak);
+            if prepared.map_yuv420_8(&input, frame.width, frame.height, &mut out) {
+                return Ok((OutputPixels::Yuv(out), decisions));
+            }
+        }
         let pixels = match format {
             OutputFormat::Rgb8(enc) => {
                 let mut out = vec![[0u8; 3]; n];

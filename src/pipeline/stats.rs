@@ -82,7 +82,18 @@ fn luminance_stat(
             let (space, data) = frame.linear();
             let m = space.to_xyz();
             let to_xyz = matches!(space, crate::io::PixelSpace::LinearRgb(_)).then_some(&m);
-            frame_statistic(&data, frame.width, to_xyz, stride, p)
+            if fast {
+                // Within 10⁻⁴ of the reference (`kernel::statistic`).
+                crate::kernel::statistic::fast_statistic_linear(
+                    &data,
+                    frame.width,
+                    to_xyz,
+                    stride,
+                    p,
+                )
+            } else {
+                frame_statistic(&data, frame.width, to_xyz, stride, p)
+            }
         }
     }
 }

@@ -1,0 +1,207 @@
+//! The frame statistic (MODEL_NOTES S3) of a linear frame, fast (issue 13):
+//! the same sums as [`crate::model::statistic::frame_statistic`] in the same
+//! fixed order of rows, but each row in blocks of [`LANES`] pixels with an
+//! `f32` matrix, the `f32` S0 guards and the `f32` log2 of
+//! [`super::approx`], summed in 16 `f32` lane sums added in `f64` at the
+//! row's end (as [`super::yuv::fast_statistic_yuv`] does for planes).
+//!
+//! **Difference**: not bit-identical to the reference; |G_fast/G_ref − 1| ≤
+//! 10⁻⁴ (tested on the hard cases and real crops), and a pixel within that
+//! margin of the validity floor (10⁻⁶ cd/m²) can fall on the other side of
+//! it. Non-finite pixels are counted and left out exactly as the reference
+//! does. Any split of the frame by rows gives the same bits.
+
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
+use super::approx::log2;
+use super::fast::LANES;
+use crate::colour::Mat3;
+use crate::model::ModelParams;
+use crate::model::input::ROD_FROM_XYZ;
+use crate::model::statistic::{FrameStatistic, RowSums};
+
+/// The statistic of `pixels` (row-major, `width` per row) whose values
+/// become XYZ through `to_xyz` (`None`: they are XYZ); every `stride`-th
+/// pixel of every `stride`-th row, as the reference samples them.
+pub fn fast_statistic_linear(
+    pixels: &[[f32; 3]],
+    width: usize,
+    to_xyz: Option<&Mat3>,
+    stride: usize,
+    p: &ModelParams,
+) -> FrameStatistic {
+    let m = to_xyz.copied().unwrap_or(crate::colour::matrix::IDENTITY);
+    let m: [[f32; 3]; 3] = m.map(|r| r.map(|v| v as f32));
+    match super::fast::isa() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
+        super::fast::Isa::Avx2 => unsafe { linear_avx2(pixels, width, &m, stride, p) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported every feature `linear_avx512` is compiled for.
+        super::fast::Isa::Avx512 => unsafe { linear_avx512(pixels, width, &m, stride, p) },
+        _ => linear_generic(pixels, width, &m, stride, p),
+    }
+}
+
+#[inline(always)]
+fn linear_generic(
+    pixels: &[[f32; 3]],
+    width: usize,
+    m: &[[f32; 3]; 3],
+    stride: usize,
+    p: &ModelParams,
+) -> FrameStatistic {
+    let (stride, width) = (stride.max(1), width.max(1));
+    let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
+    let rod = ROD_FROM_XYZ.map(|v| v as f32);
+    let ln2 = std::f64::consts::LN_2;
+    let mut rows = Vec::with_capacity(pixels.len() / width / stride + 1);
+    // A plain loop (not an iterator consumed elsewhere), so that the body is
+    // compiled with the caller's target features.
+    for row in pixels.chunks(width).step_by(stride) {
+        let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
+        let (mut cnt_a, mut cnt_b) = ([0u32; LANES], [0u32; LANES]);
+        let mut nonfinite = [0u32; LANES];
+        let n_row = row.len().div_ceil(stride);
+        for j0 in (0..n_row).step_by(LANES) {
+            let n = LANES.min(n_row - j0);
+            let mut px = [[0f32; 3]; LANES];
+            if stride == 1 {
+                px[..n].copy_from_slice(&row[j0..j0 + n]);
+            } else {
+                for i in 0..n {
+                    px[i] = row[(j0 + i) * stride];
+                }
+            }
+            let (mut ya, mut yb, mut fin) = ([0f32; LANES], [0f32; LANES], [false; LANES]);
+            for i in 0..LANES {
+                let c = px[i];
+                fin[i] = c[0].is_finite() & c[1].is_finite() & c[2].is_finite();
+                let c = if fin[i] { c } else { [0.0; 3] };
+                // S0: negative components → 0, chromaticity-preserving
+                // scale when one exceeds the ceiling.
+                let xyz: [f32; 3] = std::array::from_fn(|r| {
+                    m[r][0]
+                        .mul_add(c[0], m[r][1].mul_add(c[1], m[r][2] * c[2]))
+                        .max(0.0)
+                });
+                let big = xyz[0].max(xyz[1]).max(xyz[2]);
+                let s = if big > ceil { ceil / big } else { 1.0 };
+                let (x, y, z) = (xyz[0] * s, xyz[1] * s, xyz[2] * s);
+                ya[i] = y.min(ceil);
+                yb[i] = rod[0]
+                    .mul_add(x, rod[1].mul_add(y, rod[2] * z))
+                    .max(0.0)
+                    .min(ceil);
+            }
+            for i in 0..LANES {
+                let live = i < n;
+                let va = live & fin[i] & (ya[i] >= floor);
+                let vb = live & fin[i] & (yb[i] >= floor);
+                let la = log2(ya[i]);
+                let lb = log2(yb[i]);
+                acc_a[i] += if va { la } else { 0.0 };
+                acc_b[i] += if vb { lb } else { 0.0 };
+                cnt_a[i] += va as u32;
+                cnt_b[i] += vb as u32;
+                nonfinite[i] += (live & !fin[i]) as u32;
+            }
+        }
+        let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
+        let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
+        rows.push(RowSums {
+            ln_cone: lc * ln2,
+            n_cone: cnt_a.iter().map(|&v| v as u64).sum(),
+            ln_rod: lr * ln2,
+            n_rod: cnt_b.iter().map(|&v| v as u64).sum(),
+            nonfinite: nonfinite.iter().map(|&v| v as u64).sum(),
+        });
+    }
+    FrameStatistic::from_rows(rows, p)
+}
+
+macro_rules! statistic_isa_variant {
+    ($name:ident, $feat:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        fn $name(
+            pixels: &[[f32; 3]],
+            width: usize,
+            m: &[[f32; 3]; 3],
+            stride: usize,
+            p: &ModelParams,
+        ) -> FrameStatistic {
+            linear_generic(pixels, width, m, stride, p)
+        }
+    };
+}
+
+statistic_isa_variant!(linear_avx2, "avx2,fma");
+statistic_isa_variant!(linear_avx512, "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::statistic::frame_statistic;
+
+    /// Hard pixels: NaN, ±Inf, negative, zero, below the floor, above the
+    /// ceiling, saturated primaries over 12 decades.
+    fn hard_frame() -> (Vec<[f32; 3]>, usize) {
+        let mut px = Vec::new();
+        let specials = [
+            [f32::NAN, 1.0, 1.0],
+            [f32::INFINITY, 1.0, 1.0],
+            [1.0, f32::NEG_INFINITY, 1.0],
+            [-5.0, 2.0, 3.0],
+            [0.0; 3],
+            [1e-9, 1e-9, 1e-9],
+            [5e8, 1e8, 1e3],
+            [f32::MAX, 1.0, 1.0],
+        ];
+        px.extend_from_slice(&specials);
+        for k in 0..997 {
+            let l = 10f32.powf(-4.0 + 12.0 * k as f32 / 997.0);
+            let c = match k % 4 {
+                0 => [l, 0.0, 0.0],
+                1 => [0.0, l, 0.0],
+                2 => [0.0, 0.0, l],
+                _ => [l, 0.9 * l, 0.7 * l],
+            };
+            px.push(c);
+        }
+        (px, 67)
+    }
+
+    #[test]
+    fn matches_the_reference_on_hard_pixels() {
+        let p = ModelParams::default();
+        let (px, w) = hard_frame();
+        let m = crate::colour::Primaries::BT2020.rgb_to_xyz();
+        for stride in [1, 2, 3] {
+            for to_xyz in [None, Some(&m)] {
+                let r = frame_statistic(&px, w, to_xyz, stride, &p);
+                let f = fast_statistic_linear(&px, w, to_xyz, stride, &p);
+                assert_eq!(f.nonfinite, r.nonfinite, "stride {stride}");
+                assert!(f.valid_cone.abs_diff(r.valid_cone) <= 1, "{f:?} {r:?}");
+                assert!(f.valid_rod.abs_diff(r.valid_rod) <= 1, "{f:?} {r:?}");
+                assert!((f.g_cone / r.g_cone - 1.0).abs() < 1e-4, "{f:?} {r:?}");
+                assert!((f.g_rod / r.g_rod - 1.0).abs() < 1e-4, "{f:?} {r:?}");
+            }
+        }
+    }
+
+    /// Oracle 14 (statistic part), as the reference: all-zero and all-NaN
+    /// frames fall back to the floor.
+    #[test]
+    fn degenerate_frames() {
+        let p = ModelParams::default();
+        let s = fast_statistic_linear(&[[0.0f32; 3]; 40], 8, None, 1, &p);
+        assert_eq!(
+            (s.g_cone, s.g_rod, s.nonfinite, s.valid_cone),
+            (1e-6, 1e-6, 0, 0)
+        );
+        let s = fast_statistic_linear(&[[f32::NAN; 3]; 40], 8, None, 1, &p);
+        assert_eq!((s.g_cone, s.g_rod, s.nonfinite), (1e-6, 1e-6, 40));
+    }
+}

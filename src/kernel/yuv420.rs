@@ -1,0 +1,311 @@
+//! The 4:2:0 output stage shared by the fused passes (issue 13): strips of
+//! [`BLOCKS`] 2×2 blocks (16 pixels, lane `4·b + 2·dy + dx`) from a
+//! [`Strip`] source (decoded Y'CbCr planes, or a linear frame), through the
+//! tone block, the BT.1886 encode table and the BT.709 matrix into 8-bit
+//! limited-range Y' per pixel and Cb/Cr as the mean of the block's
+//! unquantised Cb/Cr (the definition of [`super::yuv::reference_yuv420`]).
+//!
+//! Interior strips (all 16 pixels inside the picture) take branch-free lane
+//! loops; strips on the right and bottom edges take the checked loops. Both
+//! compute every value with the same operations in the same order, so a
+//! pixel's codes never depend on which loop wrote them (or on the threads).
+
+// Lane loops index several arrays in lock step on purpose (they vectorise).
+#![allow(clippy::needless_range_loop)]
+
+use super::decode::Decoder;
+use super::fast::{Consts, Encoders, LANES, Tone};
+use crate::io::YuvPlanes;
+use crate::model::Encoding;
+
+/// 2×2 blocks per strip.
+pub(crate) const BLOCKS: usize = LANES / 4;
+
+/// Luma and chroma weights of the BT.709 output in `f32`.
+const KR: f32 = 0.2126;
+const KB: f32 = 0.0722;
+
+/// Where the strips' linear pixels come from.
+pub(crate) trait Strip {
+    /// Picture size in pixels.
+    fn size(&self) -> (usize, usize);
+    /// Linear RGB (cd/m², in the source's primaries) of the 16 pixels of
+    /// blocks `bx0 .. bx0 + BLOCKS` of block row `cy`; all inside the picture.
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES];
+    /// The same for a strip on an edge: lanes outside the picture are black
+    /// and `false` in the mask.
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]);
+}
+
+/// Decoded Y'CbCr planes (any chroma siting the decoder takes; the fused
+/// passes give it 4:2:0).
+pub(crate) struct YuvStrip<'a> {
+    pub(crate) decoder: &'a Decoder,
+    pub(crate) input: &'a YuvPlanes,
+}
+
+impl YuvStrip<'_> {
+    #[inline(always)]
+    fn codes(&self, cy: usize, bx0: usize, lanes: &[bool; LANES]) -> [[u16; LANES]; 3] {
+        let p = self.input;
+        let (w, h) = (p.width, p.height);
+        let (sx, sy) = p.chroma.shifts();
+        let (icw, _) = p.chroma.plane_size(w, h);
+        let mut c = [[0u16; LANES]; 3];
+        for i in 0..LANES {
+            if lanes[i] {
+                let (b, d) = (i / 4, i % 4);
+                let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
+                let ci = (y >> sy) * icw + (x >> sx);
+                c[0][i] = p.y[y * w + x];
+                c[1][i] = p.u[ci];
+                c[2][i] = p.v[ci];
+            }
+        }
+        c
+    }
+}
+
+impl Strip for YuvStrip<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.input.width, self.input.height)
+    }
+
+    #[inline(always)]
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES] {
+        let c = self.codes(cy, bx0, &[true; LANES]);
+        self.decoder.decode_block(&c[0], &c[1], &c[2])
+    }
+
+    #[inline(always)]
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]) {
+        let valid = edge_mask(self.size(), cy, bx0);
+        let c = self.codes(cy, bx0, &valid);
+        let mut px = self.decoder.decode_block(&c[0], &c[1], &c[2]);
+        for i in 0..LANES {
+            if !valid[i] {
+                px[i] = [0.0; 3];
+            }
+        }
+        (px, valid)
+    }
+}
+
+/// A linear frame, row-major.
+pub(crate) struct LinearStrip<'a> {
+    pub(crate) pixels: &'a [[f32; 3]],
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+}
+
+impl Strip for LinearStrip<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    #[inline(always)]
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES] {
+        let w = self.width;
+        let x0 = 2 * bx0;
+        let top = &self.pixels[2 * cy * w + x0..][..2 * BLOCKS];
+        let bottom = &self.pixels[(2 * cy + 1) * w + x0..][..2 * BLOCKS];
+        let mut px = [[0.0f32; 3]; LANES];
+        for b in 0..BLOCKS {
+            px[4 * b] = top[2 * b];
+            px[4 * b + 1] = top[2 * b + 1];
+            px[4 * b + 2] = bottom[2 * b];
+            px[4 * b + 3] = bottom[2 * b + 1];
+        }
+        px
+    }
+
+    #[inline(always)]
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]) {
+        let valid = edge_mask(self.size(), cy, bx0);
+        let mut px = [[0.0f32; 3]; LANES];
+        for i in 0..LANES {
+            if valid[i] {
+                let (b, d) = (i / 4, i % 4);
+                let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
+                px[i] = self.pixels[y * self.width + x];
+            }
+        }
+        (px, valid)
+    }
+}
+
+/// Which lanes of a strip lie inside a `w × h` picture.
+#[inline(always)]
+fn edge_mask((w, h): (usize, usize), cy: usize, bx0: usize) -> [bool; LANES] {
+    let mut valid = [false; LANES];
+    for i in 0..LANES {
+        let (b, d) = (i / 4, i % 4);
+        let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
+        valid[i] = x < w && y < h;
+    }
+    valid
+}
+
+#[inline(always)]
+fn q8(v: f32) -> u16 {
+    let v = if v.is_nan() { 0.0 } else { v };
+    (v + 0.5).floor().clamp(0.0, 255.0) as u16
+}
+
+/// The fused passes' row loop: block rows `cy0 ..` (as many as `u_out`
+/// holds) of `src` into the given slices of the output planes (luma rows
+/// `2·cy0 ..`); `block` computes a strip's display-linear RGB.
+#[inline(always)]
+pub(crate) fn rows<S: Strip, B: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
+    src: &S,
+    block: B,
+    cy0: usize,
+    y_out: &mut [u16],
+    u_out: &mut [u16],
+    v_out: &mut [u16],
+) {
+    let (w, h) = src.size();
+    let cw = w.div_ceil(2);
+    let rows = u_out.len() / cw.max(1);
+    let oetf = Encoders::get().table_f(Encoding::Bt1886);
+    for r in 0..rows {
+        let cy = cy0 + r;
+        for bx0 in (0..cw).step_by(BLOCKS) {
+            let interior = 2 * (bx0 + BLOCKS) <= w && 2 * cy + 1 < h;
+            let (px, valid) = if interior {
+                (src.interior(cy, bx0), [true; LANES])
+            } else {
+                src.edge(cy, bx0)
+            };
+            let rgb = block(&px);
+            // Not `rgb.map(..)`: `array::map`'s closure wrapper is compiled
+            // without this function's target features (measured: a third of
+            // this loop's time went to software `fmaf` calls).
+            let e = [
+                oetf.encode_block(&rgb[0]),
+                oetf.encode_block(&rgb[1]),
+                oetf.encode_block(&rgb[2]),
+            ];
+            // Y', and each pixel's Cb, Cr before the block mean, per lane.
+            let (mut yq, mut cbl, mut crl) = ([0u16; LANES], [0f32; LANES], [0f32; LANES]);
+            for i in 0..LANES {
+                let (rr, gg, bb) = (e[0][i], e[1][i], e[2][i]);
+                let yy = KR * rr + (1.0 - KR - KB) * gg + KB * bb;
+                cbl[i] = (bb - yy) / (2.0 * (1.0 - KB));
+                crl[i] = (rr - yy) / (2.0 * (1.0 - KR));
+                yq[i] = q8(16.0 + 219.0 * yy);
+            }
+            if interior {
+                let base = 2 * r * w + 2 * bx0;
+                for b in 0..BLOCKS {
+                    y_out[base + 2 * b] = yq[4 * b];
+                    y_out[base + 2 * b + 1] = yq[4 * b + 1];
+                    y_out[base + w + 2 * b] = yq[4 * b + 2];
+                    y_out[base + w + 2 * b + 1] = yq[4 * b + 3];
+                }
+                let (mut u, mut v) = ([0u16; BLOCKS], [0u16; BLOCKS]);
+                for b in 0..BLOCKS {
+                    // Summed in lane order from 0, as the edge loop does.
+                    let cb = 0.0 + cbl[4 * b] + cbl[4 * b + 1] + cbl[4 * b + 2] + cbl[4 * b + 3];
+                    let cr = 0.0 + crl[4 * b] + crl[4 * b + 1] + crl[4 * b + 2] + crl[4 * b + 3];
+                    u[b] = q8(128.0 + 224.0 * cb / 4.0);
+                    v[b] = q8(128.0 + 224.0 * cr / 4.0);
+                }
+                let ci = r * cw + bx0;
+                u_out[ci..ci + BLOCKS].copy_from_slice(&u);
+                v_out[ci..ci + BLOCKS].copy_from_slice(&v);
+                continue;
+            }
+            for b in 0..BLOCKS {
+                let bx = bx0 + b;
+                if bx >= cw {
+                    break;
+                }
+                let (mut cb, mut cr, mut n) = (0.0f32, 0.0f32, 0.0f32);
+                for d in 0..4 {
+                    let i = 4 * b + d;
+                    if !valid[i] {
+                        continue;
+                    }
+                    cb += cbl[i];
+                    cr += crl[i];
+                    n += 1.0;
+                    let (x, y) = (2 * bx + (d & 1), 2 * r + (d >> 1));
+                    y_out[y * w + x] = yq[i];
+                }
+                let ci = r * cw + bx;
+                u_out[ci] = q8(128.0 + 224.0 * cb / n);
+                v_out[ci] = q8(128.0 + 224.0 * cr / n);
+            }
+        }
+    }
+}
+
+/// A linear frame (`width × height`, cd/m², in the space `k` was prepared
+/// for) mapped with `tone` straight into 8-bit BT.709 limited-range 4:2:0
+/// planes (`out`, resized to fit; BT.1886 at the display's peak): what the
+/// video sinks take, without the 16-bit RGB frame and its `f64` conversion.
+/// Only for an SDR BT.709 display (the caller checks).
+pub fn map_linear_420<T: Tone>(
+    k: &Consts,
+    tone: &T,
+    pixels: &[[f32; 3]],
+    width: usize,
+    height: usize,
+    out: &mut YuvPlanes,
+) {
+    let (cw, ch) = crate::io::Chroma::Cs420.plane_size(width, height);
+    out.chroma = crate::io::Chroma::Cs420;
+    out.width = width;
+    out.height = height;
+    out.y.resize(width * height, 0);
+    out.u.resize(cw * ch, 0);
+    out.v.resize(cw * ch, 0);
+    let src = LinearStrip {
+        pixels,
+        width,
+        height,
+    };
+    let (y, u, v) = (&mut out.y[..], &mut out.u[..], &mut out.v[..]);
+    match super::fast::isa() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
+        super::fast::Isa::Avx2 => unsafe { linear_avx2(k, tone, &src, y, u, v) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `isa()` reported every feature `linear_avx512` is compiled for.
+        super::fast::Isa::Avx512 => unsafe { linear_avx512(k, tone, &src, y, u, v) },
+        _ => rows(
+            &src,
+            |px: &[[f32; 3]]| super::fast::block_baseline(k, tone, px),
+            0,
+            y,
+            u,
+            v,
+        ),
+    }
+}
+
+macro_rules! linear_isa_variant {
+    ($rows:ident, $block:ident, $feat:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feat)]
+        fn $rows<T: Tone>(
+            k: &Consts,
+            tone: &T,
+            src: &LinearStrip<'_>,
+            y_out: &mut [u16],
+            u_out: &mut [u16],
+            v_out: &mut [u16],
+        ) {
+            let block = |px: &[[f32; 3]]| super::fast::$block(k, tone, px);
+            rows(src, block, 0, y_out, u_out, v_out)
+        }
+    };
+}
+
+linear_isa_variant!(linear_avx2, block_avx2, "avx2,fma");
+linear_isa_variant!(
+    linear_avx512,
+    block_avx512,
+    "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
+);
