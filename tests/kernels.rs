@@ -655,3 +655,67 @@ fn lut3d_any_codes_in_range() {
         }
     }
 }
+
+/// The linear frame's one pass into 8-bit 4:2:0 (`kernel::yuv420`, taken
+/// by EXR and HLG/4:2:2 input going to SDR video) matches the fused pass's
+/// reference within ±1 code on odd-sized crops (edge strips included), for
+/// `simd` and the 2-D table (±3).
+#[test]
+fn linear_420_pass_matches_its_reference() {
+    let d = display();
+    let p = ModelParams::default();
+    for s in &real_scenes() {
+        let planes = hdr10_crop(s, 97, 61);
+        let linear = planes.to_linear();
+        let space = PixelSpace::LinearRgb(Primaries::BT2020);
+        let st = reference_statistic_yuv(&planes, &p);
+        for state in [
+            AdaptationState::steady(st.g_cone, st.g_rod, &p),
+            AdaptationState::steady(0.3, 0.25, &p),
+        ] {
+            let fp = FrameParams::from_state(state, &d, &p);
+            let r = reference_yuv420(&fp, &planes);
+            for (kernel, bound) in [
+                (&Simd as &dyn Kernel, 1u16),
+                (
+                    &LutKernel(LutShape {
+                        m: 5,
+                        ratio_bits: Some(1),
+                    }) as &dyn Kernel,
+                    3,
+                ),
+            ] {
+                let prepared = kernel.prepare(&fp, &space);
+                let mut out = FusedYuv::empty_output(1, 1, fp.display.peak);
+                assert!(prepared.map_yuv420_8(&linear, planes.width, planes.height, &mut out));
+                for (name, a, b) in [
+                    ("Y", &r.y, &out.y),
+                    ("Cb", &r.u, &out.u),
+                    ("Cr", &r.v, &out.v),
+                ] {
+                    assert_eq!(a.len(), b.len());
+                    let worst = a
+                        .iter()
+                        .zip(b.iter())
+                        .map(|(x, y)| x.abs_diff(*y))
+                        .max()
+                        .unwrap();
+                    assert!(
+                        worst <= bound,
+                        "{} {name} {}: off by {worst}",
+                        s.name,
+                        kernel.name()
+                    );
+                }
+            }
+        }
+        // The reference kernel has no such pass.
+        let fp = FrameParams::from_state(AdaptationState::steady(1.0, 1.0, &p), &d, &p);
+        let mut out = FusedYuv::empty_output(1, 1, 100.0);
+        assert!(
+            !Reference
+                .prepare(&fp, &space)
+                .map_yuv420_8(&linear, 97, 61, &mut out)
+        );
+    }
+}

@@ -489,15 +489,17 @@ impl SequenceSource {
             .unwrap_or_else(|| self.default_scale()) as f32;
         let mut data = img.pixels;
         let (mut nonfinite, mut negative) = (0u64, 0u64);
-        for px in &mut data {
-            if scale != 1.0 {
-                *px = px.map(|c| c * scale);
+        if scale != 1.0 {
+            for px in &mut data {
+                *px = [px[0] * scale, px[1] * scale, px[2] * scale];
             }
-            if !(px[0].is_finite() && px[1].is_finite() && px[2].is_finite()) {
-                nonfinite += 1;
-            } else if px[0] < 0.0 || px[1] < 0.0 || px[2] < 0.0 {
-                negative += 1;
-            }
+        }
+        // Branch-free counts (the usual frame has neither kind).
+        for px in &data {
+            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
+            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
+            nonfinite += u64::from(!finite);
+            negative += u64::from(finite & neg);
         }
         if nonfinite + negative > 0 {
             self.bad.nonfinite += nonfinite;

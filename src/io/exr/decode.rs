@@ -133,7 +133,16 @@ pub(super) fn read_with_crate(
                 .iter()
                 .find(|c| &c.name == name)
                 .ok_or_else(|| format!("channel {name} was not decoded"))?;
-            let data: Vec<f32> = c.sample_data.values_as_f32().collect();
+            let data: Vec<f32> = match &c.sample_data {
+                // The bulk of real files: converted a vector at a time (F16C).
+                exr::image::FlatSamples::F16(v) => {
+                    use half::slice::HalfFloatSliceExt;
+                    let mut out = vec![0f32; v.len()];
+                    v.convert_to_f32_slice(&mut out);
+                    out
+                }
+                other => other.values_as_f32().collect(),
+            };
             if data.len() != width * height {
                 return Err(format!("channel {name} has {} samples", data.len()));
             }

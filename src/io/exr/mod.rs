@@ -304,7 +304,9 @@ fn pixels_of(
 ) -> Result<(PixelSpace, Vec<[f32; 3]>), PixelsError> {
     let zip3 = |p: &[Plane]| -> Vec<[f32; 3]> {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
-        (0..a.len()).map(|i| [a[i], b[i], c[i]]).collect()
+        let n = a.len().min(b.len()).min(c.len());
+        let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+        (0..n).map(|i| [a[i], b[i], c[i]]).collect()
     };
     Ok(match set {
         ColourSet::Rgb(_) => (attrs.rgb_space(), zip3(planes)),
