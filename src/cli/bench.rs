@@ -38,6 +38,9 @@ pub enum What {
     Kernels,
     /// How well each scene-white estimator finds the illuminant (issue 10).
     White,
+    /// Read every frame of the sequence `--input` and discard it (the
+    /// pipeline's source alone: decode, scale, checks).
+    Read,
 }
 
 #[derive(clap::Args, Debug)]
@@ -62,6 +65,9 @@ pub struct Args {
     /// Worker threads for the all-threads figures; default: all cores.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// `read`: the frames, as a pattern (`exr/frame_%04d.exr`).
+    #[arg(long, value_name = "PATTERN")]
+    pub input: Option<String>,
 }
 
 struct Strategy {
@@ -211,6 +217,13 @@ fn subsample(s: &Scene, step: usize) -> Vec<[f32; 3]> {
 }
 
 pub fn run(args: Args) -> CliResult {
+    if args.what == What::Read {
+        let pattern = args
+            .input
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("bench read needs --input PATTERN"))?;
+        return super::bench_read::run(pattern);
+    }
     if args.what == What::White {
         let rows = adaptone::metrics::white::measure();
         let table = adaptone::metrics::white::markdown(&rows);
@@ -393,7 +406,7 @@ pub fn run(args: Args) -> CliResult {
 
 /// Process CPU time (user + system, all threads including finished ones),
 /// seconds, from `/proc/self/stat` (clock ticks of 10 ms; 0 where unavailable).
-fn process_cpu_s() -> f64 {
+pub(super) fn process_cpu_s() -> f64 {
     std::fs::read_to_string("/proc/self/stat")
         .ok()
         .and_then(|s| {

@@ -1,6 +1,7 @@
 //! Argument parsing (clap) and dispatch to the subcommands.
 
 mod bench;
+mod bench_read;
 mod regress;
 mod run;
 mod sample;

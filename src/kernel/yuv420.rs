@@ -309,3 +309,55 @@ linear_isa_variant!(
     block_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{AdaptationState, Display, DisplayParams, FrameParams, ModelParams};
+
+    /// Pixels 16…29 of each row lie in an interior strip of a 40-pixel-wide
+    /// frame and in an edge strip of a 30-pixel-wide one: their codes agree.
+    #[test]
+    fn interior_and_edge_strips_give_the_same_codes() {
+        let p = ModelParams::default();
+        let d = DisplayParams::new(&Display::default(), &p);
+        let fp = FrameParams::from_state(AdaptationState::steady(20.0, 18.0, &p), &d, &p);
+        let space = crate::io::PixelSpace::LinearRgb(crate::colour::Primaries::BT709);
+        let k = Consts::new(&fp, &space);
+        let h = 6;
+        let px = |w: usize| -> Vec<[f32; 3]> {
+            (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f32, (i / w) as f32);
+                    [0.5 + 3.0 * x, 40.0 / (1.0 + y), 0.1 + (x * y) % 7.0]
+                })
+                .collect()
+        };
+        let map = |w: usize| {
+            // The same picture content: a 40-wide frame's left 30 columns.
+            let full = px(40);
+            let pixels: Vec<[f32; 3]> = (0..w * h).map(|i| full[(i / w) * 40 + i % w]).collect();
+            let mut out = super::super::yuv::FusedYuv::empty_output(1, 1, 100.0);
+            map_linear_420(&k, &super::super::fast::Direct, &pixels, w, h, &mut out);
+            out
+        };
+        let (wide, narrow) = (map(40), map(30));
+        for y in 0..h {
+            assert_eq!(
+                wide.y[y * 40 + 16..y * 40 + 30],
+                narrow.y[y * 30 + 16..y * 30 + 30]
+            );
+        }
+        for cy in 0..h / 2 {
+            assert_eq!(
+                wide.u[cy * 20 + 8..cy * 20 + 15],
+                narrow.u[cy * 15 + 8..cy * 15 + 15]
+            );
+            assert_eq!(
+                wide.v[cy * 20 + 8..cy * 20 + 15],
+                narrow.v[cy * 15 + 8..cy * 15 + 15]
+            );
+        }
+        assert!(wide.y.iter().any(|&c| c > 16), "not all black");
+    }
+}
