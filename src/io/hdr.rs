@@ -50,5 +50,6 @@ pub fn read_hdr(path: &Path) -> Result<HdrImage, IoError> {
         frames_per_second: None,
         selection: None,
         notes: Vec::new(),
+        bad_pixels: None,
     })
 }

@@ -147,6 +147,14 @@ pub struct BadPixelCounts {
     pub frames: u64,
 }
 
+/// Reads one file of a sequence (any thread).
+fn read_file(format: Format, path: &Path, select: &ExrSelect) -> Result<HdrImage, IoError> {
+    match format {
+        Format::Exr => super::exr::read_exr_with(path, select),
+        Format::Hdr => super::hdr::read_hdr(path),
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {
     Exr,
@@ -176,6 +184,9 @@ pub struct SequenceSource {
     height: usize,
     next: u64,
     pending: Option<Frame>,
+    /// The file after the last one delivered, being read on its own thread
+    /// (one frame ahead, so that decoding overlaps the consumer's work).
+    ahead: Option<(u64, std::thread::JoinHandle<Result<HdrImage, IoError>>)>,
     info: SourceInfo,
     bad: BadPixelCounts,
     reported: bool,
@@ -289,6 +300,7 @@ impl SequenceSource {
             height: 0,
             next: 0,
             pending: None,
+            ahead: None,
             info: SourceInfo::default(),
             bad: BadPixelCounts::default(),
             reported: false,
@@ -465,9 +477,37 @@ impl SequenceSource {
     }
 
     fn read_image(&self, path: &Path) -> Result<HdrImage, IoError> {
-        match self.format {
-            Format::Exr => super::exr::read_exr_with(path, &self.select),
-            Format::Hdr => super::hdr::read_hdr(path),
+        read_file(self.format, path, &self.select)
+    }
+
+    /// File `k` of the sequence: the one read ahead if it is `k`, else read
+    /// now; then file `k + 1` starts on its own thread.
+    fn image_ahead(&mut self, k: u64, path: &Path) -> Result<HdrImage, IoError> {
+        let img = match self.ahead.take() {
+            Some((i, handle)) if i == k => handle.join().unwrap_or_else(|_| {
+                Err(IoError::Decode {
+                    path: path.to_path_buf(),
+                    format: "image",
+                    reason: "the reading thread failed".into(),
+                })
+            }),
+            // A seek moved away from it: the thread finishes on its own.
+            _ => self.read_image(path),
+        };
+        self.start_ahead(k + 1);
+        img
+    }
+
+    /// Starts reading file `k` on its own thread (nothing past the end; no
+    /// thread, no read-ahead).
+    fn start_ahead(&mut self, k: u64) {
+        if k < self.count {
+            let (format, next, select) = (self.format, self.frame_path(k), self.select.clone());
+            self.ahead = std::thread::Builder::new()
+                .name("source-ahead".into())
+                .spawn(move || read_file(format, &next, &select))
+                .ok()
+                .map(|h| (k, h));
         }
     }
 
@@ -488,19 +528,24 @@ impl SequenceSource {
             .or(img.white_luminance)
             .unwrap_or_else(|| self.default_scale()) as f32;
         let mut data = img.pixels;
-        let (mut nonfinite, mut negative) = (0u64, 0u64);
         if scale != 1.0 {
             for px in &mut data {
                 *px = [px[0] * scale, px[1] * scale, px[2] * scale];
             }
         }
-        // Branch-free counts (the usual frame has neither kind).
-        for px in &data {
-            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
-            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
-            nonfinite += u64::from(!finite);
-            negative += u64::from(finite & neg);
-        }
+        // Counted by the reader where it could (a positive scale keeps signs
+        // and finiteness; a value it overflows to +∞ is the sanitiser's).
+        let (nonfinite, negative) = img.bad_pixels.unwrap_or_else(|| {
+            // Branch-free counts (the usual frame has neither kind).
+            let (mut nonfinite, mut negative) = (0u64, 0u64);
+            for px in &data {
+                let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
+                let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
+                nonfinite += u64::from(!finite);
+                negative += u64::from(finite & neg);
+            }
+            (nonfinite, negative)
+        });
         if nonfinite + negative > 0 {
             self.bad.nonfinite += nonfinite;
             self.bad.negative += negative;
@@ -553,10 +598,11 @@ impl FrameSource for SequenceSource {
         let k = self.next;
         self.next += 1;
         if let Some(f) = self.pending.take() {
+            self.start_ahead(k + 1);
             return Ok(Some(f));
         }
         let path = self.frame_path(k);
-        let img = self.read_image(&path)?;
+        let img = self.image_ahead(k, &path)?;
         self.make_frame(k, &path, img).map(Some)
     }
 

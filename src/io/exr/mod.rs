@@ -59,6 +59,9 @@ pub struct HdrImage {
     /// Other things the reader assumed, to report as warnings (a lone channel
     /// read as luminance, one layer chosen among several).
     pub notes: Vec<String>,
+    /// (non-finite, negative) pixels, when the reader counted them while
+    /// writing `pixels` (saves the caller a pass over the frame).
+    pub bad_pixels: Option<(u64, u64)>,
 }
 
 impl HdrImage {
@@ -179,18 +182,19 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
         Err(_) => return Err(decode("the decoder failed on this file".into())),
     };
     let (width, height) = (header.layer_size.width(), header.layer_size.height());
-    let (space, pixels) = match std::panic::catch_unwind(|| pixels_of(&plan.set, &planes, &attrs)) {
-        Ok(Ok(p)) => p,
-        Ok(Err(PixelsError::Weights(reason))) => {
-            return Err(IoError::Attribute {
-                path: path.to_path_buf(),
-                field: "chromaticities",
-                reason,
-            });
-        }
-        Ok(Err(PixelsError::Chroma(reason))) => return Err(decode(reason)),
-        Err(_) => return Err(decode("the luminance/chroma conversion failed".into())),
-    };
+    let (space, pixels, bad_pixels) =
+        match std::panic::catch_unwind(|| pixels_of(&plan.set, &planes, &attrs)) {
+            Ok(Ok(p)) => p,
+            Ok(Err(PixelsError::Weights(reason))) => {
+                return Err(IoError::Attribute {
+                    path: path.to_path_buf(),
+                    field: "chromaticities",
+                    reason,
+                });
+            }
+            Ok(Err(PixelsError::Chroma(reason))) => return Err(decode(reason)),
+            Err(_) => return Err(decode("the luminance/chroma conversion failed".into())),
+        };
     debug_assert_eq!(pixels.len(), width * height);
     Ok(HdrImage {
         width,
@@ -202,6 +206,7 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
         frames_per_second: attrs.frames_per_second,
         selection: plan.selection,
         notes: plan.notes,
+        bad_pixels,
     })
 }
 
@@ -301,16 +306,37 @@ fn pixels_of(
     set: &ColourSet,
     planes: &[Plane],
     attrs: &Attributes,
-) -> Result<(PixelSpace, Vec<[f32; 3]>), PixelsError> {
+) -> Result<(PixelSpace, Vec<[f32; 3]>, Option<(u64, u64)>), PixelsError> {
     let zip3 = |p: &[Plane]| -> Vec<[f32; 3]> {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         let n = a.len().min(b.len()).min(c.len());
         let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
         (0..n).map(|i| [a[i], b[i], c[i]]).collect()
     };
+    // The RGB planes zipped and counted in one pass (the frame is written
+    // while its values are in cache).
+    let zip3_counted = |p: &[Plane]| -> (Vec<[f32; 3]>, (u64, u64)) {
+        let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
+        let n = a.len().min(b.len()).min(c.len());
+        let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+        let mut out = Vec::with_capacity(n);
+        let (mut nonfinite, mut negative) = (0u64, 0u64);
+        for i in 0..n {
+            let px = [a[i], b[i], c[i]];
+            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
+            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
+            nonfinite += u64::from(!finite);
+            negative += u64::from(finite & neg);
+            out.push(px);
+        }
+        (out, (nonfinite, negative))
+    };
     Ok(match set {
-        ColourSet::Rgb(_) => (attrs.rgb_space(), zip3(planes)),
-        ColourSet::Xyz(_) => (PixelSpace::Xyz, zip3(planes)),
+        ColourSet::Rgb(_) => {
+            let (px, bad) = zip3_counted(planes);
+            (attrs.rgb_space(), px, Some(bad))
+        }
+        ColourSet::Xyz(_) => (PixelSpace::Xyz, zip3(planes), None),
         ColourSet::Luminance(_) | ColourSet::Lone(_) => {
             // A grey of the scene's white.
             let w = attrs.neutral.unwrap_or(crate::colour::D65).to_xyz_unit_y();
@@ -320,7 +346,7 @@ fn pixels_of(
                 .iter()
                 .map(|&v| [wx * v, v, wz * v])
                 .collect();
-            (PixelSpace::Xyz, px)
+            (PixelSpace::Xyz, px, None)
         }
         ColourSet::Yc { .. } => {
             let space = attrs.rgb_space();
@@ -329,7 +355,7 @@ fn pixels_of(
             ))?;
             let rgb =
                 yc::to_rgb(&planes[0], &planes[1], &planes[2], yw).map_err(PixelsError::Chroma)?;
-            (space, rgb)
+            (space, rgb, None)
         }
     })
 }
