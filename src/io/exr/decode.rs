@@ -97,14 +97,11 @@ impl<R: ChannelsReader> LayersReader for PartReader<R> {
     }
 }
 
-/// The channels `wanted` (indices into the part's channel list) of part
-/// `part`, read by the `exr` crate.
-pub(super) fn read_with_crate(
+/// Every channel of part `part`, decoded by the `exr` crate.
+fn crate_channels(
     path: &Path,
-    header: &Header,
     part: usize,
-    wanted: &[usize],
-) -> Result<Vec<Plane>, String> {
+) -> Result<exr::image::AnyChannels<exr::image::FlatSamples>, String> {
     use exr::prelude::*;
     let reading = ReadPart {
         index: part,
@@ -117,23 +114,43 @@ pub(super) fn read_with_crate(
         .all_attributes()
         .from_file(path)
         .map_err(|e| e.to_string())?;
-    let channels = image.layer_data;
+    Ok(image.layer_data)
+}
+
+/// The decoded samples of the channel `i` of `header`.
+fn channel<'c>(
+    channels: &'c exr::image::AnyChannels<exr::image::FlatSamples>,
+    header: &Header,
+    i: usize,
+) -> Result<&'c exr::image::FlatSamples, String> {
+    let name = &header
+        .channels
+        .list
+        .get(i)
+        .ok_or("channel index out of range")?
+        .name;
+    channels
+        .list
+        .iter()
+        .find(|c| &c.name == name)
+        .map(|c| &c.sample_data)
+        .ok_or_else(|| format!("channel {name} was not decoded"))
+}
+
+/// The channels `wanted` (indices into the part's channel list) of part
+/// `part`, read by the `exr` crate.
+pub(super) fn read_with_crate(
+    path: &Path,
+    header: &Header,
+    part: usize,
+    wanted: &[usize],
+) -> Result<Vec<Plane>, String> {
+    let channels = crate_channels(path, part)?;
     let (width, height) = (header.layer_size.width(), header.layer_size.height());
     wanted
         .iter()
         .map(|&i| {
-            let name = &header
-                .channels
-                .list
-                .get(i)
-                .ok_or("channel index out of range")?
-                .name;
-            let c = channels
-                .list
-                .iter()
-                .find(|c| &c.name == name)
-                .ok_or_else(|| format!("channel {name} was not decoded"))?;
-            let data: Vec<f32> = match &c.sample_data {
+            let data: Vec<f32> = match channel(&channels, header, i)? {
                 // The bulk of real files: converted a vector at a time (F16C).
                 exr::image::FlatSamples::F16(v) => {
                     use half::slice::HalfFloatSliceExt;
@@ -144,7 +161,7 @@ pub(super) fn read_with_crate(
                 other => other.values_as_f32().collect(),
             };
             if data.len() != width * height {
-                return Err(format!("channel {name} has {} samples", data.len()));
+                return Err(format!("channel {i} has {} samples", data.len()));
             }
             Ok(Plane {
                 width,
@@ -153,6 +170,57 @@ pub(super) fn read_with_crate(
             })
         })
         .collect()
+}
+
+/// Three half channels `rgb` of part `part`, read by the `exr` crate and
+/// written straight into pixel triples (no `f32` planes in between), with
+/// the (non-finite, negative) pixel counts; `Ok(None)` when a channel is
+/// not half (the caller takes [`read_with_crate`]).
+pub(super) fn read_rgb_half_with_crate(
+    path: &Path,
+    header: &Header,
+    part: usize,
+    rgb: [usize; 3],
+) -> Result<Option<(Vec<[f32; 3]>, (u64, u64))>, String> {
+    let half = |i: usize| {
+        header
+            .channels
+            .list
+            .get(i)
+            .is_some_and(|c| c.sample_type == SampleType::F16)
+    };
+    if !rgb.iter().all(|&i| half(i)) {
+        return Ok(None);
+    }
+    let channels = crate_channels(path, part)?;
+    let n = header.layer_size.width() * header.layer_size.height();
+    let mut planes = [&[][..]; 3];
+    for (k, &i) in rgb.iter().enumerate() {
+        match channel(&channels, header, i)? {
+            exr::image::FlatSamples::F16(v) if v.len() == n => planes[k] = v,
+            other => return Err(format!("channel {i} has {} samples", other.len())),
+        }
+    }
+    use half::slice::HalfFloatSliceExt;
+    const CHUNK: usize = 512;
+    let mut out = Vec::with_capacity(n);
+    let (mut nonfinite, mut negative) = (0u64, 0u64);
+    let mut buf = [[0f32; CHUNK]; 3];
+    for start in (0..n).step_by(CHUNK) {
+        let len = CHUNK.min(n - start);
+        for k in 0..3 {
+            planes[k][start..start + len].convert_to_f32_slice(&mut buf[k][..len]);
+        }
+        for j in 0..len {
+            let px = [buf[0][j], buf[1][j], buf[2][j]];
+            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
+            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
+            nonfinite += u64::from(!finite);
+            negative += u64::from(finite & neg);
+            out.push(px);
+        }
+    }
+    Ok(Some((out, (nonfinite, negative))))
 }
 
 // ---------------------------------------------------------- our own route

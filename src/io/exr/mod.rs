@@ -168,6 +168,33 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
 
     // The exr crate does not panic by design; the guard keeps that promise
     // ours even for inputs it has never seen.
+    let (width, height) = (header.layer_size.width(), header.layer_size.height());
+    // The usual frame, half RGB that the crate reads: straight into pixels.
+    if let ColourSet::Rgb(rgb) = plan.set
+        && !decode::crate_refuses(&meta)
+    {
+        match std::panic::catch_unwind(|| {
+            decode::read_rgb_half_with_crate(path, header, plan.part, rgb)
+        }) {
+            Ok(Ok(Some((pixels, bad)))) => {
+                return Ok(HdrImage {
+                    width,
+                    height,
+                    space: attrs.rgb_space(),
+                    pixels,
+                    white_luminance: attrs.white_luminance,
+                    white: attrs.neutral,
+                    frames_per_second: attrs.frames_per_second,
+                    selection: plan.selection,
+                    notes: plan.notes,
+                    bad_pixels: Some(bad),
+                });
+            }
+            Ok(Ok(None)) => {}
+            Ok(Err(e)) => return Err(decode(e)),
+            Err(_) => return Err(decode("the decoder failed on this file".into())),
+        }
+    }
     let wanted = plan.set.channels();
     let planes = std::panic::catch_unwind(|| {
         if decode::crate_refuses(&meta) {
@@ -181,7 +208,6 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
         Ok(Err(e)) => return Err(decode(e)),
         Err(_) => return Err(decode("the decoder failed on this file".into())),
     };
-    let (width, height) = (header.layer_size.width(), header.layer_size.height());
     let (space, pixels, bad_pixels) =
         match std::panic::catch_unwind(|| pixels_of(&plan.set, &planes, &attrs)) {
             Ok(Ok(p)) => p,
