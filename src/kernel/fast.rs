@@ -321,12 +321,21 @@ impl Encoders {
 /// `input` holds at most [`LANES`] pixels; lanes past its end are zero (black).
 #[inline(always)]
 pub fn block_linear<T: Tone>(k: &Consts, tone: &T, input: &[[f32; 3]]) -> [[f32; LANES]; 3] {
-    let mut px = [[0.0f32; 3]; LANES];
-    px[..input.len()].copy_from_slice(input);
+    let mut c = [[0.0f32; LANES]; 3];
+    for (i, p) in input.iter().take(LANES).enumerate() {
+        (c[0][i], c[1][i], c[2][i]) = (p[0], p[1], p[2]);
+    }
+    block_planar(k, tone, &c)
+}
+
+/// [`block_linear`] of a block given as planes (`[R, G, B]` or `[X, Y, Z]`,
+/// each over the lanes), as the Y'CbCr decode delivers it: no transposition.
+#[inline(always)]
+pub fn block_planar<T: Tone>(k: &Consts, tone: &T, c: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3] {
     let (mut x, mut y, mut z, mut yr) = ([0.0f32; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     let mut over = false;
     for i in 0..LANES {
-        let s = k.sanitized_xyz(px[i]);
+        let s = k.sanitized_xyz([c[0][i], c[1][i], c[2][i]]);
         x[i] = s[0];
         y[i] = s[1];
         z[i] = s[2];
@@ -555,12 +564,23 @@ pub fn arch_name() -> &'static str {
 }
 
 macro_rules! isa_variant {
-    ($block:ident, $map:ident, $feat:literal) => {
+    ($block:ident, $planar:ident, $map:ident, $feat:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[inline(never)]
         #[target_feature(enable = $feat)]
         pub(crate) fn $block<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
             block_linear(k, tone, src)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[inline(never)]
+        #[target_feature(enable = $feat)]
+        pub(crate) fn $planar<T: Tone>(
+            k: &Consts,
+            tone: &T,
+            c: &[[f32; LANES]; 3],
+        ) -> [[f32; LANES]; 3] {
+            block_planar(k, tone, c)
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -572,9 +592,10 @@ macro_rules! isa_variant {
     };
 }
 
-isa_variant!(block_avx2, map_avx2, "avx2,fma");
+isa_variant!(block_avx2, planar_avx2, map_avx2, "avx2,fma");
 isa_variant!(
     block_avx512,
+    planar_avx512,
     map_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
@@ -582,6 +603,15 @@ isa_variant!(
 #[inline(never)]
 pub(crate) fn block_baseline<T: Tone>(k: &Consts, tone: &T, src: &[[f32; 3]]) -> [[f32; LANES]; 3] {
     block_linear(k, tone, src)
+}
+
+#[inline(never)]
+pub(crate) fn planar_baseline<T: Tone>(
+    k: &Consts,
+    tone: &T,
+    c: &[[f32; LANES]; 3],
+) -> [[f32; LANES]; 3] {
+    block_planar(k, tone, c)
 }
 
 /// Runs the frame loop under the best instruction set of this CPU (runtime

@@ -345,7 +345,7 @@ impl FusedYuv {
             },
             _ => super::yuv420::rows(
                 &self.strip(input),
-                |px: &[[f32; 3]]| super::fast::block_baseline(&self.consts, tone, px),
+                |px: &[[f32; LANES]; 3]| super::fast::planar_baseline(&self.consts, tone, px),
                 cy0,
                 y_out,
                 u_out,
@@ -372,7 +372,7 @@ macro_rules! fused_isa_variant {
         ) {
             // The block is a separate function for this ISA: inlined into
             // this loop, LLVM does not vectorise it.
-            let block = |px: &[[f32; 3]]| super::fast::$block(&k.consts, tone, px);
+            let block = |px: &[[f32; LANES]; 3]| super::fast::$block(&k.consts, tone, px);
             super::yuv420::rows(&k.strip(input), block, cy0, y_out, u_out, v_out)
         }
 
@@ -384,11 +384,11 @@ macro_rules! fused_isa_variant {
     };
 }
 
-fused_isa_variant!(rows_avx2, statistic_avx2, block_avx2, "avx2,fma");
+fused_isa_variant!(rows_avx2, statistic_avx2, planar_avx2, "avx2,fma");
 fused_isa_variant!(
     rows_avx512,
     statistic_avx512,
-    block_avx512,
+    planar_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
 

@@ -31,10 +31,11 @@ pub(crate) trait Strip {
     fn size(&self) -> (usize, usize);
     /// Linear RGB (cd/m², in the source's primaries) of the 16 pixels of
     /// blocks `bx0 .. bx0 + BLOCKS` of block row `cy`; all inside the picture.
-    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES];
+    /// As planes (`[R, G, B]`, each over the lanes).
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3];
     /// The same for a strip on an edge: lanes outside the picture are black
     /// and `false` in the mask.
-    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]);
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]);
 }
 
 /// Decoded Y'CbCr planes (any chroma siting the decoder takes; the fused
@@ -72,19 +73,19 @@ impl Strip for YuvStrip<'_> {
     }
 
     #[inline(always)]
-    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES] {
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3] {
         let c = self.codes(cy, bx0, &[true; LANES]);
-        self.decoder.decode_block(&c[0], &c[1], &c[2])
+        self.decoder.decode_block_planar(&c[0], &c[1], &c[2])
     }
 
     #[inline(always)]
-    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]) {
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]) {
         let valid = edge_mask(self.size(), cy, bx0);
         let c = self.codes(cy, bx0, &valid);
-        let mut px = self.decoder.decode_block(&c[0], &c[1], &c[2]);
+        let mut px = self.decoder.decode_block_planar(&c[0], &c[1], &c[2]);
         for i in 0..LANES {
             if !valid[i] {
-                px[i] = [0.0; 3];
+                (px[0][i], px[1][i], px[2][i]) = (0.0, 0.0, 0.0);
             }
         }
         (px, valid)
@@ -104,30 +105,37 @@ impl Strip for LinearStrip<'_> {
     }
 
     #[inline(always)]
-    fn interior(&self, cy: usize, bx0: usize) -> [[f32; 3]; LANES] {
+    fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3] {
         let w = self.width;
         let x0 = 2 * bx0;
         let top = &self.pixels[2 * cy * w + x0..][..2 * BLOCKS];
         let bottom = &self.pixels[(2 * cy + 1) * w + x0..][..2 * BLOCKS];
-        let mut px = [[0.0f32; 3]; LANES];
+        let mut px = [[0.0f32; LANES]; 3];
         for b in 0..BLOCKS {
-            px[4 * b] = top[2 * b];
-            px[4 * b + 1] = top[2 * b + 1];
-            px[4 * b + 2] = bottom[2 * b];
-            px[4 * b + 3] = bottom[2 * b + 1];
+            for (d, p) in [top[2 * b], top[2 * b + 1], bottom[2 * b], bottom[2 * b + 1]]
+                .iter()
+                .enumerate()
+            {
+                for c in 0..3 {
+                    px[c][4 * b + d] = p[c];
+                }
+            }
         }
         px
     }
 
     #[inline(always)]
-    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; 3]; LANES], [bool; LANES]) {
+    fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]) {
         let valid = edge_mask(self.size(), cy, bx0);
-        let mut px = [[0.0f32; 3]; LANES];
+        let mut px = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
             if valid[i] {
                 let (b, d) = (i / 4, i % 4);
                 let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
-                px[i] = self.pixels[y * self.width + x];
+                let p = self.pixels[y * self.width + x];
+                for c in 0..3 {
+                    px[c][i] = p[c];
+                }
             }
         }
         (px, valid)
@@ -156,7 +164,7 @@ fn q8(v: f32) -> u16 {
 /// holds) of `src` into the given slices of the output planes (luma rows
 /// `2·cy0 ..`); `block` computes a strip's display-linear RGB.
 #[inline(always)]
-pub(crate) fn rows<S: Strip, B: Fn(&[[f32; 3]]) -> [[f32; LANES]; 3]>(
+pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     src: &S,
     block: B,
     cy0: usize,
@@ -276,7 +284,7 @@ pub fn map_linear_420<T: Tone>(
         super::fast::Isa::Avx512 => unsafe { linear_avx512(k, tone, &src, y, u, v) },
         _ => rows(
             &src,
-            |px: &[[f32; 3]]| super::fast::block_baseline(k, tone, px),
+            |px: &[[f32; LANES]; 3]| super::fast::planar_baseline(k, tone, px),
             0,
             y,
             u,
@@ -297,16 +305,16 @@ macro_rules! linear_isa_variant {
             u_out: &mut [u16],
             v_out: &mut [u16],
         ) {
-            let block = |px: &[[f32; 3]]| super::fast::$block(k, tone, px);
+            let block = |px: &[[f32; LANES]; 3]| super::fast::$block(k, tone, px);
             rows(src, block, 0, y_out, u_out, v_out)
         }
     };
 }
 
-linear_isa_variant!(linear_avx2, block_avx2, "avx2,fma");
+linear_isa_variant!(linear_avx2, planar_avx2, "avx2,fma");
 linear_isa_variant!(
     linear_avx512,
-    block_avx512,
+    planar_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
 
