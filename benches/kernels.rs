@@ -1,7 +1,8 @@
 //! Developer benchmark (`cargo bench --bench kernels`): every strategy on a
 //! 1080p frame tiled from each real image (steady state; the full images of
 //! `../shared/data/` when present, else the crops of `tests/data/`), plus the fused
-//! HDR10 → BT.709 4:2:0 pass. The report with errors is `adaptone bench`.
+//! HDR10 → BT.709 4:2:0 pass, the linear frame's 4:2:0 pass and the fast
+//! statistics. The report with errors is `adaptone bench`.
 
 use adaptone::io::Chroma;
 use adaptone::kernel::lut::{LutKernel, LutShape};
@@ -116,6 +117,30 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function("fast_statistic", |b| {
             b.iter(|| adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default()))
+        });
+        g.finish();
+        // Linear frames (EXR, and HLG/4:2:2 video once decoded) into the
+        // SDR video planes, and their statistic (issue 13).
+        let mut g = c.benchmark_group("linear_to_bt709_420_1080p");
+        g.throughput(Throughput::Elements((w * h) as u64));
+        g.sample_size(10);
+        let space = adaptone::io::PixelSpace::LinearRgb(adaptone::colour::Primaries::BT2020);
+        for (name, k) in &strategies[1..] {
+            let p = k.prepare(&fp, &space);
+            let mut out = FusedYuv::empty_output(w, h, fp.display.peak);
+            g.bench_function(*name, |b| b.iter(|| p.map_yuv420_8(&px, w, h, &mut out)));
+        }
+        let m = adaptone::colour::Primaries::BT2020.rgb_to_xyz();
+        g.bench_function("fast_statistic_linear", |b| {
+            b.iter(|| {
+                adaptone::kernel::statistic::fast_statistic_linear(
+                    &px,
+                    w,
+                    Some(&m),
+                    1,
+                    &ModelParams::default(),
+                )
+            })
         });
         g.finish();
     }

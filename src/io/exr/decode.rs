@@ -97,6 +97,12 @@ impl<R: ChannelsReader> LayersReader for PartReader<R> {
     }
 }
 
+/// (non-finite, negative) pixel counts.
+pub(super) type BadPixels = (u64, u64);
+
+/// Pixel triples with their [`BadPixels`].
+pub(super) type CountedPixels = (Vec<[f32; 3]>, BadPixels);
+
 /// Every channel of part `part`, decoded by the `exr` crate.
 fn crate_channels(
     path: &Path,
@@ -181,7 +187,7 @@ pub(super) fn read_rgb_half_with_crate(
     header: &Header,
     part: usize,
     rgb: [usize; 3],
-) -> Result<Option<(Vec<[f32; 3]>, (u64, u64))>, String> {
+) -> Result<Option<CountedPixels>, String> {
     let half = |i: usize| {
         header
             .channels
@@ -211,8 +217,9 @@ pub(super) fn read_rgb_half_with_crate(
         for k in 0..3 {
             planes[k][start..start + len].convert_to_f32_slice(&mut buf[k][..len]);
         }
-        for j in 0..len {
-            let px = [buf[0][j], buf[1][j], buf[2][j]];
+        let [r, g, b] = &buf;
+        for ((&r, &g), &b) in r[..len].iter().zip(&g[..len]).zip(&b[..len]) {
+            let px = [r, g, b];
             let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
             let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
             nonfinite += u64::from(!finite);

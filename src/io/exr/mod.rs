@@ -327,12 +327,15 @@ enum PixelsError {
     Chroma(String),
 }
 
+/// The pixels' space, the pixels, and their bad-pixel counts if taken.
+type DecodedPixels = (PixelSpace, Vec<[f32; 3]>, Option<decode::BadPixels>);
+
 /// The image's pixels from the planes of `set` (in its channel order).
 fn pixels_of(
     set: &ColourSet,
     planes: &[Plane],
     attrs: &Attributes,
-) -> Result<(PixelSpace, Vec<[f32; 3]>, Option<(u64, u64)>), PixelsError> {
+) -> Result<DecodedPixels, PixelsError> {
     let zip3 = |p: &[Plane]| -> Vec<[f32; 3]> {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         let n = a.len().min(b.len()).min(c.len());
@@ -341,7 +344,7 @@ fn pixels_of(
     };
     // The RGB planes zipped and counted in one pass (the frame is written
     // while its values are in cache).
-    let zip3_counted = |p: &[Plane]| -> (Vec<[f32; 3]>, (u64, u64)) {
+    let zip3_counted = |p: &[Plane]| -> (Vec<[f32; 3]>, decode::BadPixels) {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         let n = a.len().min(b.len()).min(c.len());
         let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
