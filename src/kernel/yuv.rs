@@ -85,10 +85,22 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
         for x0 in (0..w).step_by(LANES) {
             let n = LANES.min(w - x0);
             let (mut cy, mut cu, mut cv) = ([0u16; LANES], [0u16; LANES], [0u16; LANES]);
-            for i in 0..n {
-                let x = x0 + i;
-                let ci = crow + (x >> sx);
-                (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
+            if n == LANES && sx == 1 {
+                // A whole block of a horizontally subsampled row: contiguous.
+                cy.copy_from_slice(&yrow_codes[x0..x0 + LANES]);
+                let (u, v) = (
+                    &planes.u[crow + x0 / 2..][..LANES / 2],
+                    &planes.v[crow + x0 / 2..][..LANES / 2],
+                );
+                for i in 0..LANES {
+                    (cu[i], cv[i]) = (u[i / 2], v[i / 2]);
+                }
+            } else {
+                for i in 0..n {
+                    let x = x0 + i;
+                    let ci = crow + (x >> sx);
+                    (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
+                }
             }
             let c = dec.decode_block_planar(&cy, &cu, &cv);
             // Lane loops without branches or scalar counters, so that the

@@ -74,7 +74,30 @@ impl Strip for YuvStrip<'_> {
 
     #[inline(always)]
     fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3] {
-        let c = self.codes(cy, bx0, &[true; LANES]);
+        let p = self.input;
+        let c = if p.chroma == crate::io::Chroma::Cs420 {
+            // Contiguous rows: two luma rows of 16, one chroma row of 8.
+            let w = p.width;
+            let cw = w.div_ceil(2);
+            let top = &p.y[2 * cy * w + 2 * bx0..][..2 * BLOCKS];
+            let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * BLOCKS];
+            let u = &p.u[cy * cw + bx0..][..BLOCKS];
+            let v = &p.v[cy * cw + bx0..][..BLOCKS];
+            let mut c = [[0u16; LANES]; 3];
+            for b in 0..BLOCKS {
+                c[0][4 * b] = top[2 * b];
+                c[0][4 * b + 1] = top[2 * b + 1];
+                c[0][4 * b + 2] = bottom[2 * b];
+                c[0][4 * b + 3] = bottom[2 * b + 1];
+                for d in 0..4 {
+                    c[1][4 * b + d] = u[b];
+                    c[2][4 * b + d] = v[b];
+                }
+            }
+            c
+        } else {
+            self.codes(cy, bx0, &[true; LANES])
+        };
         self.decoder.decode_block_planar(&c[0], &c[1], &c[2])
     }
 
