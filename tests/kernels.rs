@@ -719,3 +719,89 @@ fn linear_420_pass_matches_its_reference() {
         );
     }
 }
+
+/// The linear 4:2:0 pass on the hard cases, against the `f64` model per
+/// pixel (BT.1886, BT.709 matrix, Cb/Cr the mean of the block's unquantised
+/// values): NaN/±Inf/negative blocks, PQ's 10 000 cd/m² and beyond,
+/// saturated BT.2020 primaries and secondaries over 0.01 … 10⁴ cd/m², and
+/// near-black, in a steady, a dark (0.01 cd/m²) and a bright (10⁴ cd/m²)
+/// state: `simd` stays within ±1 code (the bound of the fused pass).
+#[test]
+fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
+    use adaptone::colour::ycbcr::{YuvMatrix, YuvRange};
+    use adaptone::model::output::encode_rgb;
+    let p = ModelParams::default();
+    let d = display();
+    let (w, h) = (64, 48);
+    let prim = [
+        [1.0f32, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+    ];
+    let px: Vec<[f32; 3]> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            match y / 8 {
+                // NaN / Inf / negative blocks, next to ordinary pixels.
+                0 => match x % 8 {
+                    0 => [f32::NAN, 1.0, 1.0],
+                    1 => [f32::INFINITY, 5.0, 5.0],
+                    2 => [1.0, f32::NEG_INFINITY, 1.0],
+                    3 => [-3.0, 10.0, 10.0],
+                    4 => [0.0; 3],
+                    _ => [20.0, 20.0, 20.0],
+                },
+                // 10 000 cd/m² and beyond.
+                1 => [1e4 * (1.0 + x as f32), 1e4, 5e3],
+                // Near black.
+                2 => [1e-4 * (1 + x) as f32; 3],
+                // Saturated BT.2020 primaries and secondaries, 0.01 … 10⁴.
+                _ => {
+                    let l = 10f32.powf(-2.0 + 6.0 * x as f32 / (w - 1) as f32);
+                    prim[(y - 24) % 7].map(|c| c * l)
+                }
+            }
+        })
+        .collect();
+    let space = PixelSpace::LinearRgb(Primaries::BT2020);
+    let to_xyz = space.to_xyz();
+    let mut worst = 0u16;
+    for (g_cone, g_rod) in [(50.0, 45.0), (0.01, 0.012), (1e4, 9e3)] {
+        let fp = FrameParams::from_state(AdaptationState::steady(g_cone, g_rod, &p), &d, &p);
+        // The reference, per pixel.
+        let (cw, ch) = (w / 2, h / 2);
+        let mut ry = vec![0u16; w * h];
+        let mut acc = vec![[0.0f64; 2]; cw * ch];
+        for (i, q) in px.iter().enumerate() {
+            let xyz = adaptone::colour::mat3_vec(&to_xyz, q.map(f64::from));
+            let rgb = adaptone::model::reference_display_linear(&fp, xyz);
+            let ycc = YuvMatrix::Bt709.from_rgb(encode_rgb(rgb, Encoding::Bt1886));
+            ry[i] = YuvRange::Limited.quantise(ycc, 8)[0];
+            let a = &mut acc[(i / w / 2) * cw + (i % w) / 2];
+            a[0] += ycc[1] / 4.0;
+            a[1] += ycc[2] / 4.0;
+        }
+        let prepared = Simd.prepare(&fp, &space);
+        let mut out = FusedYuv::empty_output(1, 1, fp.display.peak);
+        assert!(prepared.map_yuv420_8(&px, w, h, &mut out));
+        let mut off = ry
+            .iter()
+            .zip(&out.y)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        for (i, a) in acc.iter().enumerate() {
+            let q = YuvRange::Limited.quantise([0.0, a[0], a[1]], 8);
+            off = off
+                .max(q[1].abs_diff(out.u[i]))
+                .max(q[2].abs_diff(out.v[i]));
+        }
+        assert!(off <= 1, "state G = {g_cone}: codes off by {off}");
+        worst = worst.max(off);
+    }
+    eprintln!("linear 4:2:0 pass on the hard cases: codes within ±{worst}");
+}

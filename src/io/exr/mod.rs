@@ -177,18 +177,8 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
             decode::read_rgb_half_with_crate(path, header, plan.part, rgb)
         }) {
             Ok(Ok(Some((pixels, bad)))) => {
-                return Ok(HdrImage {
-                    width,
-                    height,
-                    space: attrs.rgb_space(),
-                    pixels,
-                    white_luminance: attrs.white_luminance,
-                    white: attrs.neutral,
-                    frames_per_second: attrs.frames_per_second,
-                    selection: plan.selection,
-                    notes: plan.notes,
-                    bad_pixels: Some(bad),
-                });
+                let decoded = (attrs.rgb_space(), pixels, Some(bad));
+                return Ok(image(width, height, decoded, &attrs, plan));
             }
             Ok(Ok(None)) => {}
             Ok(Err(e)) => return Err(decode(e)),
@@ -222,18 +212,13 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
             Err(_) => return Err(decode("the luminance/chroma conversion failed".into())),
         };
     debug_assert_eq!(pixels.len(), width * height);
-    Ok(HdrImage {
+    Ok(image(
         width,
         height,
-        space,
-        pixels,
-        white_luminance: attrs.white_luminance,
-        white: attrs.neutral,
-        frames_per_second: attrs.frames_per_second,
-        selection: plan.selection,
-        notes: plan.notes,
-        bad_pixels,
-    })
+        (space, pixels, bad_pixels),
+        &attrs,
+        plan,
+    ))
 }
 
 /// RGB, XYZ and luminance channels at full resolution; chroma at full or half.
@@ -325,6 +310,29 @@ enum PixelsError {
     Weights(String),
     /// The chroma planes do not fit the luminance.
     Chroma(String),
+}
+
+/// The image of `decoded` pixels with the file's attributes and the plan's
+/// selection notes.
+fn image(
+    width: usize,
+    height: usize,
+    (space, pixels, bad_pixels): DecodedPixels,
+    attrs: &Attributes,
+    plan: parts::Plan,
+) -> HdrImage {
+    HdrImage {
+        width,
+        height,
+        space,
+        pixels,
+        white_luminance: attrs.white_luminance,
+        white: attrs.neutral,
+        frames_per_second: attrs.frames_per_second,
+        selection: plan.selection,
+        notes: plan.notes,
+        bad_pixels,
+    }
 }
 
 /// The pixels' space, the pixels, and their bad-pixel counts if taken.
