@@ -1198,3 +1198,36 @@ fn a_header_claiming_a_huge_image_is_refused_before_allocating() {
         "{e}"
     );
 }
+
+/// `adaptone bench read` reads every frame of a sequence through the
+/// pipeline's source and says how many; without `--input`, or with a
+/// pattern that matches nothing, it fails with a message naming what is
+/// missing.
+#[test]
+fn bench_read_counts_the_frames_and_names_what_is_missing() {
+    let d = tmp();
+    for k in 0..3 {
+        write_tiny(&d.path().join(format!("f_{k}.exr")), k);
+    }
+    let bin = env!("CARGO_BIN_EXE_adaptone");
+    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    let o = run(&["bench", "read", "--input", &pattern(d.path(), "f_%d.exr")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.starts_with("3 frames, 0.0 Mpx"), "{out}");
+    let o = run(&["bench", "read"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--input PATTERN"));
+    let o = run(&[
+        "bench",
+        "read",
+        "--input",
+        &pattern(d.path(), "none_%d.exr"),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("none_%d.exr"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

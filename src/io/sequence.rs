@@ -536,15 +536,11 @@ impl SequenceSource {
         // Counted by the reader where it could (a positive scale keeps signs
         // and finiteness; a value it overflows to +∞ is the sanitiser's).
         let (nonfinite, negative) = img.bad_pixels.unwrap_or_else(|| {
-            // Branch-free counts (the usual frame has neither kind).
-            let (mut nonfinite, mut negative) = (0u64, 0u64);
+            let mut bad = (0, 0);
             for px in &data {
-                let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
-                let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
-                nonfinite += u64::from(!finite);
-                negative += u64::from(finite & neg);
+                super::exr::tally_bad(&mut bad, *px);
             }
-            (nonfinite, negative)
+            bad
         });
         if nonfinite + negative > 0 {
             self.bad.nonfinite += nonfinite;

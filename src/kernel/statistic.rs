@@ -6,7 +6,7 @@
 //! row's end (as [`super::yuv::fast_statistic_yuv`] does for planes).
 //!
 //! **Difference**: not bit-identical to the reference; |G_fast/G_ref − 1| ≤
-//! 10⁻⁴ (tested on the hard cases and real crops), and a pixel within that
+//! 10⁻⁴ (tested on hard pixels, strides 1–3), and a pixel within that
 //! margin of the validity floor (10⁻⁶ cd/m²) can fall on the other side of
 //! it. Non-finite pixels are counted and left out exactly as the reference
 //! does. Any split of the frame by rows gives the same bits.
@@ -20,6 +20,55 @@ use crate::colour::Mat3;
 use crate::model::ModelParams;
 use crate::model::input::ROD_FROM_XYZ;
 use crate::model::statistic::{FrameStatistic, RowSums};
+
+/// Per-lane `f32` sums of one row's logs and counts (|ln| ≤ 27 over ≤ a
+/// few hundred blocks: relative rounding ≤ 10⁻⁶), added lane by lane in
+/// `f64` at the row's end: a fixed order, no serial `f64` chain. Shared by
+/// the fast statistics of linear frames and of Y'CbCr planes.
+#[derive(Default)]
+pub(crate) struct LaneSums {
+    acc_a: [f32; LANES],
+    acc_b: [f32; LANES],
+    cnt_a: [u32; LANES],
+    cnt_b: [u32; LANES],
+}
+
+impl LaneSums {
+    /// Adds `log2` of the cone (`a`) and rod (`b`) luminances of the lanes
+    /// marked valid (branch-free, so that it vectorises).
+    #[inline(always)]
+    pub(crate) fn add(
+        &mut self,
+        a: &[f32; LANES],
+        b: &[f32; LANES],
+        va: &[bool; LANES],
+        vb: &[bool; LANES],
+    ) {
+        for i in 0..LANES {
+            let la = log2(a[i]);
+            let lb = log2(b[i]);
+            self.acc_a[i] += if va[i] { la } else { 0.0 };
+            self.acc_b[i] += if vb[i] { lb } else { 0.0 };
+            self.cnt_a[i] += va[i] as u32;
+            self.cnt_b[i] += vb[i] as u32;
+        }
+    }
+
+    /// The row's sums (natural logs), with `nonfinite` pixels.
+    #[inline(always)]
+    pub(crate) fn row(&self, nonfinite: u64) -> RowSums {
+        let ln2 = std::f64::consts::LN_2;
+        let lc: f64 = self.acc_a.iter().map(|&v| v as f64).sum();
+        let lr: f64 = self.acc_b.iter().map(|&v| v as f64).sum();
+        RowSums {
+            ln_cone: lc * ln2,
+            n_cone: self.cnt_a.iter().map(|&v| v as u64).sum(),
+            ln_rod: lr * ln2,
+            n_rod: self.cnt_b.iter().map(|&v| v as u64).sum(),
+            nonfinite,
+        }
+    }
+}
 
 /// The statistic of `pixels` (row-major, `width` per row) whose values
 /// become XYZ through `to_xyz` (`None`: they are XYZ); every `stride`-th
@@ -55,13 +104,11 @@ fn linear_generic(
     let (stride, width) = (stride.max(1), width.max(1));
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
     let rod = ROD_FROM_XYZ.map(|v| v as f32);
-    let ln2 = std::f64::consts::LN_2;
     let mut rows = Vec::with_capacity(pixels.len() / width / stride + 1);
     // A plain loop (not an iterator consumed elsewhere), so that the body is
     // compiled with the caller's target features.
     for row in pixels.chunks(width).step_by(stride) {
-        let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
-        let (mut cnt_a, mut cnt_b) = ([0u32; LANES], [0u32; LANES]);
+        let mut sums = LaneSums::default();
         let mut nonfinite = [0u32; LANES];
         let n_row = row.len().div_ceil(stride);
         for j0 in (0..n_row).step_by(LANES) {
@@ -95,28 +142,16 @@ fn linear_generic(
                     .max(0.0)
                     .min(ceil);
             }
+            let (mut va, mut vb) = ([false; LANES], [false; LANES]);
             for i in 0..LANES {
                 let live = i < n;
-                let va = live & fin[i] & (ya[i] >= floor);
-                let vb = live & fin[i] & (yb[i] >= floor);
-                let la = log2(ya[i]);
-                let lb = log2(yb[i]);
-                acc_a[i] += if va { la } else { 0.0 };
-                acc_b[i] += if vb { lb } else { 0.0 };
-                cnt_a[i] += va as u32;
-                cnt_b[i] += vb as u32;
+                va[i] = live & fin[i] & (ya[i] >= floor);
+                vb[i] = live & fin[i] & (yb[i] >= floor);
                 nonfinite[i] += (live & !fin[i]) as u32;
             }
+            sums.add(&ya, &yb, &va, &vb);
         }
-        let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
-        let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
-        rows.push(RowSums {
-            ln_cone: lc * ln2,
-            n_cone: cnt_a.iter().map(|&v| v as u64).sum(),
-            ln_rod: lr * ln2,
-            n_rod: cnt_b.iter().map(|&v| v as u64).sum(),
-            nonfinite: nonfinite.iter().map(|&v| v as u64).sum(),
-        });
+        rows.push(sums.row(nonfinite.iter().map(|&v| v as u64).sum()));
     }
     FrameStatistic::from_rows(rows, p)
 }

@@ -30,7 +30,6 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::log2;
 use super::decode::Decoder;
 use super::fast::{Consts, Direct, LANES, Tone};
 use super::lut::{Lut, LutShape};
@@ -38,7 +37,7 @@ use super::lut3d::{Interp, Lut3dShape, NodeEval, YuvLut3d};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
-use crate::model::statistic::{FrameStatistic, RowSums};
+use crate::model::statistic::FrameStatistic;
 use crate::model::{Encoding, FrameParams, ModelParams, output, reference_display_linear};
 
 /// The frame statistic (S3) of decoded planes, fast (see the module docs for
@@ -66,7 +65,6 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let rrow: [f32; 3] =
         std::array::from_fn(|j| (0..3).map(|i| rod[i] * to_xyz[i][j]).sum::<f64>() as f32);
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
-    let ln2 = std::f64::consts::LN_2;
     let (w, h) = (planes.width, planes.height);
     let (sx, sy) = planes.chroma.shifts();
     let (cw, _) = planes.chroma.plane_size(w, h);
@@ -74,12 +72,7 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     // compiled with the caller's target features.
     let mut rows = Vec::with_capacity(h);
     for y in 0..h {
-        let mut s = RowSums::default();
-        // Per-lane `f32` sums over the row (|ln| ≤ 27 over ≤ a few hundred
-        // blocks: relative rounding ≤ 10⁻⁶), added lane by lane in `f64`
-        // at the end of the row: a fixed order, no serial `f64` chain.
-        let (mut acc_a, mut acc_b) = ([0f32; LANES], [0f32; LANES]);
-        let (mut cnt_a, mut cnt_b) = ([0u32; LANES], [0u32; LANES]);
+        let mut sums = super::statistic::LaneSums::default();
         let yrow_codes = &planes.y[y * w..(y + 1) * w];
         let crow = (y >> sy) * cw;
         for x0 in (0..w).step_by(LANES) {
@@ -110,25 +103,16 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                 ya[i] = yrow[0] * c[0][i] + yrow[1] * c[1][i] + yrow[2] * c[2][i];
                 yb[i] = (rrow[0] * c[0][i] + rrow[1] * c[1][i] + rrow[2] * c[2][i]).max(0.0);
             }
+            let (mut va, mut vb) = ([false; LANES], [false; LANES]);
             for i in 0..LANES {
                 let live = i < n;
-                let va = live & (ya[i] >= floor);
-                let vb = live & (yb[i] >= floor);
-                let la = log2(ya[i].min(ceil));
-                let lb = log2(yb[i].min(ceil));
-                acc_a[i] += if va { la } else { 0.0 };
-                acc_b[i] += if vb { lb } else { 0.0 };
-                cnt_a[i] += va as u32;
-                cnt_b[i] += vb as u32;
+                va[i] = live & (ya[i] >= floor);
+                vb[i] = live & (yb[i] >= floor);
+                (ya[i], yb[i]) = (ya[i].min(ceil), yb[i].min(ceil));
             }
+            sums.add(&ya, &yb, &va, &vb);
         }
-        s.n_cone = cnt_a.iter().map(|&v| v as u64).sum();
-        s.n_rod = cnt_b.iter().map(|&v| v as u64).sum();
-        let lc: f64 = acc_a.iter().map(|&v| v as f64).sum();
-        let lr: f64 = acc_b.iter().map(|&v| v as f64).sum();
-        s.ln_cone = lc * ln2;
-        s.ln_rod = lr * ln2;
-        rows.push(s);
+        rows.push(sums.row(0));
     }
     FrameStatistic::from_rows(rows, p)
 }

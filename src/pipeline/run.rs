@@ -500,8 +500,8 @@ impl ToneMap<'_> {
         // 4:2:0 planes of an SDR BT.709 video (`kernel::yuv420`); the
         // reference kernel has no such pass and takes the general arm below.
         if format == Self::SDR_420 && params.display.is_sdr_bt709() {
-            let mut out =
-                crate::kernel::yuv::FusedYuv::empty_output(frame.width, frame.height, peak);
+            // Empty planes: the pass sizes them, the reference allocates nothing.
+            let mut out = crate::kernel::yuv::FusedYuv::empty_output(0, 0, peak);
             if prepared.map_yuv420_8(&input, frame.width, frame.height, &mut out) {
                 return Ok((OutputPixels::Yuv(out), decisions));
             }

@@ -100,6 +100,17 @@ impl<R: ChannelsReader> LayersReader for PartReader<R> {
 /// (non-finite, negative) pixel counts.
 pub(super) type BadPixels = (u64, u64);
 
+/// Counts `px` into `counts`: non-finite (a NaN or infinite component), or
+/// finite with a negative component; branch-free, for the readers' pixel
+/// loops.
+#[inline(always)]
+pub(crate) fn tally_bad(counts: &mut BadPixels, px: [f32; 3]) {
+    let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
+    let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
+    counts.0 += u64::from(!finite);
+    counts.1 += u64::from(finite & neg);
+}
+
 /// Pixel triples with their [`BadPixels`].
 pub(super) type CountedPixels = (Vec<[f32; 3]>, BadPixels);
 
@@ -210,7 +221,7 @@ pub(super) fn read_rgb_half_with_crate(
     use half::slice::HalfFloatSliceExt;
     const CHUNK: usize = 512;
     let mut out = Vec::with_capacity(n);
-    let (mut nonfinite, mut negative) = (0u64, 0u64);
+    let mut bad = (0, 0);
     let mut buf = [[0f32; CHUNK]; 3];
     for start in (0..n).step_by(CHUNK) {
         let len = CHUNK.min(n - start);
@@ -219,15 +230,11 @@ pub(super) fn read_rgb_half_with_crate(
         }
         let [r, g, b] = &buf;
         for ((&r, &g), &b) in r[..len].iter().zip(&g[..len]).zip(&b[..len]) {
-            let px = [r, g, b];
-            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
-            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
-            nonfinite += u64::from(!finite);
-            negative += u64::from(finite & neg);
-            out.push(px);
+            tally_bad(&mut bad, [r, g, b]);
+            out.push([r, g, b]);
         }
     }
-    Ok(Some((out, (nonfinite, negative))))
+    Ok(Some((out, bad)))
 }
 
 // ---------------------------------------------------------- our own route

@@ -27,6 +27,7 @@ mod decode;
 pub mod parts;
 pub mod yc;
 
+pub(crate) use decode::tally_bad;
 pub use parts::{ExrSelect, part_name};
 
 use super::IoError;
@@ -344,36 +345,30 @@ fn pixels_of(
     planes: &[Plane],
     attrs: &Attributes,
 ) -> Result<DecodedPixels, PixelsError> {
-    let zip3 = |p: &[Plane]| -> Vec<[f32; 3]> {
-        let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
-        let n = a.len().min(b.len()).min(c.len());
-        let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
-        (0..n).map(|i| [a[i], b[i], c[i]]).collect()
-    };
     // The RGB planes zipped and counted in one pass (the frame is written
     // while its values are in cache).
-    let zip3_counted = |p: &[Plane]| -> (Vec<[f32; 3]>, decode::BadPixels) {
+    let zip3 = |p: &[Plane]| -> (Vec<[f32; 3]>, decode::BadPixels) {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         let n = a.len().min(b.len()).min(c.len());
         let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
         let mut out = Vec::with_capacity(n);
-        let (mut nonfinite, mut negative) = (0u64, 0u64);
+        let mut bad = (0, 0);
         for i in 0..n {
             let px = [a[i], b[i], c[i]];
-            let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
-            let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
-            nonfinite += u64::from(!finite);
-            negative += u64::from(finite & neg);
+            decode::tally_bad(&mut bad, px);
             out.push(px);
         }
-        (out, (nonfinite, negative))
+        (out, bad)
     };
     Ok(match set {
         ColourSet::Rgb(_) => {
-            let (px, bad) = zip3_counted(planes);
+            let (px, bad) = zip3(planes);
             (attrs.rgb_space(), px, Some(bad))
         }
-        ColourSet::Xyz(_) => (PixelSpace::Xyz, zip3(planes), None),
+        ColourSet::Xyz(_) => {
+            let (px, bad) = zip3(planes);
+            (PixelSpace::Xyz, px, Some(bad))
+        }
         ColourSet::Luminance(_) | ColourSet::Lone(_) => {
             // A grey of the scene's white.
             let w = attrs.neutral.unwrap_or(crate::colour::D65).to_xyz_unit_y();
