@@ -102,19 +102,6 @@ fn bench(c: &mut Criterion) {
             let k = FusedYuv::new(&fp, planes.signal, lut);
             g.bench_function(name, |b| b.iter(|| k.map(&planes, 1)));
         }
-        let k = FusedYuv::with_strategy(
-            &fp,
-            planes.signal,
-            adaptone::kernel::yuv::FusedStrategy::Lut3d(
-                adaptone::kernel::yuv::LUT3D_DEFAULT,
-                adaptone::kernel::lut3d::NodeEval::Simd,
-            ),
-            1,
-        );
-        let mut out = k.map(&planes, 1);
-        g.bench_function("lut3d-65-tetra", |b| {
-            b.iter(|| k.map_into(&planes, &mut out, 1))
-        });
         g.bench_function("fast_statistic", |b| {
             b.iter(|| adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default()))
         });

@@ -25,40 +25,10 @@ work=${1:-target/bench-e2e}
 RUNS=${RUNS:-3}
 FRAMES=${FRAMES:-150}
 FRAMES4K=${FRAMES4K:-60}
-mkdir -p "$work"
-scripts/setup.sh --cli
-need=()
-command -v hyperfine >/dev/null || need+=(hyperfine)
-command -v oiiotool >/dev/null || need+=(openimageio-tools)
-/usr/bin/python3 -c "import OpenImageIO, numpy" 2>/dev/null || need+=(python3-openimageio python3-numpy)
-if [ ${#need[@]} -gt 0 ]; then
-  echo "bench-e2e: installing ${need[*]}"
-  SUDO=""; [ "$(id -u)" != 0 ] && SUDO=sudo
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
-fi
-cargo build --release --locked --bin adaptone --example hdr10_clip
+FRAMES=$FRAMES FRAMES4K=$FRAMES4K scripts/bench-inputs.sh "$work"
 A=$root/target/release/adaptone
-data=${ADAPTONE_DATA:-$root/../shared/data}
-tree=$data/Tree.exr
-if [ ! -f "$tree" ]; then
-  tree=$root/tests/data/Tree_crop.exr
-  echo "bench-e2e: no $data/Tree.exr; the clips are made from the 320×320 crop $tree (figures not comparable with PERFORMANCE.md)"
-fi
+work=$(cd "$work" && pwd)
 cd "$work"
-[ -f pq1080.mkv ] || "$root/target/release/examples/hdr10_clip" "$tree" pq1080.mkv "$FRAMES" 1920 1080
-if [ "${SKIP_4K:-0}" != 1 ]; then
-  [ -f pq2160.mkv ] || "$root/target/release/examples/hdr10_clip" "$tree" pq2160.mkv "$FRAMES4K" 3840 2160
-fi
-if [ ! -f exr-zip/timestamps.csv ]; then
-  "$A" sample tunnel --out exr-zip --width 1920 --height 1080 --duration 5 -q
-fi
-for c in piz dwaa; do
-  if [ ! -f exr-$c/timestamps.csv ]; then
-    mkdir -p exr-$c
-    for f in exr-zip/frame_*.exr; do oiiotool "$f" --compression $c -o exr-$c/"$(basename "$f")"; done
-    cp exr-zip/timestamps.csv exr-$c/
-  fi
-done
 
 FF='ffmpeg -hide_banner -loglevel error -nostdin -y'
 TM=zscale=t=linear:npl=100,format=gbrpf32le,zscale=p=bt709,tonemap=tonemap=hable:desat=0,zscale=t=bt709:m=bt709:r=tv,format=yuv420p

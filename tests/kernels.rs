@@ -433,13 +433,6 @@ proptest! {
             let out = FusedYuv::new(&fp, planes.signal, lut).map(&planes, 2);
             prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
         }
-        {
-            use adaptone::kernel::lut3d::{Interp, Lut3dShape, NodeEval};
-            use adaptone::kernel::yuv::FusedStrategy;
-            let st = FusedStrategy::Lut3d(Lut3dShape::new(5, Interp::Tetrahedral), NodeEval::Simd);
-            let out = FusedYuv::with_strategy(&fp, planes.signal, st, 1).map(&planes, 2);
-            prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
-        }
         let st = fast_statistic_yuv(&planes, &p);
         prop_assert!(st.g_cone.is_finite() && st.g_rod.is_finite());
     }
@@ -573,86 +566,6 @@ fn every_instruction_set_gives_the_same_bits() {
             "{}",
             s.name
         );
-    }
-}
-
-/// The fused 3-D table (`lut3d`, the default shape and a small one) against
-/// the fused path's reference on the real images as HDR10 (crops with
-/// partial blocks): decoded 8-bit output within its stated ΔE₀₀ bound
-/// (`LUT3D_MAX_DELTA_E`, mean ≤ 0.3), codes within ±12, and the same bits
-/// for any thread count (map and table build).
-#[test]
-fn fused_lut3d_matches_its_reference() {
-    use adaptone::kernel::lut3d::{Interp, Lut3dShape, NodeEval};
-    use adaptone::kernel::yuv::{FusedStrategy, LUT3D_DEFAULT, LUT3D_MAX_DELTA_E, delta_e_yuv};
-    let d = display();
-    let p = ModelParams::default();
-    let all = real_scenes();
-    let (mut sum, mut n) = (0.0f64, 0usize);
-    for s in &all {
-        let planes = hdr10_crop(s, 95, 63);
-        let st = reference_statistic_yuv(&planes, &p);
-        for state in [
-            AdaptationState::steady(st.g_cone, st.g_rod, &p),
-            AdaptationState::steady(0.3, 0.25, &p),
-        ] {
-            let fp = FrameParams::from_state(state, &d, &p);
-            let r = reference_yuv420(&fp, &planes);
-            let strategy = FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd);
-            let k = FusedYuv::with_strategy(&fp, planes.signal, strategy, 1);
-            let f = k.map(&planes, 1);
-            assert_eq!(f, k.map(&planes, 3), "thread split");
-            let k2 = FusedYuv::with_strategy(&fp, planes.signal, strategy, 2);
-            assert_eq!(f, k2.map(&planes, 2), "build threads");
-            let (de, code) = delta_e_yuv(&r, &f);
-            let max = de.iter().copied().fold(0.0, f64::max);
-            assert!(
-                max <= LUT3D_MAX_DELTA_E as f64 && code <= 12,
-                "{}: ΔE {max} code {code}",
-                s.name
-            );
-            sum += de.iter().sum::<f64>();
-            n += de.len();
-            // A small trilinear table stays in range and is deterministic.
-            let small = FusedStrategy::Lut3d(Lut3dShape::new(9, Interp::Trilinear), NodeEval::Simd);
-            let k = FusedYuv::with_strategy(&fp, planes.signal, small, 2);
-            assert_eq!(k.map(&planes, 1), k.map(&planes, 2));
-        }
-    }
-    assert!(sum / n as f64 <= 0.3, "mean ΔE {}", sum / n as f64);
-}
-
-/// The reference-evaluated table equals the `simd`-evaluated one to within
-/// the `simd` strategy's error (a code at most), and every table keeps
-/// any u16 codes in range.
-#[test]
-fn lut3d_any_codes_in_range() {
-    use adaptone::kernel::lut3d::{Interp, Lut3dShape, NodeEval};
-    use adaptone::kernel::yuv::FusedStrategy;
-    let d = display();
-    let p = ModelParams::default();
-    let fp = FrameParams::from_state(AdaptationState::steady(0.3, 0.25, &p), &d, &p);
-    let mut codes = Vec::new();
-    let mut s: u64 = 12345;
-    for _ in 0..(64 * 48 + 2 * 32 * 24) {
-        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-        codes.push((s >> 48) as u16);
-    }
-    let planes = YuvPlanes {
-        signal: hdr10_signal(),
-        chroma: Chroma::Cs420,
-        width: 64,
-        height: 48,
-        y: codes[..3072].to_vec(),
-        u: codes[3072..3840].to_vec(),
-        v: codes[3840..4608].to_vec(),
-    };
-    for interp in [Interp::Tetrahedral, Interp::Trilinear] {
-        for eval in [NodeEval::Simd, NodeEval::Reference] {
-            let st = FusedStrategy::Lut3d(Lut3dShape::new(17, interp), eval);
-            let out = FusedYuv::with_strategy(&fp, planes.signal, st, 2).map(&planes, 2);
-            assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
-        }
     }
 }
 

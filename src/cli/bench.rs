@@ -16,11 +16,9 @@
 use super::CliResult;
 use adaptone::io::Chroma;
 use adaptone::kernel::lut::{LutKernel, LutShape};
-use adaptone::kernel::lut3d::{Interp, Lut3dShape, NodeEval};
 use adaptone::kernel::simd::Simd;
 use adaptone::kernel::yuv::{
-    FusedStrategy, FusedYuv, LUT3D_DEFAULT, delta_e_yuv, encode_planes, hdr10_signal,
-    reference_yuv420,
+    FusedStrategy, FusedYuv, delta_e_yuv, encode_planes, hdr10_signal, reference_yuv420,
 };
 use adaptone::kernel::{Auto, Kernel, OutputBuffer, PreparedKernel, fast, reference::Reference};
 use adaptone::metrics::scenes::{self, Scene, StateKind};
@@ -426,8 +424,6 @@ struct FusedRow {
     speeds: Vec<(f64, f64)>,
     err: DeltaEStats,
     max_code: u16,
-    build_ms: f64,
-    direct_pct: f64,
 }
 
 /// HDR10 planes of a scene: its pixels converted to BT.2020, 10-bit PQ 4:2:0.
@@ -463,25 +459,6 @@ fn fused_rows(
                 ratio_bits: Some(1),
             }),
         ),
-        (
-            format!("fused YUV lut3d {} (default)", LUT3D_DEFAULT.label()),
-            FusedStrategy::Lut3d(LUT3D_DEFAULT, NodeEval::Simd),
-        ),
-        (
-            "fused YUV lut3d 33³ tetra c8".into(),
-            FusedStrategy::Lut3d(Lut3dShape::new(33, Interp::Tetrahedral), NodeEval::Simd),
-        ),
-        (
-            "fused YUV lut3d 65³ trilin c8".into(),
-            FusedStrategy::Lut3d(Lut3dShape::new(65, Interp::Trilinear), NodeEval::Simd),
-        ),
-        (
-            "fused YUV lut3d 65³ tetra, no direct cells".into(),
-            FusedStrategy::Lut3d(
-                Lut3dShape::new(65, Interp::Tetrahedral).with_curv(u16::MAX),
-                NodeEval::Simd,
-            ),
-        ),
     ];
     // Error cases.
     let mut cases = Vec::new();
@@ -516,28 +493,16 @@ fn fused_rows(
     let mut rows = Vec::new();
     for (name, st) in strategies {
         tracing::info!("measuring {name}");
-        let (mut all, mut max_code, mut build, mut direct) = (Vec::new(), 0u16, 0.0, 0.0);
+        let (mut all, mut max_code) = (Vec::new(), 0u16);
         for (cfp, planes, r) in &cases {
-            let k = FusedYuv::with_strategy(cfp, planes.signal, st, threads);
-            if let Some(l) = k.lut3d() {
-                build += l.build_ms / cases.len() as f64;
-                let mut nd = 0usize;
-                for y in 0..planes.height {
-                    for x in 0..planes.width {
-                        let c = planes.sample(x, y);
-                        nd += l.is_direct(c[0], c[1], c[2]) as usize;
-                    }
-                }
-                direct +=
-                    100.0 * nd as f64 / (planes.width * planes.height) as f64 / cases.len() as f64;
-            }
+            let k = FusedYuv::with_strategy(cfp, planes.signal, st);
             let (mut de, code) = delta_e_yuv(r, &k.map(planes, threads));
             max_code = max_code.max(code);
             all.append(&mut de);
         }
         let mut speeds = Vec::new();
         for planes in &frames {
-            let k = FusedYuv::with_strategy(&fp, planes.signal, st, threads);
+            let k = FusedYuv::with_strategy(&fp, planes.signal, st);
             let mut out = k.map(planes, threads);
             for th in [1, threads] {
                 let (mut wv, mut cv) = (Vec::new(), Vec::new());
@@ -564,8 +529,6 @@ fn fused_rows(
             speeds,
             err: DeltaEStats::from_values(&mut all),
             max_code,
-            build_ms: build,
-            direct_pct: direct,
         });
     }
     let mut extra = Vec::new();
@@ -642,7 +605,7 @@ fn table(
     }
     let _ = writeln!(
         s,
-        "\n| fused HDR10 → BT.709 4:2:0 | 1080p Mpx/s, 1 thread (wall / on-CPU) | 1080p, {threads} threads | 4K, 1 thread | 4K, {threads} threads | ΔE₀₀ mean | p99 | max | max code error | table build (ms, {threads} threads) | pixels evaluated directly |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "\n| fused HDR10 → BT.709 4:2:0 | 1080p Mpx/s, 1 thread (wall / on-CPU) | 1080p, {threads} threads | 4K, 1 thread | 4K, {threads} threads | ΔE₀₀ mean | p99 | max | max code error |\n|---|---|---|---|---|---|---|---|---|"
     );
     for r in fused {
         let sp = |i: usize| {
@@ -650,10 +613,9 @@ fn table(
                 format!("{} / {}", f(v.0, 1), f(v.1, 1))
             })
         };
-        let is3d = r.name.contains("lut3d");
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.name,
             sp(0),
             sp(1),
@@ -663,12 +625,6 @@ fn table(
             f(r.err.p99, 3),
             f(r.err.max, 3),
             r.max_code,
-            if is3d { f(r.build_ms, 2) } else { "–".into() },
-            if is3d {
-                format!("{}%", f(r.direct_pct, 1))
-            } else {
-                "–".into()
-            }
         );
     }
     let _ = writeln!(s, "\n| frame statistic | Mpx/s |\n|---|---|");

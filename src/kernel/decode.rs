@@ -1,5 +1,5 @@
 //! The `f32` decode of Y'CbCr codes to linear RGB shared by the fused
-//! passes ([`super::yuv`], [`super::lut3d`]): the transfer's EOTF as a table
+//! passes ([`super::yuv`], [`super::yuv420`]) and statistics: the transfer's EOTF as a table
 //! ([`DecodeTable`]) and the whole decode of a signal's codes ([`Decoder`]).
 
 // Lane loops index several arrays in lock step on purpose (they vectorise).
@@ -81,21 +81,21 @@ impl DecodeTable {
 }
 
 /// Codes → normalised non-linear R'G'B' of one signal (its range, depth and
-/// matrix): the first step of [`Decoder`] and of the 3-D table's axes.
+/// matrix): the first step of [`Decoder`].
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct CodeNorm {
+struct CodeNorm {
     /// normalised = code·scale + bias, per component.
-    pub(crate) scale: [f32; 3],
-    pub(crate) bias: [f32; 3],
+    scale: [f32; 3],
+    bias: [f32; 3],
     /// R = Y + cr_r·Cr; G = Y + cb_g·Cb + cr_g·Cr; B = Y + cb_b·Cb.
-    pub(crate) cr_r: f32,
-    pub(crate) cb_g: f32,
-    pub(crate) cr_g: f32,
-    pub(crate) cb_b: f32,
+    cr_r: f32,
+    cb_g: f32,
+    cr_g: f32,
+    cb_b: f32,
 }
 
 impl CodeNorm {
-    pub(crate) fn new(signal: Signal) -> Self {
+    fn new(signal: Signal) -> Self {
         let bits = signal.bits.clamp(8, 16);
         let s = (1u32 << (bits - 8)) as f64;
         let (scale, bias) = match signal.range {
@@ -119,19 +119,6 @@ impl CodeNorm {
             cr_g: (-kr * 2.0 * (1.0 - kr) / kg) as f32,
             cb_b: (2.0 * (1.0 - kb)) as f32,
         }
-    }
-
-    /// R'G'B' of one pixel's codes (unclipped).
-    #[inline(always)]
-    pub(crate) fn rgb(&self, y: u16, u: u16, v: u16) -> [f32; 3] {
-        let ny = (y as f32).mul_add(self.scale[0], self.bias[0]);
-        let nu = (u as f32).mul_add(self.scale[1], self.bias[1]);
-        let nv = (v as f32).mul_add(self.scale[2], self.bias[2]);
-        [
-            self.cr_r.mul_add(nv, ny),
-            self.cb_g.mul_add(nu, self.cr_g.mul_add(nv, ny)),
-            self.cb_b.mul_add(nu, ny),
-        ]
     }
 }
 

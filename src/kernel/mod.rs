@@ -11,7 +11,6 @@ pub mod auto;
 pub mod decode;
 pub mod fast;
 pub mod lut;
-pub mod lut3d;
 pub mod oetf;
 pub mod reference;
 pub mod simd;

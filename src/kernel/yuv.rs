@@ -33,7 +33,6 @@
 use super::decode::Decoder;
 use super::fast::{Consts, Direct, LANES, Tone};
 use super::lut::{Lut, LutShape};
-use super::lut3d::{Interp, Lut3dShape, NodeEval, YuvLut3d};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
@@ -122,8 +121,6 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
 pub enum FusedTone {
     Direct,
     Lut(Lut),
-    /// The whole chain as one 3-D table over the input codes ([`super::lut3d`]).
-    Lut3d(Box<YuvLut3d>),
 }
 
 /// How the fused pass maps a frame ([`FusedYuv::with_strategy`]).
@@ -133,9 +130,6 @@ pub enum FusedStrategy {
     Simd,
     /// Per-frame 2-D tables of the tone (`lut`).
     Lut2d(LutShape),
-    /// One per-frame 3-D table of the whole chain (`lut3d`), its nodes
-    /// evaluated with `eval`.
-    Lut3d(Lut3dShape, NodeEval),
 }
 
 impl FusedStrategy {
@@ -145,9 +139,10 @@ impl FusedStrategy {
     /// state; measured in `docs/PERFORMANCE.md`): the 2-D tables (32 × 32,
     /// measured max 3.2, mean 0.02) when `max_delta_e ≥ LUT2D_MAX_DELTA_E`,
     /// else `simd` (measured max 2.1, single code flips of dark saturated
-    /// colours). The 3-D table ([`LUT3D_DEFAULT`]) is not chosen: on this
-    /// model it is both less accurate (max 4.2) and, with its per-frame
-    /// build, slower per frame than the 2-D tables.
+    /// colours). A per-frame 3-D table of the whole chain was measured and
+    /// removed: on this model it was both less accurate (max 4.2) and, with
+    /// its per-frame build, slower per frame than the 2-D tables
+    /// (`docs/PERFORMANCE.md`, "3-D tables on the video path").
     pub fn for_budget(max_delta_e: f32) -> Self {
         if max_delta_e >= LUT2D_MAX_DELTA_E {
             FusedStrategy::Lut2d(LutShape {
@@ -166,21 +161,12 @@ impl FusedStrategy {
         match self {
             FusedStrategy::Simd => "fused-simd",
             FusedStrategy::Lut2d(_) => "fused-lut2d",
-            FusedStrategy::Lut3d(..) => "fused-lut3d",
         }
     }
 }
 
 /// The budget from which [`FusedStrategy::for_budget`] uses the 2-D tables.
 pub const LUT2D_MAX_DELTA_E: f32 = 3.5;
-
-/// The default table of the fused 3-D strategy.
-pub const LUT3D_DEFAULT: Lut3dShape = Lut3dShape::new(65, Interp::Tetrahedral).with_curv(8);
-
-/// The largest ΔE₀₀ (decoded 8-bit output against [`reference_yuv420`])
-/// that [`LUT3D_DEFAULT`] is tested to stay within on the real images
-/// (measured: 4.2; mean 0.06, p99 1.2).
-pub const LUT3D_MAX_DELTA_E: f32 = 5.0;
 
 /// Output signal of the fused pass: BT.709 matrix and primaries, limited
 /// range, 8 bits, BT.1886 at the display's peak.
@@ -206,39 +192,22 @@ impl FusedYuv {
     /// `lut: None` evaluates every pixel (`simd`), `Some(shape)` uses a table.
     pub fn new(fp: &FrameParams, signal: Signal, lut: Option<LutShape>) -> Self {
         match lut {
-            None => Self::with_strategy(fp, signal, FusedStrategy::Simd, 1),
-            Some(s) => Self::with_strategy(fp, signal, FusedStrategy::Lut2d(s), 1),
+            None => Self::with_strategy(fp, signal, FusedStrategy::Simd),
+            Some(s) => Self::with_strategy(fp, signal, FusedStrategy::Lut2d(s)),
         }
     }
 
-    /// The fused pass with a chosen strategy; a table is built on
-    /// `build_threads` threads (the result does not depend on it).
-    pub fn with_strategy(
-        fp: &FrameParams,
-        signal: Signal,
-        strategy: FusedStrategy,
-        build_threads: usize,
-    ) -> Self {
+    /// The fused pass with a chosen strategy.
+    pub fn with_strategy(fp: &FrameParams, signal: Signal, strategy: FusedStrategy) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
             consts: Consts::new(fp, &space),
             tone: match strategy {
                 FusedStrategy::Simd => FusedTone::Direct,
                 FusedStrategy::Lut2d(s) => FusedTone::Lut(Lut::build(fp, s)),
-                FusedStrategy::Lut3d(s, e) => {
-                    FusedTone::Lut3d(Box::new(YuvLut3d::build(fp, signal, s, e, build_threads)))
-                }
             },
             decoder: Decoder::new(signal),
             peak: fp.display.peak,
-        }
-    }
-
-    /// The 3-D table, if this pass uses one (for its build time and shape).
-    pub fn lut3d(&self) -> Option<&YuvLut3d> {
-        match &self.tone {
-            FusedTone::Lut3d(l) => Some(l),
-            _ => None,
         }
     }
 
@@ -308,7 +277,6 @@ impl FusedYuv {
         match &self.tone {
             FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
             FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
-            FusedTone::Lut3d(l) => super::lut3d::rows_420(l, input, cy0, y_out, u_out, v_out),
         }
     }
 

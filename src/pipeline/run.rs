@@ -474,7 +474,7 @@ impl ToneMap<'_> {
         if let Some(planes) = self.fused(params, frame) {
             use crate::kernel::yuv::{FusedStrategy, FusedYuv};
             let strategy = FusedStrategy::for_budget(config.max_delta_e);
-            let fused = FusedYuv::with_strategy(params, planes.signal, strategy, 1);
+            let fused = FusedYuv::with_strategy(params, planes.signal, strategy);
             let mut out = fused.map(planes, 1);
             // The sink tags BT.1886 with the display's white.
             out.signal.transfer = Transfer::Bt1886 { white: peak };

@@ -53,6 +53,10 @@ pub struct FramesReport {
     pub first_exceeded: Option<FrameDelta>,
     /// Mean over compared frames of the per-frame mean ΔE.
     pub mean_of_means: f64,
+    /// The largest per-frame p99 ΔE.
+    pub max_p99: f64,
+    /// Compared frames outside the tolerance.
+    pub exceeded: usize,
     /// Frames whose sizes differ (not compared).
     pub size_mismatch: usize,
     /// Aligned by index rather than by time.
@@ -80,7 +84,10 @@ impl FramesReport {
             t.p99,
             t.max
         );
-        s += &format!("  mean of per-frame means: {:.4}\n", self.mean_of_means);
+        s += &format!(
+            "  mean of per-frame means: {:.4}; largest per-frame p99: {:.3}; frames outside the limits: {}\n",
+            self.mean_of_means, self.max_p99, self.exceeded
+        );
         if let Some(w) = &self.worst {
             s += &format!(
                 "  worst frame {} (t = {} s): mean {:.4}, p99 {:.3}, max {:.3}\n",
@@ -211,6 +218,8 @@ pub fn compare_frames(
         worst: None,
         first_exceeded: None,
         mean_of_means: 0.0,
+        max_p99: 0.0,
+        exceeded: 0,
         size_mismatch: 0,
         by_index,
     };
@@ -233,6 +242,8 @@ pub fn compare_frames(
                     let s = DeltaEStats::from_values(&mut values);
                     report.compared += 1;
                     sum_means += s.mean;
+                    report.max_p99 = report.max_p99.max(s.p99);
+                    report.exceeded += !tolerance.passes(&s) as usize;
                     let d = FrameDelta {
                         frame: k,
                         t: gp.t,
@@ -259,4 +270,51 @@ pub fn compare_frames(
         0.0
     };
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three PNG frames of 8×4 grey, the second one brightened by `shift`
+    /// codes in its left half (a real difference in 16 of its 32 pixels).
+    fn frames(dir: &Path, shift: u8) {
+        std::fs::create_dir_all(dir).unwrap();
+        for k in 0..3 {
+            let rgb: Vec<[u8; 3]> = (0..32)
+                .map(|i| {
+                    let v = 60 + 20 * k as u8;
+                    if k == 1 && i % 8 < 4 {
+                        [v + shift; 3]
+                    } else {
+                        [v; 3]
+                    }
+                })
+                .collect();
+            crate::io::png::write_png8(&dir.join(format!("f{k}.png")), 8, 4, &rgb).unwrap();
+        }
+    }
+
+    #[test]
+    fn report_counts_the_frames_outside_the_limits_and_the_largest_p99() {
+        let d = tempfile::tempdir().unwrap();
+        let trace = Trace::parse("frame,pts_s\n0,0\n1,0.5\n2,1\n", Path::new("t.csv")).unwrap();
+        let (a, b, c) = (d.path().join("a"), d.path().join("b"), d.path().join("c"));
+        frames(&a, 0);
+        frames(&b, 0);
+        frames(&c, 30);
+        let tol = FrameTolerance::default();
+        let same = compare_frames(&a, &trace, &b, &trace, Encoding::Srgb, tol, false).unwrap();
+        assert_eq!((same.compared, same.exceeded), (3, 0));
+        assert_eq!((same.mean_of_means, same.max_p99), (0.0, 0.0));
+        let r = compare_frames(&a, &trace, &c, &trace, Encoding::Srgb, tol, false).unwrap();
+        assert_eq!((r.compared, r.exceeded), (3, 1), "{}", r.render());
+        let w = r.worst.as_ref().unwrap();
+        assert_eq!(w.frame, 1);
+        // Half the pixels moved: p99 is their ΔE, the mean half of it.
+        assert!(r.max_p99 > 5.0 && (r.max_p99 - w.delta_e.max).abs() < 1e-9);
+        assert!((w.delta_e.mean - w.delta_e.max / 2.0).abs() < 1e-9);
+        assert!((r.mean_of_means - w.delta_e.mean / 3.0).abs() < 1e-9);
+        assert!(r.render().contains("frames outside the limits: 1"));
+    }
 }
