@@ -3,6 +3,7 @@
 //! fused Y'CbCr path and the fast statistic.
 
 use adaptone::colour::Primaries;
+use adaptone::colour::ycbcr::Signal;
 use adaptone::io::{Chroma, PixelSpace, YuvPlanes};
 use adaptone::kernel::lut::{LutKernel, LutShape, reference_tone};
 use adaptone::kernel::oetf::Oetf8;
@@ -440,6 +441,11 @@ proptest! {
 
 /// HDR10 planes of a real image, `w × h` (a crop), at its luminance scale.
 fn hdr10_crop(s: &Scene, w: usize, h: usize) -> YuvPlanes {
+    crop_planes(s, w, h, hdr10_signal(), Chroma::Cs420)
+}
+
+/// A real image as Y'CbCr planes of `signal` (BT.2020) and `chroma`.
+fn crop_planes(s: &Scene, w: usize, h: usize, signal: Signal, chroma: Chroma) -> YuvPlanes {
     let to2020 = adaptone::colour::mat3_mul(&Primaries::BT2020.xyz_to_rgb(), &s.space.to_xyz());
     let mut px = Vec::with_capacity(w * h);
     for y in 0..h {
@@ -448,7 +454,7 @@ fn hdr10_crop(s: &Scene, w: usize, h: usize) -> YuvPlanes {
             px.push(adaptone::colour::mat3_vec(&to2020, p.map(f64::from)).map(|v| v as f32));
         }
     }
-    encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420)
+    encode_planes(&px, w, h, signal, chroma)
 }
 
 /// The fast statistic agrees with the reference statistic to 5·10⁻⁴.
@@ -510,6 +516,55 @@ fn fused_yuv_matches_its_reference() {
                         .max()
                         .unwrap();
                     assert!(worst <= bound, "{} {name} {lut:?}: off by {worst}", s.name);
+                }
+            }
+        }
+    }
+}
+
+/// HLG (its OOTF per pixel in `f32`) and 4:2:2 / 4:4:4 input take the same
+/// fused pass and fast statistic as PQ 4:2:0 (issue 13), within the same
+/// bounds: codes within ±1 of `reference_yuv420` (which decodes every pixel
+/// with the `f64` reference, nearest chroma) and the statistic within
+/// 5·10⁻⁴, on odd-sized crops in two states.
+#[test]
+fn fused_pass_takes_hlg_and_every_chroma_within_its_bounds() {
+    use adaptone::colour::ycbcr::Transfer;
+    let d = display();
+    let p = ModelParams::default();
+    let hlg = Signal {
+        transfer: Transfer::Hlg { peak: 1000.0 },
+        ..hdr10_signal()
+    };
+    for s in &real_scenes() {
+        for (signal, chroma) in [
+            (hlg, Chroma::Cs420),
+            (hlg, Chroma::Cs422),
+            (hdr10_signal(), Chroma::Cs422),
+            (hdr10_signal(), Chroma::Cs444),
+        ] {
+            let what = format!("{} {:?} {:?}", s.name, signal.transfer, chroma);
+            let planes = crop_planes(s, 95, 63, signal, chroma);
+            let st = fast_statistic_yuv(&planes, &p);
+            let rs = reference_statistic_yuv(&planes, &p);
+            assert!(
+                (st.g_cone / rs.g_cone - 1.0).abs() <= 5e-4
+                    && (st.g_rod / rs.g_rod - 1.0).abs() <= 5e-4,
+                "{what}: {st:?} vs {rs:?}"
+            );
+            for state in [
+                AdaptationState::steady(rs.g_cone, rs.g_rod, &p),
+                AdaptationState::steady(0.3, 0.25, &p),
+            ] {
+                let fp = FrameParams::from_state(state, &d, &p);
+                let r = reference_yuv420(&fp, &planes);
+                let k = FusedYuv::new(&fp, planes.signal, None);
+                let f = k.map(&planes, 1);
+                assert_eq!(f, k.map(&planes, 3), "{what}: thread split");
+                for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
+                    assert_eq!(a.len(), b.len(), "{what} {name}");
+                    let worst = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                    assert!(worst <= 1, "{what} {name}: off by {worst}");
                 }
             }
         }

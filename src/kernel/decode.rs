@@ -13,12 +13,12 @@ pub const DECODE_OCTAVES: i32 = 24;
 /// Mantissa bits of the decode table index (256 nodes per octave of signal).
 const DBITS: u32 = 8;
 
-/// A separable transfer's EOTF (signal in [0, 1] → cd/m²) as a table indexed
-/// by the bits of the `f32` signal (256 nodes per octave, 2⁻²⁴ … 1) with
-/// linear interpolation, so that the relative accuracy holds down to the
-/// darkest codes (tested through the statistic and the fused pass); `None`
-/// for HLG, whose OOTF mixes the channels (decoded with the `f64` reference
-/// instead).
+/// A transfer's per-channel decode (signal in [0, 1] → cd/m²) as a table
+/// indexed by the bits of the `f32` signal (256 nodes per octave, 2⁻²⁴ … 1)
+/// with linear interpolation, so that the relative accuracy holds down to
+/// the darkest codes (tested through the statistic and the fused pass).
+/// For HLG the table is the inverse OETF alone (scene light, [0, 1]); its
+/// OOTF mixes the channels and is applied per pixel by [`Decoder`].
 #[derive(Clone, Debug)]
 pub struct DecodeTable {
     base: f32,
@@ -27,20 +27,21 @@ pub struct DecodeTable {
 }
 
 impl DecodeTable {
-    pub fn new(t: Transfer) -> Option<Self> {
-        if matches!(t, Transfer::Hlg { .. }) {
-            return None;
-        }
+    pub fn new(t: Transfer) -> Self {
+        let channel = |s: f64| match t {
+            Transfer::Hlg { .. } => crate::colour::transfer::hlg_inverse_oetf(s.clamp(0.0, 1.0)),
+            _ => t.decode([s, s, s])[0],
+        };
         let base = 2f32.powi(-DECODE_OCTAVES);
         let base_bits = base.to_bits();
         let n = (1.0f32.to_bits() - base_bits) >> (23 - DBITS);
         let v = (0..=n)
             .map(|i| {
                 let s = f32::from_bits(base_bits + (i << (23 - DBITS))) as f64;
-                t.decode([s, s, s])[0] as f32
+                channel(s) as f32
             })
             .collect();
-        Some(DecodeTable { base, base_bits, v })
+        DecodeTable { base, base_bits, v }
     }
 
     #[inline(always)]
@@ -122,19 +123,50 @@ impl CodeNorm {
     }
 }
 
-/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its primaries.
+/// BT.2100's HLG OOTF in `f32`: `F_D = L_W · Y_s^(γ−1) · E` of scene-linear
+/// BT.2020 `E` (as [`crate::colour::transfer::hlg_ootf`], zero black).
+#[derive(Clone, Copy, Debug)]
+struct HlgOotf {
+    peak: f32,
+    gamma_m1: f32,
+}
+
+impl HlgOotf {
+    #[inline(always)]
+    fn apply(&self, r: f32, g: f32, b: f32) -> [f32; 3] {
+        let ys = 0.2627f32.mul_add(r, 0.6780f32.mul_add(g, 0.0593 * b));
+        let k = self.peak * super::approx::pow(ys.max(0.0), self.gamma_m1);
+        if ys > 0.0 {
+            [k * r, k * g, k * b]
+        } else {
+            [0.0; 3]
+        }
+    }
+}
+
+/// The `f32` decode of one signal: codes → linear RGB (cd/m²) in its
+/// primaries: the code normalisation and matrix, the transfer's table per
+/// channel and, for HLG, the OOTF per pixel (`f32` pow, relative error
+/// ≤ 5·10⁻⁶). Tested against the `f64` reference decode through the
+/// statistic and the fused pass (`tests/kernels.rs`).
 #[derive(Clone, Debug)]
 pub struct Decoder {
-    signal: Signal,
-    table: Option<DecodeTable>,
+    table: DecodeTable,
+    hlg: Option<HlgOotf>,
     norm: CodeNorm,
 }
 
 impl Decoder {
     pub fn new(signal: Signal) -> Self {
         Decoder {
-            signal,
             table: DecodeTable::new(signal.transfer),
+            hlg: match signal.transfer {
+                Transfer::Hlg { peak } => Some(HlgOotf {
+                    peak: peak as f32,
+                    gamma_m1: (crate::colour::transfer::hlg_system_gamma(peak) - 1.0) as f32,
+                }),
+                _ => None,
+            },
             norm: CodeNorm::new(signal),
         }
     }
@@ -143,39 +175,20 @@ impl Decoder {
     #[inline(always)]
     pub fn decode(&self, code: [u16; 3]) -> [f32; 3] {
         let m = &self.norm;
-        match &self.table {
-            Some(t) => {
-                let n: [f32; 3] =
-                    std::array::from_fn(|i| (code[i] as f32).mul_add(m.scale[i], m.bias[i]));
-                let r = m.cr_r.mul_add(n[2], n[0]);
-                let g = m.cb_g.mul_add(n[1], m.cr_g.mul_add(n[2], n[0]));
-                let b = m.cb_b.mul_add(n[1], n[0]);
-                [t.decode(r), t.decode(g), t.decode(b)]
-            }
-            None => self.signal.decode(code).map(|v| v as f32),
+        let t = &self.table;
+        let n: [f32; 3] = std::array::from_fn(|i| (code[i] as f32).mul_add(m.scale[i], m.bias[i]));
+        let r = t.decode(m.cr_r.mul_add(n[2], n[0]));
+        let g = t.decode(m.cb_g.mul_add(n[1], m.cr_g.mul_add(n[2], n[0])));
+        let b = t.decode(m.cb_b.mul_add(n[1], n[0]));
+        match &self.hlg {
+            Some(o) => o.apply(r, g, b),
+            None => [r, g, b],
         }
     }
-}
 
-impl Decoder {
-    /// [`Self::decode`] of a block of code triples (normalisation and matrix
-    /// vectorise; only the table loads are scalar).
-    #[inline(always)]
-    pub fn decode_block(
-        &self,
-        y: &[u16; LANES],
-        u: &[u16; LANES],
-        v: &[u16; LANES],
-    ) -> [[f32; 3]; LANES] {
-        let p = self.decode_block_planar(y, u, v);
-        let mut out = [[0.0f32; 3]; LANES];
-        for i in 0..LANES {
-            out[i] = [p[0][i], p[1][i], p[2][i]];
-        }
-        out
-    }
-
-    /// [`Self::decode_block`], planar: `[R, G, B]` each over the lanes.
+    /// [`Self::decode`] of a block of code triples, planar: `[R, G, B]` each
+    /// over the lanes (normalisation, matrix and OOTF vectorise; the table
+    /// loads are gathers where the ISA has them).
     #[inline(always)]
     pub fn decode_block_planar(
         &self,
@@ -184,16 +197,7 @@ impl Decoder {
         v: &[u16; LANES],
     ) -> [[f32; LANES]; 3] {
         let m = &self.norm;
-        let Some(t) = &self.table else {
-            let mut out = [[0.0f32; LANES]; 3];
-            for i in 0..LANES {
-                let d = self.signal.decode([y[i], u[i], v[i]]);
-                for c in 0..3 {
-                    out[c][i] = d[c] as f32;
-                }
-            }
-            return out;
-        };
+        let t = &self.table;
         let mut sig = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
             let ny = (y[i] as f32).mul_add(m.scale[0], m.bias[0]);
@@ -203,10 +207,16 @@ impl Decoder {
             sig[1][i] = m.cb_g.mul_add(nu, m.cr_g.mul_add(nv, ny));
             sig[2][i] = m.cb_b.mul_add(nu, ny);
         }
-        [
+        let mut out = [
             t.decode_block(&sig[0]),
             t.decode_block(&sig[1]),
             t.decode_block(&sig[2]),
-        ]
+        ];
+        if let Some(o) = &self.hlg {
+            for i in 0..LANES {
+                [out[0][i], out[1][i], out[2][i]] = o.apply(out[0][i], out[1][i], out[2][i]);
+            }
+        }
+        out
     }
 }

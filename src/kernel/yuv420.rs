@@ -38,8 +38,8 @@ pub(crate) trait Strip {
     fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]);
 }
 
-/// Decoded Y'CbCr planes (any chroma siting the decoder takes; the fused
-/// passes give it 4:2:0).
+/// Decoded Y'CbCr planes of any chroma subsampling (4:2:0 and 4:2:2
+/// interiors are gathered from contiguous rows, others per lane).
 pub(crate) struct YuvStrip<'a> {
     pub(crate) decoder: &'a Decoder,
     pub(crate) input: &'a YuvPlanes,
@@ -92,6 +92,27 @@ impl Strip for YuvStrip<'_> {
                 for d in 0..4 {
                     c[1][4 * b + d] = u[b];
                     c[2][4 * b + d] = v[b];
+                }
+            }
+            c
+        } else if p.chroma == crate::io::Chroma::Cs422 {
+            // Two luma rows of 16, each with its own chroma row of 8.
+            let w = p.width;
+            let cw = w.div_ceil(2);
+            let (t, bo) = (2 * cy * w + 2 * bx0, (2 * cy + 1) * w + 2 * bx0);
+            let (ct, cb) = (2 * cy * cw + bx0, (2 * cy + 1) * cw + bx0);
+            let (top, bottom) = (&p.y[t..][..2 * BLOCKS], &p.y[bo..][..2 * BLOCKS]);
+            let (ut, ub) = (&p.u[ct..][..BLOCKS], &p.u[cb..][..BLOCKS]);
+            let (vt, vb) = (&p.v[ct..][..BLOCKS], &p.v[cb..][..BLOCKS]);
+            let mut c = [[0u16; LANES]; 3];
+            for b in 0..BLOCKS {
+                c[0][4 * b] = top[2 * b];
+                c[0][4 * b + 1] = top[2 * b + 1];
+                c[0][4 * b + 2] = bottom[2 * b];
+                c[0][4 * b + 3] = bottom[2 * b + 1];
+                for d in 0..2 {
+                    (c[1][4 * b + d], c[2][4 * b + d]) = (ut[b], vt[b]);
+                    (c[1][4 * b + 2 + d], c[2][4 * b + 2 + d]) = (ub[b], vb[b]);
                 }
             }
             c

@@ -13,7 +13,7 @@
 use super::actor::{self, ActorSettings, ActorState, Stated};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
-use super::stats::{StatMsg, fused_input};
+use super::stats::StatMsg;
 use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
@@ -428,7 +428,6 @@ impl ToneMap<'_> {
         match &frame.pixels {
             FramePixels::Yuv(planes)
                 if self.config.mode != KernelMode::Reference
-                    && fused_input(planes)
                     && params.display.is_sdr_bt709()
                     && self.format == Self::SDR_420 =>
             {

@@ -5,8 +5,7 @@
 
 use super::actor::Stated;
 use super::control::Control;
-use crate::colour::ycbcr::Transfer;
-use crate::io::{Chroma, Frame, FramePixels, YuvPlanes};
+use crate::io::{Frame, FramePixels};
 use crate::model::statistic::frame_statistic;
 use crossbeam_channel as cb;
 
@@ -68,9 +67,10 @@ fn luminance_stat(
 ) -> crate::model::FrameStatistic {
     match &frame.pixels {
         // Fast path: the statistic straight from the planes (within
-        // 5·10⁻⁴ of the reference, `kernel::yuv`), and the frame stays
-        // Y'CbCr for the fused tone-mapping pass.
-        FramePixels::Yuv(planes) if fast && stride == 1 && fused_input(planes) => {
+        // 5·10⁻⁴ of the reference, `kernel::yuv`; any chroma subsampling and
+        // transfer, HLG included), and the frame stays Y'CbCr for the fused
+        // tone-mapping pass.
+        FramePixels::Yuv(planes) if fast && stride == 1 => {
             crate::kernel::yuv::fast_statistic_yuv(planes, p)
         }
         _ => {
@@ -96,9 +96,4 @@ fn luminance_stat(
             }
         }
     }
-}
-
-/// Y'CbCr input the fused passes take: 4:2:0, a separable transfer (not HLG).
-pub(super) fn fused_input(p: &YuvPlanes) -> bool {
-    p.chroma == Chroma::Cs420 && !matches!(p.signal.transfer, Transfer::Hlg { .. })
 }

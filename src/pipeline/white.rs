@@ -3,7 +3,6 @@
 //! how it is estimated from the frame's pixels. (The adapted white itself is
 //! model state: [`crate::model::chromatic::WhiteState`].)
 
-use crate::colour::ycbcr::Transfer;
 use crate::colour::{D65, Xy, mat3_vec};
 use crate::io::{Frame, FramePixels, PixelSpace};
 use crate::model::white::{Estimator, WhiteSamples, sample_stride};
@@ -64,7 +63,7 @@ pub fn estimate_frame(frame: &Frame, p: &ModelParams) -> Option<Xy> {
     let s = sample_stride(w, h);
     let mut samples = WhiteSamples::with_capacity(w.div_ceil(s) * h.div_ceil(s));
     match &frame.pixels {
-        FramePixels::Yuv(planes) if !matches!(planes.signal.transfer, Transfer::Hlg { .. }) => {
+        FramePixels::Yuv(planes) => {
             let dec = crate::kernel::decode::Decoder::new(planes.signal);
             let m = planes.signal.primaries.rgb_to_xyz();
             for y in (0..h).step_by(s) {
