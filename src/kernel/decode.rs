@@ -54,8 +54,11 @@ impl DecodeTable {
             0
         };
         let last = (self.v.len() - 2) as u32;
-        let j = (d >> (23 - DBITS)).min(last) as usize;
-        let w = (d & ((1 << (23 - DBITS)) - 1)) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
+        let j = (d >> (23 - DBITS)).min(last);
+        // The weight from the node chosen: 1 at x = 1 exactly, whose index is
+        // one past `last` (the table's last node is the value at 1).
+        let w = (d - (j << (23 - DBITS))) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
+        let j = j as usize;
         // SAFETY: j ≤ last = len − 2, so j + 1 < len. (Unchecked and without
         // branches, so that `decode_block` vectorises, with gathers where the
         // ISA has them.)
@@ -218,5 +221,48 @@ impl Decoder {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colour::transfer;
+
+    /// The table meets the reference decode at its nodes' ends and in
+    /// between: at 1 exactly (peak white, where HLG's clipped highlights
+    /// and PQ's 10 000 cd/m² sit), above 1 (clamped), in each octave's
+    /// middle, and at the darkest codes.
+    #[test]
+    fn table_decode_matches_the_reference_to_the_top() {
+        let hlg = |v: f64| transfer::hlg_inverse_oetf(v.clamp(0.0, 1.0));
+        let pq = |v: f64| Transfer::Pq.decode([v; 3])[0];
+        // PQ from its darkest non-zero 10-bit code's signal (≈ 2⁻¹⁰; PQ is 0
+        // below ≈ 7·10⁻⁷), HLG from 2⁻²⁰.
+        for (t, f, tol, low) in [
+            (Transfer::Pq, &pq as &dyn Fn(f64) -> f64, 5e-5, -10),
+            (Transfer::Hlg { peak: 1000.0 }, &hlg, 2e-5, -20),
+        ] {
+            let tab = DecodeTable::new(t);
+            let mut s = 2f32.powi(low);
+            while s < 1.0 {
+                for v in [s, s * 1.37] {
+                    let (got, want) = (tab.decode(v) as f64, f(v as f64));
+                    assert!(
+                        (got / want - 1.0).abs() <= tol,
+                        "{t:?} at {v}: {got} vs {want}"
+                    );
+                }
+                s *= 2.0;
+            }
+            for v in [1.0f32, 1.0 - 1e-7, 1.25] {
+                let (got, want) = (tab.decode(v) as f64, f((v as f64).min(1.0)));
+                assert!(
+                    (got / want - 1.0).abs() <= tol,
+                    "{t:?} at {v}: {got} vs {want}"
+                );
+                assert_eq!(tab.decode_block(&[v; LANES]), [tab.decode(v); LANES]);
+            }
+        }
     }
 }
