@@ -76,6 +76,47 @@ fn mean_luma(png: &Path) -> f64 {
         / n
 }
 
+/// The run's last lines say how much CPU each stage's threads used and how
+/// busy the cores were (issue 13: a stage that waits is free speed).
+#[test]
+fn the_run_reports_cpu_by_stage() {
+    let o = run(&[
+        "run",
+        pipeline("tunnel.yaml").to_str().unwrap(),
+        "--set",
+        "input.width=320",
+        "--set",
+        "input.height=180",
+        "--set",
+        "output={kind: null}",
+        "--set",
+        "trace=null",
+        "--set",
+        "plot=null",
+        "--set",
+        "kernel.mode=reference",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.contains("CPU by stage:"))
+        .unwrap_or_else(|| panic!("no CPU line in: {err}"));
+    let secs = |name: &str| -> f64 {
+        let rest = &line[line
+            .find(&format!(" {name} "))
+            .unwrap_or_else(|| panic!("{name}: {line}"))
+            + name.len()
+            + 2..];
+        rest.split(' ').next().unwrap().parse().unwrap()
+    };
+    // The f64 reference maps 360 frames of 320×180: the tone-mapping pool
+    // does most of the work, the sink (null) almost none.
+    let (tone, sink) = (secs("tone mapping"), secs("sink"));
+    assert!(tone > 0.2 && tone > 10.0 * sink, "{line}");
+    assert!(line.contains("% busy"), "{line}");
+}
+
 #[test]
 fn tunnel_pipeline_writes_video_trace_and_plot_with_the_input_timestamps() {
     let dir = tempfile::tempdir().unwrap();

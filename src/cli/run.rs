@@ -184,6 +184,9 @@ fn summary(r: &pl::RunReport, what: &str) {
         r.frames_written,
         r.nonfinite
     );
+    if r.usage.wall_s > 0.0 {
+        tracing::info!("{}", r.usage.line());
+    }
     if let Some(t) = &r.trace {
         tracing::info!("trace: {}", t.display());
     }

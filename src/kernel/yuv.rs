@@ -253,6 +253,11 @@ impl FusedYuv {
         out.u.resize(cw * ch, 0);
         out.v.resize(cw * ch, 0);
         let threads = threads.clamp(1, ch.max(1));
+        if threads == 1 {
+            // On the caller's thread (a pipeline worker: its CPU time is the
+            // tone-mapping stage's), without a thread spawn per frame.
+            return self.map_block_rows(input, 0, &mut out.y, &mut out.u, &mut out.v);
+        }
         let band = ch.div_ceil(threads).max(1);
         std::thread::scope(|s| {
             let ys = out.y.chunks_mut(2 * w * band);

@@ -9,6 +9,7 @@ pub mod control;
 pub mod run;
 pub mod split;
 pub mod stats;
+pub mod usage;
 pub mod white;
 
 pub use control::{Control, Stage, StageError};

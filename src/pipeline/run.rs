@@ -14,6 +14,7 @@ use super::actor::{self, ActorSettings, ActorState, Stated};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
 use super::stats::StatMsg;
+use super::usage::{StageUsage, UsageStage};
 use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
 use crate::io::{
@@ -81,6 +82,8 @@ pub struct RunReport {
     pub peak_rss_kib: Option<u64>,
     /// Non-finite input pixels seen (sanitised by the model).
     pub nonfinite: u64,
+    /// CPU time by stage.
+    pub usage: super::usage::UsageReport,
 }
 
 /// A run that did not complete.
@@ -164,13 +167,17 @@ pub fn run(
         },
     };
     let first_index = start.next_frame();
+    let usage = StageUsage::default();
+    let usage = &usage;
 
     std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).
         let c = control.clone();
         let source_handle = std::thread::Builder::new()
             .name("source".into())
-            .spawn_scoped(scope, move || source_stage(source, frame_tx, &c))
+            .spawn_scoped(scope, move || {
+                usage.timed(UsageStage::Source, || source_stage(source, frame_tx, &c))
+            })
             .expect("spawning the source thread");
 
         // 2. Statistics pool.
@@ -181,7 +188,9 @@ pub fn run(
             std::thread::Builder::new()
                 .name(format!("stats-{i}"))
                 .spawn_scoped(scope, move || {
-                    super::stats::stats_stage(rx, tx, &c, &p, stride, fast, policy)
+                    usage.timed(UsageStage::Statistics, || {
+                        super::stats::stats_stage(rx, tx, &c, &p, stride, fast, policy)
+                    })
                 })
                 .expect("spawning a statistics thread");
         }
@@ -206,7 +215,7 @@ pub fn run(
                         peak,
                         config: kernel_config,
                     };
-                    tonemap_stage(rx, tx, &c, &tm)
+                    usage.timed(UsageStage::ToneMapping, || tonemap_stage(rx, tx, &c, &tm))
                 })
                 .expect("spawning a tone-mapping thread");
         }
@@ -219,7 +228,9 @@ pub fn run(
         let sink_handle = std::thread::Builder::new()
             .name("sink".into())
             .spawn_scoped(scope, move || {
-                sink_stage(sink, trace_file, out_rx, &c, prog, first_index)
+                usage.timed(UsageStage::Sink, || {
+                    sink_stage(sink, trace_file, out_rx, &c, prog, first_index)
+                })
             })
             .expect("spawning the sink thread");
 
@@ -230,15 +241,19 @@ pub fn run(
             trace: settings.trace.is_some(),
         };
         let trace_result = tokio_runtime().and_then(|rt| {
-            rt.block_on(async {
-                let signals = settings
-                    .handle_signals
-                    .then(|| tokio::spawn(watch_signals(control.clone())));
-                let r = actor::run(stat_rx, job_tx, actor_settings, control.clone(), start).await;
-                if let Some(s) = signals {
-                    s.abort();
-                }
-                Ok(r)
+            // The actor runs on this thread, inside `block_on`.
+            usage.timed(UsageStage::Adaptation, || {
+                rt.block_on(async {
+                    let signals = settings
+                        .handle_signals
+                        .then(|| tokio::spawn(watch_signals(control.clone())));
+                    let r =
+                        actor::run(stat_rx, job_tx, actor_settings, control.clone(), start).await;
+                    if let Some(s) = signals {
+                        s.abort();
+                    }
+                    Ok(r)
+                })
             })
         });
 
@@ -267,6 +282,7 @@ pub fn run(
             elapsed: started.elapsed(),
             peak_rss_kib: peak_rss_kib(),
             nonfinite,
+            usage: usage.report(started.elapsed()),
         };
         if let Some(error) = control.take_error() {
             Err(RunError::Failed {
