@@ -106,7 +106,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default()))
         });
         g.finish();
-        // Linear frames (EXR, and HLG/4:2:2 video once decoded) into the
+        // Linear frames (EXR, synthetic scenes) into the
         // SDR video planes, and their statistic (issue 13).
         let mut g = c.benchmark_group("linear_to_bt709_420_1080p");
         g.throughput(Throughput::Elements((w * h) as u64));

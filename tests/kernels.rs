@@ -625,7 +625,7 @@ fn every_instruction_set_gives_the_same_bits() {
 }
 
 /// The linear frame's one pass into 8-bit 4:2:0 (`kernel::yuv420`, taken
-/// by EXR and HLG/4:2:2 input going to SDR video) matches the fused pass's
+/// by EXR and other linear frames going to SDR video) matches the fused pass's
 /// reference within ±1 code on odd-sized crops (edge strips included), for
 /// `simd` and the 2-D table (±3).
 #[test]
