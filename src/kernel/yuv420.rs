@@ -75,35 +75,27 @@ impl Strip for YuvStrip<'_> {
     #[inline(always)]
     fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3] {
         let p = self.input;
-        let c = if p.chroma == crate::io::Chroma::Cs420 {
-            // Contiguous rows: two luma rows of 16, one chroma row of 8.
+        // The chroma rows under the strip's top and bottom luma rows (the
+        // same one for 4:2:0), when they are contiguous planes of half width.
+        let rows = match p.chroma {
+            crate::io::Chroma::Cs420 => Some((cy, cy)),
+            crate::io::Chroma::Cs422 => Some((2 * cy, 2 * cy + 1)),
+            crate::io::Chroma::Cs444 => None,
+        };
+        let c = if let Some((rt, rb)) = rows {
+            // Contiguous rows: two luma rows of 16, a chroma row of 8 under each.
             let w = p.width;
             let cw = w.div_ceil(2);
             let top = &p.y[2 * cy * w + 2 * bx0..][..2 * BLOCKS];
             let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * BLOCKS];
-            let u = &p.u[cy * cw + bx0..][..BLOCKS];
-            let v = &p.v[cy * cw + bx0..][..BLOCKS];
-            let mut c = [[0u16; LANES]; 3];
-            for b in 0..BLOCKS {
-                c[0][4 * b] = top[2 * b];
-                c[0][4 * b + 1] = top[2 * b + 1];
-                c[0][4 * b + 2] = bottom[2 * b];
-                c[0][4 * b + 3] = bottom[2 * b + 1];
-                for d in 0..4 {
-                    c[1][4 * b + d] = u[b];
-                    c[2][4 * b + d] = v[b];
-                }
-            }
-            c
-        } else if p.chroma == crate::io::Chroma::Cs422 {
-            // Two luma rows of 16, each with its own chroma row of 8.
-            let w = p.width;
-            let cw = w.div_ceil(2);
-            let (t, bo) = (2 * cy * w + 2 * bx0, (2 * cy + 1) * w + 2 * bx0);
-            let (ct, cb) = (2 * cy * cw + bx0, (2 * cy + 1) * cw + bx0);
-            let (top, bottom) = (&p.y[t..][..2 * BLOCKS], &p.y[bo..][..2 * BLOCKS]);
-            let (ut, ub) = (&p.u[ct..][..BLOCKS], &p.u[cb..][..BLOCKS]);
-            let (vt, vb) = (&p.v[ct..][..BLOCKS], &p.v[cb..][..BLOCKS]);
+            let (ut, ub) = (
+                &p.u[rt * cw + bx0..][..BLOCKS],
+                &p.u[rb * cw + bx0..][..BLOCKS],
+            );
+            let (vt, vb) = (
+                &p.v[rt * cw + bx0..][..BLOCKS],
+                &p.v[rb * cw + bx0..][..BLOCKS],
+            );
             let mut c = [[0u16; LANES]; 3];
             for b in 0..BLOCKS {
                 c[0][4 * b] = top[2 * b];
@@ -411,5 +403,42 @@ mod tests {
             );
         }
         assert!(wide.y.iter().any(|&c| c > 16), "not all black");
+    }
+
+    /// The contiguous-row gathers of 4:2:0 and 4:2:2 interiors give the same
+    /// decoded pixels as the per-lane path (`codes`) that edges take.
+    #[test]
+    fn interior_gathers_match_the_per_lane_path_for_every_chroma() {
+        use crate::io::Chroma;
+        let (w, h) = (48, 10);
+        let mut s: u64 = 7;
+        let mut next = || {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            64 + ((s >> 40) % 877) as u16
+        };
+        for chroma in [Chroma::Cs420, Chroma::Cs422, Chroma::Cs444] {
+            let (cw, ch) = chroma.plane_size(w, h);
+            let planes = YuvPlanes {
+                signal: super::super::yuv::hdr10_signal(),
+                chroma,
+                width: w,
+                height: h,
+                y: (0..w * h).map(|_| next()).collect(),
+                u: (0..cw * ch).map(|_| next()).collect(),
+                v: (0..cw * ch).map(|_| next()).collect(),
+            };
+            let decoder = Decoder::new(planes.signal);
+            let strip = YuvStrip {
+                decoder: &decoder,
+                input: &planes,
+            };
+            for cy in 0..h / 2 {
+                for bx0 in (0..w / 2 - BLOCKS + 1).step_by(BLOCKS) {
+                    let (edge, valid) = strip.edge(cy, bx0);
+                    assert_eq!(valid, [true; LANES]);
+                    assert_eq!(strip.interior(cy, bx0), edge, "{chroma:?} {cy} {bx0}");
+                }
+            }
+        }
     }
 }
