@@ -170,7 +170,7 @@ pub fn run(
     let usage = StageUsage::default();
     let usage = &usage;
 
-    std::thread::scope(|scope| {
+    let result = std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).
         let c = control.clone();
         let source_handle = std::thread::Builder::new()
@@ -282,7 +282,7 @@ pub fn run(
             elapsed: started.elapsed(),
             peak_rss_kib: peak_rss_kib(),
             nonfinite,
-            usage: usage.report(started.elapsed()),
+            usage: Default::default(),
         };
         if let Some(error) = control.take_error() {
             Err(RunError::Failed {
@@ -299,7 +299,24 @@ pub fn run(
         } else {
             Ok(report)
         }
-    })
+    });
+    // Every stage thread has ended (the scope joined them), so each has
+    // added its CPU time.
+    let u = usage.report(started.elapsed());
+    match result {
+        Ok(mut r) => {
+            r.usage = u;
+            Ok(r)
+        }
+        Err(RunError::Failed { error, mut report }) => {
+            report.usage = u;
+            Err(RunError::Failed { error, report })
+        }
+        Err(RunError::Interrupted { mut report }) => {
+            report.usage = u;
+            Err(RunError::Interrupted { report })
+        }
+    }
 }
 
 fn tokio_runtime() -> anyhow::Result<tokio::runtime::Runtime> {
