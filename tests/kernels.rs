@@ -457,6 +457,11 @@ fn crop_planes(s: &Scene, w: usize, h: usize, signal: Signal, chroma: Chroma) ->
     encode_planes(&px, w, h, signal, chroma)
 }
 
+/// The largest difference between two planes' codes, sample by sample.
+fn max_code_diff(a: &[u16], b: &[u16]) -> u16 {
+    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
+}
+
 /// The fast statistic agrees with the reference statistic to 5·10⁻⁴.
 #[test]
 fn fast_statistic_matches_the_reference() {
@@ -509,12 +514,7 @@ fn fused_yuv_matches_its_reference() {
                 assert_eq!(f, k.map(&planes, 3), "thread split");
                 let bound = if lut.is_none() { 1 } else { 3 };
                 for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
-                    let worst = a
-                        .iter()
-                        .zip(b.iter())
-                        .map(|(x, y)| x.abs_diff(*y))
-                        .max()
-                        .unwrap();
+                    let worst = max_code_diff(a, b);
                     assert!(worst <= bound, "{} {name} {lut:?}: off by {worst}", s.name);
                 }
             }
@@ -563,7 +563,7 @@ fn fused_pass_takes_hlg_and_every_chroma_within_its_bounds() {
                 assert_eq!(f, k.map(&planes, 3), "{what}: thread split");
                 for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
                     assert_eq!(a.len(), b.len(), "{what} {name}");
-                    let worst = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                    let worst = max_code_diff(a, b);
                     assert!(worst <= 1, "{what} {name}: off by {worst}");
                 }
             }
@@ -662,12 +662,7 @@ fn linear_420_pass_matches_its_reference() {
                     ("Cr", &r.v, &out.v),
                 ] {
                     assert_eq!(a.len(), b.len());
-                    let worst = a
-                        .iter()
-                        .zip(b.iter())
-                        .map(|(x, y)| x.abs_diff(*y))
-                        .max()
-                        .unwrap();
+                    let worst = max_code_diff(a, b);
                     assert!(
                         worst <= bound,
                         "{} {name} {}: off by {worst}",
@@ -756,12 +751,7 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
         let prepared = Simd.prepare(&fp, &space);
         let mut out = FusedYuv::empty_output(1, 1, fp.display.peak);
         assert!(prepared.map_yuv420_8(&px, w, h, &mut out));
-        let mut off = ry
-            .iter()
-            .zip(&out.y)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap();
+        let mut off = max_code_diff(&ry, &out.y);
         for (i, a) in acc.iter().enumerate() {
             let q = YuvRange::Limited.quantise([0.0, a[0], a[1]], 8);
             off = off

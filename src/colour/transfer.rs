@@ -117,6 +117,9 @@ pub fn hlg_inverse_oetf(v: f64) -> f64 {
     }
 }
 
+/// BT.2100's luminance weights of BT.2020 RGB, which HLG's OOTF uses.
+pub const HLG_Y: [f64; 3] = [0.2627, 0.6780, 0.0593];
+
 /// The BT.2100 HLG system gamma for a display of nominal peak `l_w` cd/m²:
 /// γ = 1.2 + 0.42·log10(L_W / 1000).
 #[inline]
@@ -128,7 +131,7 @@ pub fn hlg_system_gamma(l_w: f64) -> f64 {
 /// display light in cd/m², F_D = L_W · Y_s^(γ−1) · E.
 pub fn hlg_ootf(rgb: [f64; 3], l_w: f64) -> [f64; 3] {
     let gamma = hlg_system_gamma(l_w);
-    let ys = 0.2627 * rgb[0] + 0.6780 * rgb[1] + 0.0593 * rgb[2];
+    let ys = HLG_Y[0] * rgb[0] + HLG_Y[1] * rgb[1] + HLG_Y[2] * rgb[2];
     if ys <= 0.0 {
         return [0.0; 3];
     }
@@ -139,7 +142,7 @@ pub fn hlg_ootf(rgb: [f64; 3], l_w: f64) -> [f64; 3] {
 /// Inverse of [`hlg_ootf`]: display light in cd/m² → scene-linear [0, 1].
 pub fn hlg_inverse_ootf(fd: [f64; 3], l_w: f64) -> [f64; 3] {
     let gamma = hlg_system_gamma(l_w);
-    let yd = 0.2627 * fd[0] + 0.6780 * fd[1] + 0.0593 * fd[2];
+    let yd = HLG_Y[0] * fd[0] + HLG_Y[1] * fd[1] + HLG_Y[2] * fd[2];
     if yd <= 0.0 {
         return [0.0; 3];
     }

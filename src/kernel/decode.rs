@@ -44,6 +44,26 @@ impl DecodeTable {
         DecodeTable { base, base_bits, v }
     }
 
+    /// The table of `t`, built once per process: the statistic and the
+    /// fused pass prepare a decoder for every frame, and a table is 6 145
+    /// evaluations of the reference decode.
+    pub fn shared(t: Transfer) -> std::sync::Arc<Self> {
+        type Cache = std::sync::Mutex<Vec<(Transfer, std::sync::Arc<DecodeTable>)>>;
+        static CACHE: std::sync::OnceLock<Cache> = std::sync::OnceLock::new();
+        let cache = CACHE.get_or_init(Default::default);
+        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, tab)) = c.iter().find(|(k, _)| *k == t) {
+            return tab.clone();
+        }
+        let tab = std::sync::Arc::new(DecodeTable::new(t));
+        // A run sees one or two transfers; bound the cache anyway.
+        if c.len() >= 16 {
+            c.remove(0);
+        }
+        c.push((t, tab.clone()));
+        tab
+    }
+
     #[inline(always)]
     pub fn decode(&self, s: f32) -> f32 {
         let x = s.min(1.0);
@@ -132,12 +152,15 @@ impl CodeNorm {
 struct HlgOotf {
     peak: f32,
     gamma_m1: f32,
+    /// [`crate::colour::transfer::HLG_Y`] in `f32`.
+    w: [f32; 3],
 }
 
 impl HlgOotf {
     #[inline(always)]
     fn apply(&self, r: f32, g: f32, b: f32) -> [f32; 3] {
-        let ys = 0.2627f32.mul_add(r, 0.6780f32.mul_add(g, 0.0593 * b));
+        let w = self.w;
+        let ys = w[0].mul_add(r, w[1].mul_add(g, w[2] * b));
         let k = self.peak * super::approx::pow(ys.max(0.0), self.gamma_m1);
         if ys > 0.0 {
             [k * r, k * g, k * b]
@@ -154,7 +177,7 @@ impl HlgOotf {
 /// statistic and the fused pass (`tests/kernels.rs`).
 #[derive(Clone, Debug)]
 pub struct Decoder {
-    table: DecodeTable,
+    table: std::sync::Arc<DecodeTable>,
     hlg: Option<HlgOotf>,
     norm: CodeNorm,
 }
@@ -162,11 +185,12 @@ pub struct Decoder {
 impl Decoder {
     pub fn new(signal: Signal) -> Self {
         Decoder {
-            table: DecodeTable::new(signal.transfer),
+            table: DecodeTable::shared(signal.transfer),
             hlg: match signal.transfer {
                 Transfer::Hlg { peak } => Some(HlgOotf {
                     peak: peak as f32,
                     gamma_m1: (crate::colour::transfer::hlg_system_gamma(peak) - 1.0) as f32,
+                    w: crate::colour::transfer::HLG_Y.map(|v| v as f32),
                 }),
                 _ => None,
             },

@@ -6,10 +6,11 @@
 use std::sync::Mutex;
 use std::time::Duration;
 
-/// The stages whose threads are timed.
+/// The stages whose threads are timed (the discriminant indexes the sums,
+/// in [`UsageStage::ALL`]'s order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum UsageStage {
-    Source,
+    Source = 0,
     Statistics,
     Adaptation,
     ToneMapping,
@@ -80,10 +81,7 @@ impl StageUsage {
         let t0 = thread_cpu_s();
         let r = f();
         let dt = thread_cpu_s() - t0;
-        let i = UsageStage::ALL
-            .iter()
-            .position(|s| *s == stage)
-            .unwrap_or(0);
+        let i = stage as usize;
         if let Ok(mut b) = self.by_stage.lock() {
             b[i].0 += dt;
             b[i].1 += 1;
