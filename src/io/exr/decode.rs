@@ -220,19 +220,28 @@ pub(super) fn read_rgb_half_with_crate(
     }
     use half::slice::HalfFloatSliceExt;
     const CHUNK: usize = 512;
-    let mut out = Vec::with_capacity(n);
+    let mut out = vec![[0f32; 3]; n];
     let mut bad = (0, 0);
     let mut buf = [[0f32; CHUNK]; 3];
-    for start in (0..n).step_by(CHUNK) {
-        let len = CHUNK.min(n - start);
-        for k in 0..3 {
-            planes[k][start..start + len].convert_to_f32_slice(&mut buf[k][..len]);
+    for (k, px) in out.chunks_mut(CHUNK).enumerate() {
+        let (start, len) = (k * CHUNK, px.len());
+        for c in 0..3 {
+            planes[c][start..start + len].convert_to_f32_slice(&mut buf[c][..len]);
         }
         let [r, g, b] = &buf;
-        for ((&r, &g), &b) in r[..len].iter().zip(&g[..len]).zip(&b[..len]) {
-            tally_bad(&mut bad, [r, g, b]);
-            out.push([r, g, b]);
+        // Two passes that vectorise: interleave, then count (as tally_bad).
+        for (i, p) in px.iter_mut().enumerate() {
+            *p = [r[i], g[i], b[i]];
         }
+        let (mut non_finite, mut negative) = (0u32, 0u32);
+        for i in 0..len {
+            let finite = r[i].is_finite() & g[i].is_finite() & b[i].is_finite();
+            let neg = (r[i] < 0.0) | (g[i] < 0.0) | (b[i] < 0.0);
+            non_finite += u32::from(!finite);
+            negative += u32::from(finite & neg);
+        }
+        bad.0 += u64::from(non_finite);
+        bad.1 += u64::from(negative);
     }
     Ok(Some((out, bad)))
 }

@@ -1,0 +1,171 @@
+//! The PIZ/DWA Huffman decoder of the vendored `exr` crate (vendor/README.md:
+//! our patch replaces its decoding tables and loop). The oracles: a file
+//! written by OpenEXR itself, and exact round trips through the crate's own
+//! (unpatched) encoder on streams made to need every kind of code: short
+//! ones, codes longer than the 12-bit fast table and the 14 bits of
+//! OpenEXR's, the run-length symbol, and one-symbol tables.
+
+use adaptone::io::exr::read_exr;
+use exr::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn test_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+/// The half bit patterns of each channel (R, G, B, …) of the first layer.
+fn half_bits(path: &Path) -> Vec<(String, Vec<u16>)> {
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .unwrap();
+    image
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .map(|c| {
+            let bits = match &c.sample_data {
+                FlatSamples::F16(v) => v.iter().map(|h| h.to_bits()).collect(),
+                other => panic!("{}: not half: {other:?}", c.name),
+            };
+            (c.name.to_string(), bits)
+        })
+        .collect()
+}
+
+/// `AllHalfValues.exr` was written by OpenEXR (PIZ): pixel `i` holds the half
+/// bit pattern `i` in R, G and B. Every one of the 65 536 values spreads the
+/// wavelet coefficients over the whole table, so its streams carry long
+/// codes; a decoder that drops, repeats or mis-sizes one code fails here.
+#[test]
+fn an_openexr_written_piz_file_decodes_to_its_exact_bits() {
+    let channels = half_bits(&test_file("AllHalfValues.exr"));
+    assert_eq!(channels.len(), 3);
+    for (name, bits) in channels {
+        assert_eq!(bits.len(), 65_536, "{name}");
+        let wrong = bits
+            .iter()
+            .enumerate()
+            .filter(|&(i, &b)| b as usize != i)
+            .count();
+        assert_eq!(wrong, 0, "{name}: {wrong} samples differ from their index");
+    }
+}
+
+/// A small deterministic generator (xorshift), so the streams are the same
+/// on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+}
+
+/// Half samples with the statistics named by `kind`.
+fn samples(kind: &str, n: usize, rng: &mut Rng) -> Vec<f16> {
+    (0..n)
+        .map(|i| {
+            let r = rng.next();
+            let bits: u16 = match kind {
+                // Every bit pattern equally likely: ~65 000 symbols, each
+                // rare, so codes of 16–17 bits.
+                "uniform" => r as u16,
+                // A geometric spread: one value in two is 0, one in four 1, …
+                // down to patterns that occur once, so the code lengths run
+                // from 1 past 14.
+                "geometric" => (r.trailing_zeros() as u16).wrapping_mul(2_477) ^ ((r >> 48) as u16 & 1),
+                // Long runs of one value (the run-length symbol), broken by
+                // rare noise.
+                "runs" => {
+                    if r % 97 == 0 {
+                        (r >> 32) as u16
+                    } else {
+                        15_360 + (i / 700) as u16
+                    }
+                }
+                // A smooth image: a ramp with a little noise.
+                "smooth" => 14_000 + (i % 4_096) as u16 / 2 + (r % 3) as u16,
+                // One value only.
+                "constant" => 15_360,
+                other => panic!("{other}"),
+            };
+            f16::from_bits(bits)
+        })
+        .collect()
+}
+
+/// Every stream kind survives a PIZ round trip bit for bit (the crate's own
+/// encoder, our decoder), at widths that leave a short last block and
+/// blocks of 32 scan lines.
+#[test]
+fn piz_round_trips_are_exact_for_every_kind_of_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for kind in ["uniform", "geometric", "runs", "smooth", "constant"] {
+        for (w, h) in [(1_031, 70), (64, 33), (7, 3)] {
+            let n = w * h;
+            let planes: Vec<Vec<f16>> = (0..3).map(|_| samples(kind, n, &mut rng)).collect();
+            let channels = AnyChannels::sort(
+                ["B", "G", "R"]
+                    .iter()
+                    .zip(&planes)
+                    .map(|(name, v)| AnyChannel::new(*name, FlatSamples::F16(v.clone())))
+                    .collect(),
+            );
+            let layer = Layer::new(
+                (w, h),
+                LayerAttributes::default(),
+                Encoding {
+                    compression: Compression::PIZ,
+                    ..Encoding::FAST_LOSSLESS
+                },
+                channels,
+            );
+            let path = dir.path().join(format!("{kind}-{w}x{h}.exr"));
+            Image::from_layer(layer).write().to_file(&path).unwrap();
+
+            let back = half_bits(&path);
+            for (name, bits) in back {
+                let k = ["B", "G", "R"].iter().position(|c| *c == name).unwrap();
+                let want: Vec<u16> = planes[k].iter().map(|h| h.to_bits()).collect();
+                let wrong = bits.iter().zip(&want).filter(|(a, b)| a != b).count();
+                assert_eq!(bits.len(), n, "{kind} {w}×{h} {name}");
+                assert_eq!(wrong, 0, "{kind} {w}×{h} {name}: {wrong} samples differ");
+            }
+        }
+    }
+}
+
+/// Damaged PIZ data is an error or some decoded picture, never a panic: a
+/// byte flipped at every 97th offset of an OpenEXR-written file, one file
+/// per flip, through the pipeline's own reader.
+#[test]
+fn damaged_piz_streams_never_panic() {
+    let bytes = std::fs::read(test_file("AllHalfValues.exr")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.exr");
+    let (mut errors, mut read) = (0, 0);
+    // Past the header (the offsets of the first chunks), into the data.
+    for at in (400..bytes.len()).step_by(97) {
+        let mut b = bytes.clone();
+        b[at] ^= 0x5a;
+        std::fs::write(&path, &b).unwrap();
+        match std::panic::catch_unwind(|| read_exr(&path)) {
+            Ok(Ok(_)) => read += 1,
+            Ok(Err(_)) => errors += 1,
+            Err(_) => panic!("reading with byte {at} flipped panicked"),
+        }
+    }
+    assert!(errors > 0, "no flip was detected ({read} read)");
+}
