@@ -220,19 +220,19 @@ pub(super) fn read_rgb_half_with_crate(
     }
     use half::slice::HalfFloatSliceExt;
     const CHUNK: usize = 512;
-    let mut out = vec![[0f32; 3]; n];
+    let mut out = Vec::with_capacity(n);
     let mut bad = (0, 0);
     let mut buf = [[0f32; CHUNK]; 3];
-    for (k, px) in out.chunks_mut(CHUNK).enumerate() {
-        let (start, len) = (k * CHUNK, px.len());
+    for start in (0..n).step_by(CHUNK) {
+        let len = CHUNK.min(n - start);
         for c in 0..3 {
             planes[c][start..start + len].convert_to_f32_slice(&mut buf[c][..len]);
         }
         let [r, g, b] = &buf;
-        // Two passes that vectorise: interleave, then count (as tally_bad).
-        for (i, p) in px.iter_mut().enumerate() {
-            *p = [r[i], g[i], b[i]];
-        }
+        let (r, g, b) = (&r[..len], &g[..len], &b[..len]);
+        // Two passes that vectorise (as tally_bad): interleave (an exact-size
+        // iterator: no capacity check per pixel, no zeroing first), count.
+        out.extend(r.iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]));
         let (mut non_finite, mut negative) = (0u32, 0u32);
         for i in 0..len {
             let finite = r[i].is_finite() & g[i].is_finite() & b[i].is_finite();
