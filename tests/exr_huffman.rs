@@ -84,7 +84,9 @@ fn samples(kind: &str, n: usize, rng: &mut Rng) -> Vec<f16> {
                 // A geometric spread: one value in two is 0, one in four 1, …
                 // down to patterns that occur once, so the code lengths run
                 // from 1 past 14.
-                "geometric" => (r.trailing_zeros() as u16).wrapping_mul(2_477) ^ ((r >> 48) as u16 & 1),
+                "geometric" => {
+                    (r.trailing_zeros() as u16).wrapping_mul(2_477) ^ ((r >> 48) as u16 & 1)
+                }
                 // Long runs of one value (the run-length symbol), broken by
                 // rare noise.
                 "runs" => {

@@ -291,3 +291,109 @@ fn stop_drains_and_marks_interrupted() {
     assert!(matches!(err, RunError::Interrupted { .. }), "{err:?}");
     assert_eq!(*sink.finished.lock().unwrap(), Some(false));
 }
+
+/// Large frames are bounded by the frame budget, not only by the channels:
+/// with `queue: 8` the channels would let 58 frames of 16 MB live at once
+/// (`frames_in_flight_bound(2, 8)`); the budget admits 10 (160 MiB), and the
+/// sink never sees more than that many read and not yet written (plus the
+/// one the source holds while it waits).
+#[test]
+fn large_frames_are_bounded_by_the_frame_budget() {
+    use adaptone::kernel::auto::{KernelConfig, KernelMode, kernel_for};
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    struct Big {
+        info: SourceInfo,
+        next: u64,
+        read: Arc<AtomicU64>,
+    }
+    impl FrameSource for Big {
+        fn info(&self) -> &SourceInfo {
+            &self.info
+        }
+        fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
+            if self.next == 24 {
+                return Ok(None);
+            }
+            let i = self.next;
+            self.next += 1;
+            self.read.fetch_add(1, Ordering::SeqCst);
+            Ok(Some(Frame {
+                index: i,
+                pts: Timestamp::new(i as i64 * 40, TimeBase::new(1, 1000).unwrap()),
+                width: 1024,
+                height: 1024,
+                pixels: FramePixels::Linear {
+                    space: PixelSpace::LinearRgb(Primaries::BT709),
+                    data: vec![[50.0, 60.0, 40.0]; 1024 * 1024],
+                },
+                white: None,
+            }))
+        }
+    }
+    struct Counting {
+        read: Arc<AtomicU64>,
+        written: u64,
+        most: Arc<AtomicU64>,
+    }
+    impl FrameSink for Counting {
+        fn format(&self) -> OutputFormat {
+            OutputFormat::Rgb8(Encoding::Srgb)
+        }
+        fn write(&mut self, _: OutputFrame) -> Result<(), IoError> {
+            let in_flight = self.read.load(Ordering::SeqCst) - self.written;
+            self.most.fetch_max(in_flight, Ordering::SeqCst);
+            self.written += 1;
+            Ok(())
+        }
+        fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
+            Ok(SinkSummary {
+                path: PathBuf::from("mem"),
+                frames: self.written,
+            })
+        }
+        fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
+            self.finish()
+        }
+    }
+
+    let (read, most) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
+    let source = Big {
+        info: SourceInfo {
+            width: 1024,
+            height: 1024,
+            frame_count: Some(24),
+            ..Default::default()
+        },
+        next: 0,
+        read: read.clone(),
+    };
+    let sink = Counting {
+        read,
+        written: 0,
+        most: most.clone(),
+    };
+    let config = KernelConfig {
+        mode: KernelMode::Simd,
+        ..Default::default()
+    };
+    let mut s = settings(2, None, Init::Steady);
+    s.queue = 8;
+    s.kernel = config;
+    let report = run(
+        Box::new(source),
+        Box::new(sink),
+        Arc::from(kernel_for(config)),
+        s,
+        Arc::new(Control::default()),
+    )
+    .unwrap();
+    assert_eq!(report.frames_written, 24);
+    // 1024² pixels: 12.6 MB of f32 RGB in, 3.1 MB of RGB8 out.
+    assert_eq!(report.frame_limit, Some(10));
+    let most = most.load(Ordering::SeqCst);
+    assert!(
+        (2..=11).contains(&most),
+        "{most} frames read and not written"
+    );
+}

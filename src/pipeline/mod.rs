@@ -2,6 +2,7 @@
 //! (`docs/ARCHITECTURE.md`).
 
 pub mod actor;
+pub mod budget;
 pub mod build;
 pub mod checkpoint;
 pub mod config;

@@ -11,6 +11,7 @@
 //! length of the input (see [`frames_in_flight_bound`]).
 
 use super::actor::{self, ActorSettings, ActorState, Stated};
+use super::budget::{CloseOnDrop, FrameBudget, frame_bytes};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
 use super::stats::StatMsg;
@@ -84,6 +85,8 @@ pub struct RunReport {
     pub nonfinite: u64,
     /// CPU time by stage.
     pub usage: super::usage::UsageReport,
+    /// The most frames admitted at once (`pipeline::budget`).
+    pub frame_limit: Option<usize>,
 }
 
 /// A run that did not complete.
@@ -100,10 +103,11 @@ pub enum RunError {
     Interrupted { report: Box<RunReport> },
 }
 
-/// The most frames that can be alive at once in a run with these settings:
-/// each of the four channels (`queue` each), each worker of the two pools
-/// (one frame each), the two reorder buffers (at most `workers + queue`
-/// each), the source's and the sink's frame in hand.
+/// The most frames that the channels let be alive at once in a run with
+/// these settings: each of the four channels (`queue` each), each worker of
+/// the two pools (one frame each), the two reorder buffers (at most
+/// `workers + queue` each), the source's and the sink's frame in hand. The
+/// frame budget (`pipeline::budget`) lowers it for large frames.
 pub fn frames_in_flight_bound(workers: usize, queue: usize) -> usize {
     4 * queue + 2 * workers + 2 * (workers + queue) + 2
 }
@@ -169,6 +173,8 @@ pub fn run(
     let first_index = start.next_frame();
     let usage = StageUsage::default();
     let usage = &usage;
+    let budget = FrameBudget::new(frames_in_flight_bound(workers, queue));
+    let budget = &budget;
 
     let result = std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).
@@ -176,7 +182,9 @@ pub fn run(
         let source_handle = std::thread::Builder::new()
             .name("source".into())
             .spawn_scoped(scope, move || {
-                usage.timed(UsageStage::Source, || source_stage(source, frame_tx, &c))
+                usage.timed(UsageStage::Source, || {
+                    source_stage(source, frame_tx, &c, budget, format)
+                })
             })
             .expect("spawning the source thread");
 
@@ -229,7 +237,8 @@ pub fn run(
             .name("sink".into())
             .spawn_scoped(scope, move || {
                 usage.timed(UsageStage::Sink, || {
-                    sink_stage(sink, trace_file, out_rx, &c, prog, first_index)
+                    let _close = CloseOnDrop(budget);
+                    sink_stage(sink, trace_file, out_rx, &c, prog, first_index, budget)
                 })
             })
             .expect("spawning the sink thread");
@@ -283,6 +292,7 @@ pub fn run(
             peak_rss_kib: peak_rss_kib(),
             nonfinite,
             usage: Default::default(),
+            frame_limit: budget.limit(),
         };
         if let Some(error) = control.take_error() {
             Err(RunError::Failed {
@@ -360,7 +370,13 @@ async fn watch_signals(control: Arc<Control>) {
     }
 }
 
-fn source_stage(mut source: Box<dyn FrameSource>, tx: cb::Sender<StatMsg>, c: &Control) -> u64 {
+fn source_stage(
+    mut source: Box<dyn FrameSource>,
+    tx: cb::Sender<StatMsg>,
+    c: &Control,
+    budget: &FrameBudget,
+    format: OutputFormat,
+) -> u64 {
     let mut n = 0u64;
     loop {
         if c.stopping() || c.aborted() {
@@ -368,6 +384,17 @@ fn source_stage(mut source: Box<dyn FrameSource>, tx: cb::Sender<StatMsg>, c: &C
         }
         match source.next_frame() {
             Ok(Some(frame)) => {
+                let bytes = frame_bytes(&frame, format);
+                if !budget.admit(bytes, || c.stopping() || c.aborted()) {
+                    break;
+                }
+                if n == 0 {
+                    tracing::debug!(
+                        "at most {} frames in flight ({:.1} MB each)",
+                        budget.limit().unwrap_or(0),
+                        bytes as f64 / 1e6
+                    );
+                }
                 n += 1;
                 if tx.send(StatMsg { frame }).is_err() {
                     break;
@@ -627,6 +654,7 @@ fn sink_stage(
     c: &Control,
     progress: &ProgressSink,
     first_index: u64,
+    budget: &FrameBudget,
 ) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>, bool) {
     let mut pending: BTreeMap<u64, Written> = BTreeMap::new();
     let mut next = first_index;
@@ -665,6 +693,7 @@ fn sink_stage(
             }
             next += 1;
             written += 1;
+            budget.release();
             progress.tick(written);
         }
     }

@@ -73,7 +73,7 @@ pub struct VideoSourceOptions {
     /// Accept a frame whose timestamp equals the previous frame's (it is
     /// delivered with that timestamp). Default false: an error.
     pub allow_duplicate_pts: bool,
-    /// Decoder threads; 0 lets FFmpeg choose (one per core). Default 0.
+    /// Decoder threads; 0 (the default): [`auto_decoder_threads`].
     pub threads: u32,
 }
 
@@ -91,6 +91,19 @@ impl Default for VideoSourceOptions {
             threads: 0,
         }
     }
+}
+
+/// Decoder threads when the pipeline says `threads: 0`: a quarter of the
+/// cores, at least one. The pipeline already spreads frames over the cores
+/// (decoding runs beside the statistics and tone-mapping pools), and each
+/// FFmpeg frame thread keeps its own frames: at 2160p HEVC, FFmpeg's own
+/// choice (cores + 1) cost about 40 MiB of peak memory per thread over one,
+/// for no speed on 2 cores (issue 13, docs/PERFORMANCE.md). Decoding is
+/// about a sixth of a 2160p frame's CPU, so a quarter of the cores keeps
+/// it from limiting larger machines.
+pub fn auto_decoder_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (cores / 4).max(1)
 }
 
 /// What a source has read so far, and what its container promised.
@@ -284,7 +297,10 @@ impl VideoSource {
             .map_err(|e| decode_err(format!("cannot set up a decoder: {e}")))?;
         ctx.set_threading(codec::threading::Config {
             kind: codec::threading::Type::Frame,
-            count: opts.threads as usize,
+            count: match opts.threads {
+                0 => auto_decoder_threads(),
+                n => n as usize,
+            },
             ..Default::default()
         });
         let codec_id = ctx.id();
