@@ -90,7 +90,7 @@ fn samples(kind: &str, n: usize, rng: &mut Rng) -> Vec<f16> {
                 // Long runs of one value (the run-length symbol), broken by
                 // rare noise.
                 "runs" => {
-                    if r % 97 == 0 {
+                    if r.is_multiple_of(97) {
                         (r >> 32) as u16
                     } else {
                         15_360 + (i / 700) as u16
