@@ -7,13 +7,10 @@
 
 use adaptone::io::exr::read_exr;
 use exr::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn test_file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
+mod common;
+use common::{Rng, test_file};
 
 /// The half bit patterns of each channel (R, G, B, …) of the first layer.
 fn half_bits(path: &Path) -> Vec<(String, Vec<u16>)> {
@@ -56,19 +53,6 @@ fn an_openexr_written_piz_file_decodes_to_its_exact_bits() {
             .filter(|&(i, &b)| b as usize != i)
             .count();
         assert_eq!(wrong, 0, "{name}: {wrong} samples differ from their index");
-    }
-}
-
-/// A small deterministic generator (xorshift), so the streams are the same
-/// on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
     }
 }
 

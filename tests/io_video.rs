@@ -15,21 +15,13 @@ use ffmpeg_next as ffmpeg;
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
 
+mod common;
+use common::Rng;
+
 // ---------------------------------------------------------------- helpers
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")
-}
-
-/// Deterministic pseudo-random numbers (xorshift).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
 }
 
 /// A picture of the sink's signal: a gradient that moves with `k`, plus
