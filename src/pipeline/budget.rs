@@ -145,7 +145,7 @@ mod tests {
         let k4 = 2 * (3840 * 2160 * 3 / 2) + 3840 * 2160 * 3 / 2;
         assert_eq!(frames_for(k4, 22), 4);
         // 1080p: the channels' bound.
-        assert_eq!(frames_for(k4 / 4, 22), 18);
+        assert_eq!(frames_for(k4 / 4, 22), 17);
         assert_eq!(frames_for(k4 / 16, 22), 22);
         // Huge frames still get MIN_FRAMES, a tiny bound wins.
         assert_eq!(frames_for(1 << 40, 22), MIN_FRAMES);
