@@ -535,13 +535,9 @@ impl SequenceSource {
         }
         // Counted by the reader where it could (a positive scale keeps signs
         // and finiteness; a value it overflows to +∞ is the sanitiser's).
-        let (nonfinite, negative) = img.bad_pixels.unwrap_or_else(|| {
-            let mut bad = (0, 0);
-            for px in &data {
-                super::exr::tally_bad(&mut bad, *px);
-            }
-            bad
-        });
+        let (nonfinite, negative) = img
+            .bad_pixels
+            .unwrap_or_else(|| super::exr::count_bad(&data));
         if nonfinite + negative > 0 {
             self.bad.nonfinite += nonfinite;
             self.bad.negative += negative;

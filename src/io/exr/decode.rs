@@ -100,15 +100,57 @@ impl<R: ChannelsReader> LayersReader for PartReader<R> {
 /// (non-finite, negative) pixel counts.
 pub(super) type BadPixels = (u64, u64);
 
-/// Counts `px` into `counts`: non-finite (a NaN or infinite component), or
-/// finite with a negative component; branch-free, for the readers' pixel
-/// loops.
+/// Whether a pixel is (non-finite, finite with a negative component): a NaN
+/// or infinite component makes it non-finite. Branch-free, for counting
+/// loops that vectorise.
 #[inline(always)]
-pub(crate) fn tally_bad(counts: &mut BadPixels, px: [f32; 3]) {
-    let finite = px[0].is_finite() & px[1].is_finite() & px[2].is_finite();
-    let neg = (px[0] < 0.0) | (px[1] < 0.0) | (px[2] < 0.0);
-    counts.0 += u64::from(!finite);
-    counts.1 += u64::from(finite & neg);
+fn bad_flags(r: f32, g: f32, b: f32) -> (u32, u32) {
+    let finite = r.is_finite() & g.is_finite() & b.is_finite();
+    let neg = (r < 0.0) | (g < 0.0) | (b < 0.0);
+    (u32::from(!finite), u32::from(finite & neg))
+}
+
+/// Counts in `u32` per run of 2¹⁶ pixels (so that the loop vectorises) and
+/// adds the run's counts to `counts`.
+#[inline(always)]
+fn count_runs(counts: &mut BadPixels, n: usize, flags: impl Fn(usize) -> (u32, u32)) {
+    for start in (0..n).step_by(1 << 16) {
+        let (mut non_finite, mut negative) = (0u32, 0u32);
+        for i in start..n.min(start + (1 << 16)) {
+            let (f, g) = flags(i);
+            non_finite += f;
+            negative += g;
+        }
+        counts.0 += u64::from(non_finite);
+        counts.1 += u64::from(negative);
+    }
+}
+
+/// The [`BadPixels`] of `px` (see [`bad_flags`]).
+pub(crate) fn count_bad(px: &[[f32; 3]]) -> BadPixels {
+    let mut counts = (0, 0);
+    count_runs(&mut counts, px.len(), |i| {
+        bad_flags(px[i][0], px[i][1], px[i][2])
+    });
+    counts
+}
+
+/// Appends the pixels of the planes `r`, `g`, `b` (of equal length) to
+/// `out` and their counts to `bad`, in two loops that vectorise: the
+/// triples from an exact-size iterator (no capacity check per pixel, no
+/// zeroing), the counts from the planes (a per-pixel `u64` tally in the
+/// pushing loop cost 18 % of reading a PIZ frame).
+pub(crate) fn push_counted(
+    out: &mut Vec<[f32; 3]>,
+    bad: &mut BadPixels,
+    r: &[f32],
+    g: &[f32],
+    b: &[f32],
+) {
+    let n = r.len().min(g.len()).min(b.len());
+    let (r, g, b) = (&r[..n], &g[..n], &b[..n]);
+    out.extend(r.iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]));
+    count_runs(bad, n, |i| bad_flags(r[i], g[i], b[i]));
 }
 
 /// Pixel triples with their [`BadPixels`].
@@ -225,23 +267,11 @@ pub(super) fn read_rgb_half_with_crate(
     let mut buf = [[0f32; CHUNK]; 3];
     for start in (0..n).step_by(CHUNK) {
         let len = CHUNK.min(n - start);
-        for c in 0..3 {
-            planes[c][start..start + len].convert_to_f32_slice(&mut buf[c][..len]);
+        for k in 0..3 {
+            planes[k][start..start + len].convert_to_f32_slice(&mut buf[k][..len]);
         }
         let [r, g, b] = &buf;
-        let (r, g, b) = (&r[..len], &g[..len], &b[..len]);
-        // Two passes that vectorise (as tally_bad): interleave (an exact-size
-        // iterator: no capacity check per pixel, no zeroing first), count.
-        out.extend(r.iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]));
-        let (mut non_finite, mut negative) = (0u32, 0u32);
-        for i in 0..len {
-            let finite = r[i].is_finite() & g[i].is_finite() & b[i].is_finite();
-            let neg = (r[i] < 0.0) | (g[i] < 0.0) | (b[i] < 0.0);
-            non_finite += u32::from(!finite);
-            negative += u32::from(finite & neg);
-        }
-        bad.0 += u64::from(non_finite);
-        bad.1 += u64::from(negative);
+        push_counted(&mut out, &mut bad, &r[..len], &g[..len], &b[..len]);
     }
     Ok(Some((out, bad)))
 }

@@ -27,7 +27,7 @@ mod decode;
 pub mod parts;
 pub mod yc;
 
-pub(crate) use decode::tally_bad;
+pub(crate) use decode::count_bad;
 pub use parts::{ExrSelect, part_name};
 
 use super::IoError;
@@ -345,18 +345,17 @@ fn pixels_of(
     planes: &[Plane],
     attrs: &Attributes,
 ) -> Result<DecodedPixels, PixelsError> {
-    // The RGB planes zipped and counted in one pass (the frame is written
-    // while its values are in cache).
+    // The RGB planes zipped and counted a few thousand pixels at a time
+    // (counted while they are in cache).
     let zip3 = |p: &[Plane]| -> (Vec<[f32; 3]>, decode::BadPixels) {
         let (a, b, c) = (&p[0].data, &p[1].data, &p[2].data);
         let n = a.len().min(b.len()).min(c.len());
         let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
         let mut out = Vec::with_capacity(n);
         let mut bad = (0, 0);
-        for i in 0..n {
-            let px = [a[i], b[i], c[i]];
-            decode::tally_bad(&mut bad, px);
-            out.push(px);
+        for at in (0..n).step_by(4096) {
+            let end = (at + 4096).min(n);
+            decode::push_counted(&mut out, &mut bad, &a[at..end], &b[at..end], &c[at..end]);
         }
         (out, bad)
     };
