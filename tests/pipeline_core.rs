@@ -292,6 +292,76 @@ fn stop_drains_and_marks_interrupted() {
     assert_eq!(*sink.finished.lock().unwrap(), Some(false));
 }
 
+// ------------------------------------------------ large frames, budget
+
+use adaptone::kernel::auto::{KernelConfig, KernelMode, kernel_for};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// 24 frames of 1024² pixels (12.6 MB of f32 RGB each), counting reads.
+struct Big {
+    info: SourceInfo,
+    next: u64,
+    read: Arc<AtomicU64>,
+}
+impl FrameSource for Big {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
+        if self.next == 24 {
+            return Ok(None);
+        }
+        let i = self.next;
+        self.next += 1;
+        self.read.fetch_add(1, Ordering::SeqCst);
+        Ok(Some(Frame {
+            index: i,
+            pts: Timestamp::new(i as i64 * 40, TimeBase::new(1, 1000).unwrap()),
+            width: 1024,
+            height: 1024,
+            pixels: FramePixels::Linear {
+                space: PixelSpace::LinearRgb(Primaries::BT709),
+                data: vec![[50.0, 60.0, 40.0]; 1024 * 1024],
+            },
+            white: None,
+        }))
+    }
+}
+struct Counting {
+    read: Arc<AtomicU64>,
+    written: u64,
+    most: Arc<AtomicU64>,
+    /// Fail writing this frame.
+    fail_at: Option<u64>,
+}
+impl FrameSink for Counting {
+    fn format(&self) -> OutputFormat {
+        OutputFormat::Rgb8(Encoding::Srgb)
+    }
+    fn write(&mut self, _: OutputFrame) -> Result<(), IoError> {
+        if Some(self.written) == self.fail_at {
+            return Err(IoError::Decode {
+                path: "mem".into(),
+                format: "test",
+                reason: "disk full".into(),
+            });
+        }
+        let in_flight = self.read.load(Ordering::SeqCst) - self.written;
+        self.most.fetch_max(in_flight, Ordering::SeqCst);
+        self.written += 1;
+        Ok(())
+    }
+    fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        Ok(SinkSummary {
+            path: PathBuf::from("mem"),
+            frames: self.written,
+        })
+    }
+    fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        self.finish()
+    }
+}
+
 /// Large frames are bounded by the frame budget, not only by the channels:
 /// with `queue: 8` the channels would let 58 frames of 16 MB live at once
 /// (`frames_in_flight_bound(2, 8)`); the budget admits 10 (160 MiB), and the
@@ -299,64 +369,6 @@ fn stop_drains_and_marks_interrupted() {
 /// one the source holds while it waits).
 #[test]
 fn large_frames_are_bounded_by_the_frame_budget() {
-    use adaptone::kernel::auto::{KernelConfig, KernelMode, kernel_for};
-    use std::sync::atomic::{AtomicU64, Ordering};
-
-    struct Big {
-        info: SourceInfo,
-        next: u64,
-        read: Arc<AtomicU64>,
-    }
-    impl FrameSource for Big {
-        fn info(&self) -> &SourceInfo {
-            &self.info
-        }
-        fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
-            if self.next == 24 {
-                return Ok(None);
-            }
-            let i = self.next;
-            self.next += 1;
-            self.read.fetch_add(1, Ordering::SeqCst);
-            Ok(Some(Frame {
-                index: i,
-                pts: Timestamp::new(i as i64 * 40, TimeBase::new(1, 1000).unwrap()),
-                width: 1024,
-                height: 1024,
-                pixels: FramePixels::Linear {
-                    space: PixelSpace::LinearRgb(Primaries::BT709),
-                    data: vec![[50.0, 60.0, 40.0]; 1024 * 1024],
-                },
-                white: None,
-            }))
-        }
-    }
-    struct Counting {
-        read: Arc<AtomicU64>,
-        written: u64,
-        most: Arc<AtomicU64>,
-    }
-    impl FrameSink for Counting {
-        fn format(&self) -> OutputFormat {
-            OutputFormat::Rgb8(Encoding::Srgb)
-        }
-        fn write(&mut self, _: OutputFrame) -> Result<(), IoError> {
-            let in_flight = self.read.load(Ordering::SeqCst) - self.written;
-            self.most.fetch_max(in_flight, Ordering::SeqCst);
-            self.written += 1;
-            Ok(())
-        }
-        fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
-            Ok(SinkSummary {
-                path: PathBuf::from("mem"),
-                frames: self.written,
-            })
-        }
-        fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
-            self.finish()
-        }
-    }
-
     let (read, most) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
     let source = Big {
         info: SourceInfo {
@@ -372,6 +384,7 @@ fn large_frames_are_bounded_by_the_frame_budget() {
         read,
         written: 0,
         most: most.clone(),
+        fail_at: None,
     };
     let config = KernelConfig {
         mode: KernelMode::Simd,
@@ -396,4 +409,59 @@ fn large_frames_are_bounded_by_the_frame_budget() {
         (2..=11).contains(&most),
         "{most} frames read and not written"
     );
+}
+
+/// A sink that fails while the source waits for the budget: the run ends
+/// with the sink's error instead of hanging (the sink closes the budget).
+#[test]
+fn a_failing_sink_does_not_leave_the_source_waiting_for_the_budget() {
+    let read = Arc::new(AtomicU64::new(0));
+    let source = Big {
+        info: SourceInfo {
+            width: 1024,
+            height: 1024,
+            frame_count: Some(24),
+            ..Default::default()
+        },
+        next: 0,
+        read: read.clone(),
+    };
+    let sink = Counting {
+        read,
+        written: 0,
+        most: Arc::new(AtomicU64::new(0)),
+        fail_at: Some(2),
+    };
+    let config = KernelConfig {
+        mode: KernelMode::Simd,
+        ..Default::default()
+    };
+    let mut s = settings(2, None, Init::Steady);
+    s.kernel = config;
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let r = run(
+            Box::new(source),
+            Box::new(sink),
+            Arc::from(kernel_for(config)),
+            s,
+            Arc::new(Control::default()),
+        );
+        let _ = tx.send(r.map(|r| r.frames_written));
+    });
+    let result = rx
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("the run hung after the sink failed");
+    match result {
+        Err(RunError::Failed { error, report }) => {
+            assert_eq!(error.stage, Stage::Sink, "{error:?}");
+            assert_eq!(report.frames_written, 2);
+            assert!(
+                report.frames_read < 24,
+                "{} frames read",
+                report.frames_read
+            );
+        }
+        other => panic!("expected the sink's error, got {other:?}"),
+    }
 }
