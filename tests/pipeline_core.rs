@@ -362,13 +362,13 @@ impl FrameSink for Counting {
     }
 }
 
-/// Large frames are bounded by the frame budget, not only by the channels:
-/// with `queue: 8` the channels would let 58 frames of 16 MB live at once
-/// (`frames_in_flight_bound(2, 8)`); the budget admits 10 (160 MiB), and the
-/// sink never sees more than that many read and not yet written (plus the
-/// one the source holds while it waits).
-#[test]
-fn large_frames_are_bounded_by_the_frame_budget() {
+/// Runs the 24 large frames through a counting sink that fails at
+/// `fail_at`, with `queue`; returns the run's result and the most frames
+/// the sink saw read and not yet written.
+fn big_run(
+    queue: usize,
+    fail_at: Option<u64>,
+) -> (Result<adaptone::pipeline::RunReport, RunError>, u64) {
     let (read, most) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
     let source = Big {
         info: SourceInfo {
@@ -384,27 +384,37 @@ fn large_frames_are_bounded_by_the_frame_budget() {
         read,
         written: 0,
         most: most.clone(),
-        fail_at: None,
+        fail_at,
     };
     let config = KernelConfig {
         mode: KernelMode::Simd,
         ..Default::default()
     };
     let mut s = settings(2, None, Init::Steady);
-    s.queue = 8;
+    s.queue = queue;
     s.kernel = config;
-    let report = run(
+    let result = run(
         Box::new(source),
         Box::new(sink),
         Arc::from(kernel_for(config)),
         s,
         Arc::new(Control::default()),
-    )
-    .unwrap();
+    );
+    (result, most.load(Ordering::SeqCst))
+}
+
+/// Large frames are bounded by the frame budget, not only by the channels:
+/// with `queue: 8` the channels would let 58 frames of 16 MB live at once
+/// (`frames_in_flight_bound(2, 8)`); the budget admits 10 (160 MiB), and the
+/// sink never sees more than that many read and not yet written (plus the
+/// one the source holds while it waits).
+#[test]
+fn large_frames_are_bounded_by_the_frame_budget() {
+    let (result, most) = big_run(8, None);
+    let report = result.unwrap();
     assert_eq!(report.frames_written, 24);
     // 1024² pixels: 12.6 MB of f32 RGB in, 3.1 MB of RGB8 out.
     assert_eq!(report.frame_limit, Some(10));
-    let most = most.load(Ordering::SeqCst);
     assert!(
         (2..=11).contains(&most),
         "{most} frames read and not written"
@@ -415,39 +425,9 @@ fn large_frames_are_bounded_by_the_frame_budget() {
 /// with the sink's error instead of hanging (the sink closes the budget).
 #[test]
 fn a_failing_sink_does_not_leave_the_source_waiting_for_the_budget() {
-    let read = Arc::new(AtomicU64::new(0));
-    let source = Big {
-        info: SourceInfo {
-            width: 1024,
-            height: 1024,
-            frame_count: Some(24),
-            ..Default::default()
-        },
-        next: 0,
-        read: read.clone(),
-    };
-    let sink = Counting {
-        read,
-        written: 0,
-        most: Arc::new(AtomicU64::new(0)),
-        fail_at: Some(2),
-    };
-    let config = KernelConfig {
-        mode: KernelMode::Simd,
-        ..Default::default()
-    };
-    let mut s = settings(2, None, Init::Steady);
-    s.kernel = config;
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let r = run(
-            Box::new(source),
-            Box::new(sink),
-            Arc::from(kernel_for(config)),
-            s,
-            Arc::new(Control::default()),
-        );
-        let _ = tx.send(r.map(|r| r.frames_written));
+        let _ = tx.send(big_run(2, Some(2)).0.map(|r| r.frames_written));
     });
     let result = rx
         .recv_timeout(std::time::Duration::from_secs(120))
