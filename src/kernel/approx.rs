@@ -30,7 +30,30 @@ pub fn log2(x: f32) -> f32 {
     // Subnormals: scale into the normal range first.
     let sub = x < MIN_NORMAL;
     let xs = if sub { x * 8_388_608.0 } else { x }; // 2^23
-    let bits = xs.to_bits();
+    let (e, ln_m) = log2_parts(xs);
+    let e = e - if sub { 23.0 } else { 0.0 };
+    let r = ln_m.mul_add(std::f32::consts::LOG2_E, e);
+    let r = if x == f32::INFINITY { f32::INFINITY } else { r };
+    let r = if x == 0.0 { f32::NEG_INFINITY } else { r };
+    if x < 0.0 || x.is_nan() { f32::NAN } else { r }
+}
+
+/// [`log2`] of a **positive normal finite** `x` (the kernels' arguments
+/// after their guards: `max(MIN_POSITIVE)`), without the special-value
+/// selects: the same bits as [`log2`] there; any other input gives a finite
+/// but meaningless value. Eleven fewer vector operations per call, five
+/// calls per pixel in the fast kernels.
+#[inline(always)]
+pub fn log2_normal(x: f32) -> f32 {
+    let (e, ln_m) = log2_parts(x);
+    ln_m.mul_add(std::f32::consts::LOG2_E, e)
+}
+
+/// The exponent (as `f32`) and ln of the mantissa in [√½, √2) of a
+/// positive normal `x` (Cephes `logf`).
+#[inline(always)]
+fn log2_parts(x: f32) -> (f32, f32) {
+    let bits = x.to_bits();
     let mut e = ((bits >> 23) & 0xff) as i32 - 126;
     // Mantissa in [0.5, 1).
     let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000);
@@ -50,12 +73,7 @@ pub fn log2(x: f32) -> f32 {
     p = p.mul_add(t, -2.499_999_4e-1);
     p = p.mul_add(t, 3.333_333_1e-1);
     let y = (p * t * z) - 0.5 * z;
-    let ln_m = t + y;
-    let e = e as f32 - if sub { 23.0 } else { 0.0 };
-    let r = ln_m.mul_add(std::f32::consts::LOG2_E, e);
-    let r = if x == f32::INFINITY { f32::INFINITY } else { r };
-    let r = if x == 0.0 { f32::NEG_INFINITY } else { r };
-    if x < 0.0 || x.is_nan() { f32::NAN } else { r }
+    (e as f32, t + y)
 }
 
 /// 2^x, see the module docs for the error bound and special values.
@@ -87,7 +105,7 @@ pub fn exp2(x: f32) -> f32 {
 /// (`0^0 = 1`, `0^e = 0` for e > 0; MODEL_NOTES S17).
 #[inline(always)]
 pub fn pow(c: f32, e: f32) -> f32 {
-    let l = log2(c.max(MIN_NORMAL));
+    let l = log2_normal(c.max(MIN_NORMAL));
     let r = exp2(e * l);
     if c > 0.0 {
         r
@@ -118,6 +136,17 @@ mod tests {
         assert_eq!(log2(f32::INFINITY), f32::INFINITY);
         assert!(log2(-1.0).is_nan() && log2(f32::NAN).is_nan());
         assert_eq!(log2(1.0), 0.0);
+    }
+
+    /// On positive normal finite input `log2_normal` is `log2`, bit for bit.
+    #[test]
+    fn log2_normal_is_log2_on_normal_numbers() {
+        let mut x = MIN_NORMAL;
+        while x < 3e38 {
+            assert_eq!(log2_normal(x).to_bits(), log2(x).to_bits(), "{x:e}");
+            x = x * 1.000_91 + f32::from_bits(1);
+        }
+        assert_eq!(log2_normal(f32::MAX).to_bits(), log2(f32::MAX).to_bits());
     }
 
     #[test]

@@ -20,7 +20,7 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::{exp2, log2, pow};
+use super::approx::{exp2, log2_normal, pow};
 use super::oetf::{Oetf8, OetfF};
 use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
@@ -30,7 +30,7 @@ use crate::model::{Encoding, FrameParams, OutputEncoding};
 use std::sync::{Arc, OnceLock};
 
 /// Pixels per block.
-pub const LANES: usize = 16;
+pub const LANES: usize = 32;
 
 /// Largest white-relative chroma ratio the fast paths carry (S17).
 pub const CHROMA_MAX: f32 = 1e6;
@@ -211,8 +211,15 @@ impl Tone for Direct {
 /// (and with them the achromatic share, f = 0; see [`ROD_EPS`]).
 #[inline(always)]
 pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
-    let ly = log2(y);
-    let lyr = log2(yr);
+    // The logs without log2's special-value selects: y > 0 and y' ≥ 0 are
+    // finite here; subnormal luminances (< 1.2·10⁻³⁸ cd/m²) count as the
+    // smallest normal one, and y' = 0 keeps its log of −∞.
+    let ly = log2_normal(y.max(f32::MIN_POSITIVE));
+    let lyr = if yr > 0.0 {
+        log2_normal(yr.max(f32::MIN_POSITIVE))
+    } else {
+        f32::NEG_INFINITY
+    };
     // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
     let qc = exp2(k.n * (k.log2_sigma_c - ly));
     let rc = 1.0 / (1.0 + qc);
@@ -227,9 +234,16 @@ pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, 
     let rp = k.slope.mul_add(r_lum, k.offset).max(0.0).min(k.r_max);
     // S15 (eqs. 28–33), normalised by max(κ, 1) so that f32 never overflows:
     // κ·s = min(κ, 1), s = 1/max(κ, 1); s = 0 is the cone-only case (Y′ = 0).
+    // One exp2 for both: 2^min(lk, 0) and 2^−max(lk, 0) are 2^−|lk| and 1.
     let lk = k.n.mul_add(ly - lyr, k.log2_kappa0).clamp(-99.657, 99.657);
-    let ks = exp2(lk.min(0.0));
-    let s = if yr > 0.0 { exp2(-lk.max(0.0)) } else { 0.0 };
+    let t = exp2(-lk.abs());
+    let neg = lk < 0.0;
+    let ks = if neg { t } else { 1.0 };
+    let s = if yr > 0.0 {
+        if neg { 1.0 } else { t }
+    } else {
+        0.0
+    };
     let a = (k.b_cd + k.b_rd - rp) * s;
     let b = k.b_cd * ks + (k.b_rd - rp) * s - rp * ks;
     let c = rp * ks;
@@ -244,7 +258,8 @@ pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, 
     } else {
         0.0
     };
-    let ld = exp2(log2(v).mul_add(k.inv_n, k.log2_sigma_cd));
+    let ld = exp2(log2_normal(v.max(f32::MIN_POSITIVE)).mul_add(k.inv_n, k.log2_sigma_cd));
+    let ld = if v > 0.0 { ld } else { 0.0 };
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
     // r_d = v/(1+v), 1 − r_d = 1/(1+v) and S_d = n·B_cd·v/(1+v)².
     let inv_1v = 1.0 / (1.0 + v);
