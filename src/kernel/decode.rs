@@ -23,7 +23,7 @@ const DBITS: u32 = 8;
 pub struct DecodeTable {
     base: f32,
     base_bits: u32,
-    v: Vec<f32>,
+    v: super::pairs::NodePairs,
 }
 
 impl DecodeTable {
@@ -35,13 +35,17 @@ impl DecodeTable {
         let base = 2f32.powi(-DECODE_OCTAVES);
         let base_bits = base.to_bits();
         let n = (1.0f32.to_bits() - base_bits) >> (23 - DBITS);
-        let v = (0..=n)
+        let v: Vec<f32> = (0..=n)
             .map(|i| {
                 let s = f32::from_bits(base_bits + (i << (23 - DBITS))) as f64;
                 channel(s) as f32
             })
             .collect();
-        DecodeTable { base, base_bits, v }
+        DecodeTable {
+            base,
+            base_bits,
+            v: super::pairs::NodePairs::new(&v),
+        }
     }
 
     /// The table of `t`, built once per process: the statistic and the
@@ -73,23 +77,20 @@ impl DecodeTable {
         } else {
             0
         };
-        let last = (self.v.len() - 2) as u32;
+        let last = self.v.last() as u32;
         let j = (d >> (23 - DBITS)).min(last);
         // The weight from the node chosen: 1 at x = 1 exactly, whose index is
         // one past `last` (the table's last node is the value at 1).
         let w = (d - (j << (23 - DBITS))) as f32 * (1.0 / (1u32 << (23 - DBITS)) as f32);
-        let j = j as usize;
-        // SAFETY: j ≤ last = len − 2, so j + 1 < len. (Unchecked and without
-        // branches, so that `decode_block` vectorises, with gathers where the
-        // ISA has them.)
-        let (a, b) = unsafe { (*self.v.get_unchecked(j), *self.v.get_unchecked(j + 1)) };
+        // Both nodes in one load (a gather per lane where the ISA has them).
+        let (a, b) = self.v.pair(j as usize);
         let r = (b - a).mul_add(w, a);
         // Below the table: linear towards 0 (NaN and negative → 0). `base` is
         // a power of two, so the division is exact.
         if above {
             r
         } else {
-            self.v[0] * (x.max(0.0) / self.base)
+            self.v.first() * (x.max(0.0) / self.base)
         }
     }
 

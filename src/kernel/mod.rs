@@ -12,6 +12,7 @@ pub mod decode;
 pub mod fast;
 pub mod lut;
 pub mod oetf;
+pub mod pairs;
 pub mod reference;
 pub mod simd;
 pub mod statistic;

@@ -144,7 +144,7 @@ pub struct OetfF {
     base_bits: u32,
     /// Slope of the encoding below `base` (sRGB: 12.92; BT.1886: 0).
     below: f32,
-    v: Vec<f32>,
+    v: super::pairs::NodePairs,
 }
 
 impl OetfF {
@@ -152,9 +152,10 @@ impl OetfF {
         let base = 2f32.powi(-lowest_octave(enc));
         let base_bits = base.to_bits();
         let n = (1.0f32.to_bits() - base_bits) >> SHIFT;
-        let v = (0..=n)
+        let v: Vec<f32> = (0..=n)
             .map(|b| enc.encode(f32::from_bits(base_bits + (b << SHIFT)) as f64) as f32)
             .collect();
+        let v = super::pairs::NodePairs::new(&v);
         OetfF {
             base,
             base_bits,
@@ -170,8 +171,7 @@ impl OetfF {
     #[inline(always)]
     pub fn encode(&self, x: f32) -> f32 {
         let (i, w) = index(x, self.base_bits);
-        let i = i.min(self.v.len() - 2);
-        let (a, b) = (self.v[i], self.v[i + 1]);
+        let (a, b) = self.v.pair(i);
         let r = (b - a).mul_add(w, a);
         let r = if x >= 1.0 { 1.0 } else { r };
         let r = if x >= self.base {
@@ -189,21 +189,16 @@ impl OetfF {
     /// [`Self::encode`] of a block (scalar table loads only).
     #[inline(always)]
     pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
-        let last = self.v.len() - 2;
         let (mut idx, mut w) = ([0usize; N], [0f32; N]);
         for i in 0..N {
             let (j, ww) = index(x[i], self.base_bits);
-            idx[i] = j.min(last);
+            idx[i] = j;
             w[i] = ww;
         }
         let (mut a, mut b) = ([0f32; N], [0f32; N]);
         for i in 0..N {
-            // SAFETY: idx[i] ≤ last = len − 2, so idx[i] + 1 < len. (Unchecked,
-            // so that the loads vectorise as gathers where the ISA has them.)
-            unsafe {
-                a[i] = *self.v.get_unchecked(idx[i]);
-                b[i] = *self.v.get_unchecked(idx[i] + 1);
-            }
+            // Both nodes in one load (a gather where the ISA has them).
+            (a[i], b[i]) = self.v.pair(idx[i]);
         }
         let mut out = [0f32; N];
         for i in 0..N {

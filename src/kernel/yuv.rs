@@ -13,7 +13,7 @@
 //! - [`FusedYuv`]: **one pass** from decoded planes (e.g. 10-bit PQ BT.2020
 //!   4:2:0) to encoded BT.709 Y'CbCr 4:2:0 (8-bit, limited range, BT.1886):
 //!   per 2×2 block, 4 lumas + 1 chroma pair in, 4 lumas + 1 chroma pair out,
-//!   in strips of 8 blocks (16 pixels), with no intermediate full-frame buffer.
+//!   in strips of 8 blocks (`LANES` = 32 pixels), with no intermediate full-frame buffer.
 //!
 //! **The reference of the fused path** ([`reference_yuv420`]): every pixel
 //! decoded by [`YuvPlanes::to_linear`] (nearest chroma, rounded to `f32`), the

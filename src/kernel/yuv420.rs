@@ -1,11 +1,13 @@
 //! The 4:2:0 output stage shared by the fused passes (issue 13): strips of
-//! [`BLOCKS`] 2×2 blocks (16 pixels, lane `4·b + 2·dy + dx`) from a
+//! [`BLOCKS`] 2×2 blocks ([`LANES`] pixels, lane `(2·dy + dx)·BLOCKS + b`:
+//! pixel `d = 2·dy + dx` of every block is one contiguous run of lanes, so
+//! that the block means and the stores vectorise) from a
 //! [`Strip`] source (decoded Y'CbCr planes, or a linear frame), through the
 //! tone block, the BT.1886 encode table and the BT.709 matrix into 8-bit
 //! limited-range Y' per pixel and Cb/Cr as the mean of the block's
 //! unquantised Cb/Cr (the definition of [`super::yuv::reference_yuv420`]).
 //!
-//! Interior strips (all 16 pixels inside the picture) take branch-free lane
+//! Interior strips (all `LANES` pixels inside the picture) take branch-free lane
 //! loops; strips on the right and bottom edges take the checked loops. Both
 //! compute every value with the same operations in the same order, so a
 //! pixel's codes never depend on which loop wrote them (or on the threads).
@@ -21,6 +23,18 @@ use crate::model::Encoding;
 /// 2×2 blocks per strip.
 pub(crate) const BLOCKS: usize = LANES / 4;
 
+/// The lane of pixel `d = 2·dy + dx` of block `b` of a strip.
+#[inline(always)]
+const fn lane(b: usize, d: usize) -> usize {
+    d * BLOCKS + b
+}
+
+/// Block and pixel of a lane (the inverse of [`lane`]).
+#[inline(always)]
+const fn block_pixel(i: usize) -> (usize, usize) {
+    (i % BLOCKS, i / BLOCKS)
+}
+
 /// Luma and chroma weights of the BT.709 output in `f32`.
 const KR: f32 = 0.2126;
 const KB: f32 = 0.0722;
@@ -29,7 +43,7 @@ const KB: f32 = 0.0722;
 pub(crate) trait Strip {
     /// Picture size in pixels.
     fn size(&self) -> (usize, usize);
-    /// Linear RGB (cd/m², in the source's primaries) of the 16 pixels of
+    /// Linear RGB (cd/m², in the source's primaries) of the `LANES` pixels of
     /// blocks `bx0 .. bx0 + BLOCKS` of block row `cy`; all inside the picture.
     /// As planes (`[R, G, B]`, each over the lanes).
     fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3];
@@ -55,7 +69,7 @@ impl YuvStrip<'_> {
         let mut c = [[0u16; LANES]; 3];
         for i in 0..LANES {
             if lanes[i] {
-                let (b, d) = (i / 4, i % 4);
+                let (b, d) = block_pixel(i);
                 let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
                 let ci = (y >> sy) * icw + (x >> sx);
                 c[0][i] = p.y[y * w + x];
@@ -83,7 +97,7 @@ impl Strip for YuvStrip<'_> {
             crate::io::Chroma::Cs444 => None,
         };
         let c = if let Some((rt, rb)) = rows {
-            // Contiguous rows: two luma rows of 16, a chroma row of 8 under each.
+            // Contiguous rows: two luma rows of `2·BLOCKS`, a chroma row of `BLOCKS` under each.
             let w = p.width;
             let cw = w.div_ceil(2);
             let top = &p.y[2 * cy * w + 2 * bx0..][..2 * BLOCKS];
@@ -98,13 +112,13 @@ impl Strip for YuvStrip<'_> {
             );
             let mut c = [[0u16; LANES]; 3];
             for b in 0..BLOCKS {
-                c[0][4 * b] = top[2 * b];
-                c[0][4 * b + 1] = top[2 * b + 1];
-                c[0][4 * b + 2] = bottom[2 * b];
-                c[0][4 * b + 3] = bottom[2 * b + 1];
+                c[0][lane(b, 0)] = top[2 * b];
+                c[0][lane(b, 1)] = top[2 * b + 1];
+                c[0][lane(b, 2)] = bottom[2 * b];
+                c[0][lane(b, 3)] = bottom[2 * b + 1];
                 for d in 0..2 {
-                    (c[1][4 * b + d], c[2][4 * b + d]) = (ut[b], vt[b]);
-                    (c[1][4 * b + 2 + d], c[2][4 * b + 2 + d]) = (ub[b], vb[b]);
+                    (c[1][lane(b, d)], c[2][lane(b, d)]) = (ut[b], vt[b]);
+                    (c[1][lane(b, 2 + d)], c[2][lane(b, 2 + d)]) = (ub[b], vb[b]);
                 }
             }
             c
@@ -153,7 +167,7 @@ impl Strip for LinearStrip<'_> {
                 .enumerate()
             {
                 for c in 0..3 {
-                    px[c][4 * b + d] = p[c];
+                    px[c][lane(b, d)] = p[c];
                 }
             }
         }
@@ -166,7 +180,7 @@ impl Strip for LinearStrip<'_> {
         let mut px = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
             if valid[i] {
-                let (b, d) = (i / 4, i % 4);
+                let (b, d) = block_pixel(i);
                 let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
                 let p = self.pixels[y * self.width + x];
                 for c in 0..3 {
@@ -183,7 +197,7 @@ impl Strip for LinearStrip<'_> {
 fn edge_mask((w, h): (usize, usize), cy: usize, bx0: usize) -> [bool; LANES] {
     let mut valid = [false; LANES];
     for i in 0..LANES {
-        let (b, d) = (i / 4, i % 4);
+        let (b, d) = block_pixel(i);
         let (x, y) = (2 * (bx0 + b) + (d & 1), 2 * cy + (d >> 1));
         valid[i] = x < w && y < h;
     }
@@ -193,7 +207,11 @@ fn edge_mask((w, h): (usize, usize), cy: usize, bx0: usize) -> [bool; LANES] {
 #[inline(always)]
 fn q8(v: f32) -> u16 {
     let v = if v.is_nan() { 0.0 } else { v };
-    (v + 0.5).floor().clamp(0.0, 255.0) as u16
+    let q = (v + 0.5).floor().clamp(0.0, 255.0);
+    // SAFETY: `q` is an integer in [0, 255] (NaN became 0 above), so the
+    // conversion is exact. (The checked `as` conversion does not vectorise:
+    // its saturation is scalarised, 16 scalar conversions per strip row.)
+    unsafe { q.to_int_unchecked::<i32>() as u16 }
 }
 
 /// The fused passes' row loop: block rows `cy0 ..` (as many as `u_out`
@@ -235,23 +253,27 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
             for i in 0..LANES {
                 let (rr, gg, bb) = (e[0][i], e[1][i], e[2][i]);
                 let yy = KR * rr + (1.0 - KR - KB) * gg + KB * bb;
-                cbl[i] = (bb - yy) / (2.0 * (1.0 - KB));
-                crl[i] = (rr - yy) / (2.0 * (1.0 - KR));
+                // Multiplied by the reciprocals (a division per lane costs
+                // more than the rest of the matrix).
+                cbl[i] = (bb - yy) * (1.0 / (2.0 * (1.0 - KB)));
+                crl[i] = (rr - yy) * (1.0 / (2.0 * (1.0 - KR)));
                 yq[i] = q8(16.0 + 219.0 * yy);
             }
             if interior {
                 let base = 2 * r * w + 2 * bx0;
                 for b in 0..BLOCKS {
-                    y_out[base + 2 * b] = yq[4 * b];
-                    y_out[base + 2 * b + 1] = yq[4 * b + 1];
-                    y_out[base + w + 2 * b] = yq[4 * b + 2];
-                    y_out[base + w + 2 * b + 1] = yq[4 * b + 3];
+                    y_out[base + 2 * b] = yq[lane(b, 0)];
+                    y_out[base + 2 * b + 1] = yq[lane(b, 1)];
+                    y_out[base + w + 2 * b] = yq[lane(b, 2)];
+                    y_out[base + w + 2 * b + 1] = yq[lane(b, 3)];
                 }
                 let (mut u, mut v) = ([0u16; BLOCKS], [0u16; BLOCKS]);
                 for b in 0..BLOCKS {
                     // Summed in lane order from 0, as the edge loop does.
-                    let cb = 0.0 + cbl[4 * b] + cbl[4 * b + 1] + cbl[4 * b + 2] + cbl[4 * b + 3];
-                    let cr = 0.0 + crl[4 * b] + crl[4 * b + 1] + crl[4 * b + 2] + crl[4 * b + 3];
+                    let cb =
+                        0.0 + cbl[lane(b, 0)] + cbl[lane(b, 1)] + cbl[lane(b, 2)] + cbl[lane(b, 3)];
+                    let cr =
+                        0.0 + crl[lane(b, 0)] + crl[lane(b, 1)] + crl[lane(b, 2)] + crl[lane(b, 3)];
                     u[b] = q8(128.0 + 224.0 * cb / 4.0);
                     v[b] = q8(128.0 + 224.0 * cr / 4.0);
                 }
@@ -267,7 +289,7 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
                 }
                 let (mut cb, mut cr, mut n) = (0.0f32, 0.0f32, 0.0f32);
                 for d in 0..4 {
-                    let i = 4 * b + d;
+                    let i = lane(b, d);
                     if !valid[i] {
                         continue;
                     }
