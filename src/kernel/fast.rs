@@ -191,108 +191,136 @@ pub struct Direct;
 impl Tone for Direct {
     #[inline(always)]
     fn tone_block(&self, k: &Consts, y: &[f32; LANES], yr: &[f32; LANES]) -> [[f32; LANES]; 3] {
-        let mut o = [[0.0f32; LANES]; 3];
         if k.rods {
-            for i in 0..LANES {
-                let (l, e, f) = direct_tone::<true>(k, y[i], yr[i]);
-                (o[0][i], o[1][i], o[2][i]) = (l, e, f);
-            }
+            direct_tone::<true>(k, y, yr)
         } else {
-            for i in 0..LANES {
-                let (l, e, f) = direct_tone::<false>(k, y[i], yr[i]);
-                (o[0][i], o[1][i], o[2][i]) = (l, e, f);
-            }
+            direct_tone::<false>(k, y, yr)
         }
-        o
     }
 }
 
-/// S10–S18 in `f32` (see [`Direct`]); `RODS = false` drops the scene rods
-/// (and with them the achromatic share, f = 0; see [`ROD_EPS`]).
+/// One step of a lane loop: `[f32; LANES]` whose lane `i` is `e`.
+macro_rules! lanes {
+    ($i:ident => $e:expr) => {{
+        let mut o = [0.0f32; LANES];
+        for $i in 0..LANES {
+            o[$i] = $e;
+        }
+        o
+    }};
+}
+
+/// S10–S18 in `f32` for a block (see [`Direct`]); `RODS = false` drops the
+/// scene rods (and with them the achromatic share, f = 0; see [`ROD_EPS`]).
+///
+/// Written step by step over the lanes (each step one loop, the values of a
+/// lane computed by the same operations in the same order as a scalar
+/// evaluation would): with [`LANES`] = 32 each step is two independent
+/// vectors, so the CPU overlaps the long-latency divisions, square root and
+/// log2/exp2 polynomials of both, where one loop over whole lanes ran a
+/// single chain per vector.
 #[inline(always)]
-pub fn direct_tone<const RODS: bool>(k: &Consts, y: f32, yr: f32) -> (f32, f32, f32) {
+pub fn direct_tone<const RODS: bool>(
+    k: &Consts,
+    y: &[f32; LANES],
+    yr: &[f32; LANES],
+) -> [[f32; LANES]; 3] {
     // The logs without log2's special-value selects: y > 0 and y' ≥ 0 are
     // finite here; subnormal luminances (< 1.2·10⁻³⁸ cd/m²) count as the
     // smallest normal one, and y' = 0 keeps its log of −∞.
-    let ly = log2_normal(y.max(f32::MIN_POSITIVE));
-    let lyr = if yr > 0.0 {
-        log2_normal(yr.max(f32::MIN_POSITIVE))
+    let ly = lanes!(i => log2_normal(y[i].max(f32::MIN_POSITIVE)));
+    let lyr = lanes!(i => if yr[i] > 0.0 {
+        log2_normal(yr[i].max(f32::MIN_POSITIVE))
     } else {
         f32::NEG_INFINITY
-    };
+    });
     // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
-    let qc = exp2(k.n * (k.log2_sigma_c - ly));
-    let rc = 1.0 / (1.0 + qc);
-    let rc_c = qc * rc;
+    let qc = lanes!(i => exp2(k.n * (k.log2_sigma_c - ly[i])));
+    let rc = lanes!(i => 1.0 / (1.0 + qc[i]));
     let r_rod = if RODS {
-        k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr)))
+        lanes!(i => k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr[i]))))
     } else {
-        0.0
+        [0.0; LANES]
     };
-    let r_lum = k.b_c.mul_add(rc, r_rod);
+    let r_lum = lanes!(i => k.b_c.mul_add(rc[i], r_rod[i]));
     // S14 (eqs. 24, 25, compress rule), clamped to [0, R_max,d).
-    let rp = k.slope.mul_add(r_lum, k.offset).max(0.0).min(k.r_max);
+    let rp = lanes!(i => k.slope.mul_add(r_lum[i], k.offset).max(0.0).min(k.r_max));
     // S15 (eqs. 28–33), normalised by max(κ, 1) so that f32 never overflows:
     // κ·s = min(κ, 1), s = 1/max(κ, 1); s = 0 is the cone-only case (Y′ = 0).
     // One exp2 for both: 2^min(lk, 0) and 2^−max(lk, 0) are 2^−|lk| and 1.
-    let lk = k.n.mul_add(ly - lyr, k.log2_kappa0).clamp(-99.657, 99.657);
-    let t = exp2(-lk.abs());
-    let neg = lk < 0.0;
-    let ks = if neg { t } else { 1.0 };
-    let s = if yr > 0.0 {
-        if neg { 1.0 } else { t }
+    let lk = lanes!(i => k.n.mul_add(ly[i] - lyr[i], k.log2_kappa0).clamp(-99.657, 99.657));
+    let t = lanes!(i => exp2(-lk[i].abs()));
+    let ks = lanes!(i => if lk[i] < 0.0 { t[i] } else { 1.0 });
+    let s = lanes!(i => if yr[i] > 0.0 {
+        if lk[i] < 0.0 { 1.0 } else { t[i] }
     } else {
         0.0
-    };
-    let a = (k.b_cd + k.b_rd - rp) * s;
-    let b = k.b_cd * ks + (k.b_rd - rp) * s - rp * ks;
-    let c = rp * ks;
-    let sd = (b * b + 4.0 * a * c).sqrt();
-    // The root without cancellation for the sign of b (one division).
-    let pos = b >= 0.0;
-    let num = if pos { 2.0 * c } else { sd - b };
-    let den = if pos { b + sd } else { 2.0 * a };
-    let v = num / den;
-    let v = if rp > 0.0 && v > 0.0 {
-        v.min(k.v_clip)
+    });
+    // The root of the quadratic without cancellation for the sign of b
+    // (one division).
+    let v = lanes!(i => {
+        let (rp, s, ks) = (rp[i], s[i], ks[i]);
+        let a = (k.b_cd + k.b_rd - rp) * s;
+        let b = k.b_cd * ks + (k.b_rd - rp) * s - rp * ks;
+        let c = rp * ks;
+        let sd = (b * b + 4.0 * a * c).sqrt();
+        let pos = b >= 0.0;
+        let num = if pos { 2.0 * c } else { sd - b };
+        let den = if pos { b + sd } else { 2.0 * a };
+        num / den
+    });
+    let v = lanes!(i => if rp[i] > 0.0 && v[i] > 0.0 {
+        v[i].min(k.v_clip)
     } else {
         0.0
-    };
-    let ld = exp2(log2_normal(v.max(f32::MIN_POSITIVE)).mul_add(k.inv_n, k.log2_sigma_cd));
-    let ld = if v > 0.0 { ld } else { 0.0 };
+    });
+    let ld = lanes!(i => {
+        let ld = exp2(log2_normal(v[i].max(f32::MIN_POSITIVE)).mul_add(k.inv_n, k.log2_sigma_cd));
+        if v[i] > 0.0 { ld } else { 0.0 }
+    });
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
     // r_d = v/(1+v), 1 − r_d = 1/(1+v) and S_d = n·B_cd·v/(1+v)².
-    let inv_1v = 1.0 / (1.0 + v);
-    let rd = v * inv_1v;
-    let s_s = k.b_c * rc * rc_c;
-    let s_d = k.b_cd * rd * inv_1v;
-    let e = (s_s / s_d.max(1e-30)).min(k.e_max);
+    let inv_1v = lanes!(i => 1.0 / (1.0 + v[i]));
+    let rd = lanes!(i => v[i] * inv_1v[i]);
+    let e = lanes!(i => {
+        let s_s = k.b_c * rc[i] * (qc[i] * rc[i]);
+        let s_d = k.b_cd * rd[i] * inv_1v[i];
+        (s_s / s_d.max(1e-30)).min(k.e_max)
+    });
     // S18 (eq. 34, D11): display rod response r(L_d·Y′/Y; σ_rd) = v/(v + κ).
     let f = if RODS {
         // f = (f_s − f_d)/(1 − f_d) in the 0/0-free form of
         // model::pixel::colour_terms: 1 − (R_cone/R_lum)·(1 + r_rd/r_cd).
-        let cone_share = if r_lum > 0.0 {
-            1.0 - r_rod / r_lum
+        let cone_share = lanes!(i => if r_lum[i] > 0.0 {
+            1.0 - r_rod[i] / r_lum[i]
         } else {
             1.0
-        };
-        let r_cd = k.b_cd * rd;
-        let vs = v * s;
-        let r_rd = k.b_rd * (vs / (vs + ks));
-        let f = if r_cd > 0.0 {
-            1.0 - cone_share * (1.0 + r_rd / r_cd)
-        } else {
-            1.0 - cone_share
-        };
-        if f.is_nan() { 0.0 } else { f.clamp(0.0, 1.0) }
+        });
+        let r_rd = lanes!(i => {
+            let vs = v[i] * s[i];
+            k.b_rd * (vs / (vs + ks[i]))
+        });
+        lanes!(i => {
+            let r_cd = k.b_cd * rd[i];
+            let f = if r_cd > 0.0 {
+                1.0 - cone_share[i] * (1.0 + r_rd[i] / r_cd)
+            } else {
+                1.0 - cone_share[i]
+            };
+            if f.is_nan() { 0.0 } else { f.clamp(0.0, 1.0) }
+        })
     } else {
-        0.0
+        [0.0; LANES]
     };
-    if ld > 0.0 {
-        (ld, e, f)
-    } else {
-        (0.0, 1.0, 0.0)
+    let mut o = [[0.0f32; LANES]; 3];
+    for i in 0..LANES {
+        (o[0][i], o[1][i], o[2][i]) = if ld[i] > 0.0 {
+            (ld[i], e[i], f[i])
+        } else {
+            (0.0, 1.0, 0.0)
+        };
     }
+    o
 }
 
 /// Which encoders a prepared fast kernel carries (built once per process).
