@@ -22,6 +22,9 @@ const DBITS: u32 = 8;
 #[derive(Clone, Debug)]
 pub struct DecodeTable {
     base: f32,
+    /// 1/base, exact (a power of two): multiplying by it is the division by
+    /// `base`, bit for bit, without a division per lane.
+    inv_base: f32,
     base_bits: u32,
     v: super::pairs::NodePairs,
 }
@@ -43,6 +46,7 @@ impl DecodeTable {
             .collect();
         DecodeTable {
             base,
+            inv_base: 1.0 / base,
             base_bits,
             v: super::pairs::NodePairs::new(&v),
         }
@@ -86,11 +90,11 @@ impl DecodeTable {
         let (a, b) = self.v.pair(j as usize);
         let r = (b - a).mul_add(w, a);
         // Below the table: linear towards 0 (NaN and negative → 0). `base` is
-        // a power of two, so the division is exact.
+        // a power of two, so the scaling is exact.
         if above {
             r
         } else {
-            self.v.first() * (x.max(0.0) / self.base)
+            self.v.first() * (x.max(0.0) * self.inv_base)
         }
     }
 
