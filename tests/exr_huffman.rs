@@ -1,5 +1,6 @@
-//! The PIZ/DWA Huffman decoder of the vendored `exr` crate (vendor/README.md:
-//! our patch replaces its decoding tables and loop). The oracles: a file
+//! The patched decoders of the vendored `exr` crate (vendor/README.md): the
+//! PIZ/DWA Huffman decoder (our patch replaces its decoding tables and loop)
+//! and the DWA DCT path. The oracles: a file
 //! written by OpenEXR itself, and exact round trips through the crate's own
 //! (unpatched) encoder on streams made to need every kind of code: short
 //! ones, codes longer than the 12-bit fast table and the 14 bits of
@@ -55,6 +56,86 @@ fn an_openexr_written_piz_file_decodes_to_its_exact_bits() {
         assert_eq!(wrong, 0, "{name}: {wrong} samples differ from their index");
     }
 }
+
+/// FNV-1a (64-bit) of a channel's half bits, little-endian.
+fn fnv1a(bits: &[u16]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bits.iter().flat_map(|v| v.to_le_bytes()) {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// DWAA and DWAB files written by OpenEXR (through `oiiotool`, see
+/// tests/data/SOURCES.md). The DCT path of the vendored crate is patched
+/// (vendor/exr-dwa.patch: a block buffer reused across chunks, whole-block
+/// half ↔ f32 conversions); the files have several chunks of different
+/// heights (a stale block would show), partial blocks at the right and
+/// bottom edges, and flat blocks (DC only) beside textured ones.
+///
+/// Two oracles: OpenEXR's own decode of the files (the `_openexr.exr`
+/// twins, uncompressed), which the crate matches except 6 of the 26 250
+/// samples of the DWAA file, by at most 4 half ulps (the unpatched crate
+/// too: a rounding difference of its DCT path, to report upstream);
+/// and the unpatched crate's decode, bit for bit, as FNV-1a hashes of each
+/// channel (computed with exr 1.74.3 from crates.io, the `[patch]` entry
+/// removed, by this test's `fnv1a`).
+#[test]
+fn openexr_written_dwa_files_decode_as_openexr_and_the_unpatched_crate_do() {
+    // File, OpenEXR's decode, the unpatched crate's hashes, and how many
+    // samples the crate decodes differently from OpenEXR.
+    let cases: [(&str, &str, [u64; 3], usize); 2] = [
+        ("dwaa_tree.exr", "dwaa_tree_openexr.exr", UNPATCHED_DWAA, 6),
+        (
+            "dwab_checker.exr",
+            "dwab_checker_openexr.exr",
+            UNPATCHED_DWAB,
+            0,
+        ),
+    ];
+    for (file, twin, hashes, most) in cases {
+        let got = half_bits(&test_file(file));
+        let want = half_bits(&test_file(twin));
+        assert_eq!(got.len(), 3, "{file}");
+        let mut differ = 0;
+        for (((name, g), (wname, w)), hash) in got.iter().zip(&want).zip(hashes) {
+            assert_eq!(name, wname);
+            assert_eq!(g.len(), w.len(), "{file} {name}");
+            for (i, (&a, &b)) in g.iter().zip(w).enumerate() {
+                // Same sign, within 4 ulps of the half grid.
+                let close = (a ^ b) & 0x8000 == 0 && (a as i32 - b as i32).abs() <= 4;
+                assert!(
+                    close,
+                    "{file} {name} sample {i}: {a:#06x} vs OpenEXR {b:#06x}"
+                );
+                differ += (a != b) as usize;
+            }
+            assert_eq!(
+                fnv1a(g),
+                hash,
+                "{file} {name}: not the unpatched crate's samples"
+            );
+        }
+        assert!(
+            differ <= most,
+            "{file}: {differ} samples differ from OpenEXR's"
+        );
+    }
+}
+
+/// [`fnv1a`] of the channels (in the file's order: B, G, R) of
+/// `dwaa_tree.exr` as exr 1.74.3 decodes them.
+const UNPATCHED_DWAA: [u64; 3] = [
+    0xa166_db29_a88f_bb2e,
+    0x668e_2c47_b536_65a9,
+    0xf969_8c30_7a34_bbe8,
+];
+/// The same for `dwab_checker.exr`.
+const UNPATCHED_DWAB: [u64; 3] = [
+    0x1aa1_d3cd_c9fe_d746,
+    0x3969_ab3e_da2d_73c6,
+    0x47cd_9b4d_fe7b_685e,
+];
 
 /// Half samples with the statistics named by `kind`.
 fn samples(kind: &str, n: usize, rng: &mut Rng) -> Vec<f16> {
