@@ -119,11 +119,12 @@ fn simd_within_its_bound_on_the_hard_cases() {
 }
 
 /// The auto mode's choice respects `max_delta_e` (measured on the scene's
-/// pixels, display-linear), and it does use tables where they suffice.
+/// pixels, display-linear); at these budgets it never needs the reference
+/// (`simd` meets them) and never picks a 2-D table (they map no faster than
+/// `simd` since issue 13's fourth session, docs/PERFORMANCE.md).
 #[test]
 fn auto_respects_max_delta_e() {
     let d = display();
-    let mut used_lut = 0;
     for s in &all_scenes() {
         let px = sample(s, 23);
         for kind in StateKind::ALL {
@@ -146,11 +147,15 @@ fn auto_respects_max_delta_e() {
                     kind.name(),
                     e.max_de
                 );
-                used_lut += (dec.strategy == "lut") as usize;
+                assert!(
+                    dec.strategy != "reference" && dec.lut_dims != 2,
+                    "{} {} budget {budget}: chose {dec:?}",
+                    s.name,
+                    kind.name()
+                );
             }
         }
     }
-    assert!(used_lut >= 10, "tables chosen only {used_lut} times");
 }
 
 /// Issue 10: the white changes per frame and the kernels take it as a

@@ -19,8 +19,10 @@
 //!
 //! Candidates, cheapest first (measured in `docs/PERFORMANCE.md`): 1-D table
 //! with 16 then 32 nodes per octave of Y (only when the scene rods are
-//! dropped); 2-D table 16 × 17 then 32 × 32 nodes (Y × ratio); `simd`;
-//! `reference` (always meets any budget).
+//! dropped); `simd`; `reference` (always meets any budget). The forced
+//! `lut` mode also tries the 2-D tables, 16 × 17 then 32 × 32 nodes
+//! (Y × ratio), before `simd`; `auto` left them out in issue 13's fourth
+//! session, when they stopped mapping faster than `simd`.
 
 use super::fast::{self, LANES};
 use super::lut::{LutShape, PreparedLut};
@@ -269,6 +271,14 @@ impl Kernel for Auto {
         let shapes: &[LutShape] = if hdr_display(fp) { &[] } else { &LUT_SHAPES };
         for &shape in shapes {
             if rods && shape.ratio_bits.is_none() {
+                continue;
+            }
+            // The 2-D tables map no faster than `simd` since the block
+            // rewrite of issue 13's fourth session (`cargo bench --bench
+            // kernels`, linear → 4:2:0 at 1080p: 23.2 against 22.7 ms, 1-D
+            // table 18.8 ms) and cost a build and probe per frame on top:
+            // `auto` tries only the 1-D ones, the forced `lut` mode all.
+            if !self.lut_only && shape.ratio_bits.is_some() {
                 continue;
             }
             let k = PreparedLut::new(fp, space, shape);

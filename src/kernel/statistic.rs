@@ -2,7 +2,7 @@
 //! the same sums as [`crate::model::statistic::frame_statistic`] in the same
 //! fixed order of rows, but each row in blocks of [`LANES`] pixels with an
 //! `f32` matrix, the `f32` S0 guards and the `f32` log2 of
-//! [`super::approx`], summed in 16 `f32` lane sums added in `f64` at the
+//! [`super::approx`], summed in [`LANES`] `f32` lane sums added in `f64` at the
 //! row's end (as [`super::yuv::fast_statistic_yuv`] does for planes).
 //!
 //! **Difference**: not bit-identical to the reference; |G_fast/G_ref − 1| ≤

@@ -6,7 +6,7 @@
 //!   in row order, so any split by rows gives the same bits), but with the
 //!   `f32` decode of [`super::decode::DecodeTable`] and the `f32` log2 of
 //!   [`super::approx`] instead of the `f64` reference decode, each row
-//!   summed in 16 `f32` lane sums added in `f64` at the row's end. **Difference**:
+//!   summed in `LANES` (32) `f32` lane sums added in `f64` at the row's end. **Difference**:
 //!   not bit-identical; |G_fast/G_ref − 1| ≤ 5·10⁻⁴ (tested, PQ 10-bit), and a
 //!   pixel within that margin of the 10⁻⁶ cd/m² validity floor can fall on
 //!   the other side of it.
