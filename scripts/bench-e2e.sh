@@ -36,6 +36,12 @@ P=$root/pipelines
 ours="$A run -q $P/hdr10-to-sdr.yaml --set trace=null --set plot=null"
 exr="$A run -q $P/exr-sequence.yaml --set trace=null --set plot=null --set 'output={kind: null}'"
 oiio="/usr/bin/python3 $root/scripts/oiio-read.py"
+# The codec floor encodes with the settings our run encodes with: the
+# pipeline's crf (hdr10-to-sdr.yaml: 18) and preset (veryfast, set below).
+# ffmpeg's default crf is 23, which cost the floor 12 % less CPU (issue 13,
+# fourth session).
+crf=$(sed -n 's/^ *crf: *\([0-9.]*\).*/\1/p' "$root/pipelines/hdr10-to-sdr.yaml" | head -1)
+X264="-c:v libx264 -preset veryfast -crf ${crf:-18}"
 
 bench() { # name of the JSON, then hyperfine -n/command pairs
   local out=$1; shift
@@ -43,7 +49,7 @@ bench() { # name of the JSON, then hyperfine -n/command pairs
 }
 set -x
 bench video1080 \
-  -n floor "$FF -i pq1080.mkv -vf format=yuv420p -c:v libx264 -preset veryfast floor.mp4" \
+  -n floor "$FF -i pq1080.mkv -vf format=yuv420p $X264 floor.mp4" \
   -n ours-x264 "$ours --set input.path=pq1080.mkv --set output.path=$(pwd)/ours.mp4 --set output.preset=veryfast" \
   -n chain-null "$FF -i pq1080.mkv -vf $TM -f null -" \
   -n ours-null "$ours --set input.path=pq1080.mkv --set 'output={kind: null}'"
@@ -55,7 +61,7 @@ for c in piz zip dwaa; do
 done
 if [ "${SKIP_4K:-0}" != 1 ]; then
   bench video2160 \
-    -n floor "$FF -i pq2160.mkv -vf format=yuv420p -c:v libx264 -preset veryfast floor4k.mp4" \
+    -n floor "$FF -i pq2160.mkv -vf format=yuv420p $X264 floor4k.mp4" \
     -n ours-x264 "$ours --set input.path=pq2160.mkv --set output.path=$(pwd)/ours4k.mp4 --set output.preset=veryfast" \
     -n chain-null "$FF -i pq2160.mkv -vf $TM -f null -" \
     -n ours-null "$ours --set input.path=pq2160.mkv --set 'output={kind: null}'"
