@@ -156,11 +156,6 @@ fn plot_writes_a_png_of_the_requested_size_with_content() {
             coloured > 900 * 600 / 50 && coloured < most,
             "{name}: {coloured} non-white pixels"
         );
-        std::fs::copy(
-            &png,
-            std::env::temp_dir().join(format!("adaptone-test-{name}")),
-        )
-        .ok();
         // The cone curve's colour is present (a curve was drawn, not only axes).
         assert!(
             img.pixels().any(|p| p.0 == [200, 60, 20]),
