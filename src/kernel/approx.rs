@@ -38,15 +38,24 @@ pub fn log2(x: f32) -> f32 {
     if x < 0.0 || x.is_nan() { f32::NAN } else { r }
 }
 
-/// [`log2`] of a **positive normal finite** `x` (the kernels' arguments
-/// after their guards: `max(MIN_POSITIVE)`), without the special-value
+/// [`log2`] of a **positive normal finite** `x`, without the special-value
 /// selects: the same bits as [`log2`] there; any other input gives a finite
-/// but meaningless value. Eleven fewer vector operations per call, five
-/// calls per pixel in the fast kernels.
+/// but meaningless value (the kernels call it through [`log2_pos`]). Eleven
+/// fewer vector operations per call, five calls per pixel in the fast
+/// kernels.
 #[inline(always)]
 pub fn log2_normal(x: f32) -> f32 {
     let (e, ln_m) = log2_parts(x);
     ln_m.mul_add(std::f32::consts::LOG2_E, e)
+}
+
+/// [`log2_normal`] of `max(x, f32::MIN_POSITIVE)`: for the kernels' finite
+/// `x ≥ 0` whose logs feed the model or the statistic, values below the
+/// smallest normal number (≤ 1.2·10⁻³⁸, physically black) count as it.
+/// The same bits as [`log2`] for every normal `x`.
+#[inline(always)]
+pub fn log2_pos(x: f32) -> f32 {
+    log2_normal(x.max(MIN_NORMAL))
 }
 
 /// The exponent (as `f32`) and ln of the mantissa in [√½, √2) of a
@@ -105,7 +114,7 @@ pub fn exp2(x: f32) -> f32 {
 /// (`0^0 = 1`, `0^e = 0` for e > 0; MODEL_NOTES S17).
 #[inline(always)]
 pub fn pow(c: f32, e: f32) -> f32 {
-    let l = log2_normal(c.max(MIN_NORMAL));
+    let l = log2_pos(c);
     let r = exp2(e * l);
     if c > 0.0 {
         r

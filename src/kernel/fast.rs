@@ -20,7 +20,7 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::{exp2, log2_normal, pow};
+use super::approx::{exp2, log2_pos, pow};
 use super::oetf::{Oetf8, OetfF};
 use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
@@ -228,9 +228,9 @@ pub fn direct_tone<const RODS: bool>(
     // The logs without log2's special-value selects: y > 0 and y' ≥ 0 are
     // finite here; subnormal luminances (< 1.2·10⁻³⁸ cd/m²) count as the
     // smallest normal one, and y' = 0 keeps its log of −∞.
-    let ly = lanes!(i => log2_normal(y[i].max(f32::MIN_POSITIVE)));
+    let ly = lanes!(i => log2_pos(y[i]));
     let lyr = lanes!(i => if yr[i] > 0.0 {
-        log2_normal(yr[i].max(f32::MIN_POSITIVE))
+        log2_pos(yr[i])
     } else {
         f32::NEG_INFINITY
     });
@@ -275,7 +275,7 @@ pub fn direct_tone<const RODS: bool>(
         0.0
     });
     let ld = lanes!(i => {
-        let ld = exp2(log2_normal(v[i].max(f32::MIN_POSITIVE)).mul_add(k.inv_n, k.log2_sigma_cd));
+        let ld = exp2(log2_pos(v[i]).mul_add(k.inv_n, k.log2_sigma_cd));
         if v[i] > 0.0 { ld } else { 0.0 }
     });
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so

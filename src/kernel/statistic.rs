@@ -14,7 +14,7 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::log2_normal;
+use super::approx::log2_pos;
 use super::fast::LANES;
 use crate::colour::Mat3;
 use crate::model::ModelParams;
@@ -47,8 +47,8 @@ impl LaneSums {
         for i in 0..LANES {
             // The lanes summed are ≥ the floor (positive, normal, finite);
             // the others' logs are discarded, so no special-value selects.
-            let la = log2_normal(a[i].max(f32::MIN_POSITIVE));
-            let lb = log2_normal(b[i].max(f32::MIN_POSITIVE));
+            let la = log2_pos(a[i]);
+            let lb = log2_pos(b[i]);
             self.acc_a[i] += if va[i] { la } else { 0.0 };
             self.acc_b[i] += if vb[i] { lb } else { 0.0 };
             self.cnt_a[i] += va[i] as u32;
