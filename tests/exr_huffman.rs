@@ -219,20 +219,38 @@ fn piz_round_trips_are_exact_for_every_kind_of_code() {
 /// per flip, through the pipeline's own reader.
 #[test]
 fn damaged_piz_streams_never_panic() {
-    let bytes = std::fs::read(test_file("AllHalfValues.exr")).unwrap();
+    damaged_streams_never_panic("AllHalfValues.exr", 400, 97);
+}
+
+/// The same for DWAA (the patched DCT path keeps a block buffer per thread
+/// across chunks: a chunk that fails midway must neither panic nor poison
+/// the next read, which the undamaged read at the end checks).
+#[test]
+fn damaged_dwa_streams_never_panic() {
+    damaged_streams_never_panic("dwaa_tree.exr", 400, 31);
+    let got = half_bits(&test_file("dwaa_tree.exr"));
+    for (ch, hash) in got.iter().zip(UNPATCHED_DWAA) {
+        assert_eq!(fnv1a(&ch.1), hash, "{} after the damaged reads", ch.0);
+    }
+}
+
+/// Reads `file` with one byte flipped every `step` bytes from `from` (past
+/// the header, into the data): errors or images, never a panic, and at
+/// least one flip detected.
+fn damaged_streams_never_panic(file: &str, from: usize, step: usize) {
+    let bytes = std::fs::read(test_file(file)).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("damaged.exr");
     let (mut errors, mut read) = (0, 0);
-    // Past the header (the offsets of the first chunks), into the data.
-    for at in (400..bytes.len()).step_by(97) {
+    for at in (from..bytes.len()).step_by(step) {
         let mut b = bytes.clone();
         b[at] ^= 0x5a;
         std::fs::write(&path, &b).unwrap();
         match std::panic::catch_unwind(|| read_exr(&path)) {
             Ok(Ok(_)) => read += 1,
             Ok(Err(_)) => errors += 1,
-            Err(_) => panic!("reading with byte {at} flipped panicked"),
+            Err(_) => panic!("{file}: reading with byte {at} flipped panicked"),
         }
     }
-    assert!(errors > 0, "no flip was detected ({read} read)");
+    assert!(errors > 0, "{file}: no flip was detected ({read} read)");
 }
