@@ -103,7 +103,15 @@ fn bench(c: &mut Criterion) {
             g.bench_function(name, |b| b.iter(|| k.map(&planes, 1)));
         }
         g.bench_function("fast_statistic", |b| {
-            b.iter(|| adaptone::kernel::yuv::fast_statistic_yuv(&planes, &ModelParams::default()))
+            b.iter(|| {
+                adaptone::kernel::yuv::fast_statistic_yuv(&planes, 1, &ModelParams::default())
+            })
+        });
+        // Decimated (`model.stat_stride: 2`): one pixel per 2×2 cell.
+        g.bench_function("fast_statistic_stride2", |b| {
+            b.iter(|| {
+                adaptone::kernel::yuv::fast_statistic_yuv(&planes, 2, &ModelParams::default())
+            })
         });
         g.finish();
         // Linear frames (EXR, synthetic scenes) into the
@@ -118,17 +126,22 @@ fn bench(c: &mut Criterion) {
             g.bench_function(*name, |b| b.iter(|| p.map_yuv420_8(&px, w, h, &mut out)));
         }
         let m = adaptone::colour::Primaries::BT2020.rgb_to_xyz();
-        g.bench_function("fast_statistic_linear", |b| {
-            b.iter(|| {
-                adaptone::kernel::statistic::fast_statistic_linear(
-                    &px,
-                    w,
-                    Some(&m),
-                    1,
-                    &ModelParams::default(),
-                )
-            })
-        });
+        for (name, stride) in [
+            ("fast_statistic_linear", 1),
+            ("fast_statistic_linear_stride2", 2),
+        ] {
+            g.bench_function(name, |b| {
+                b.iter(|| {
+                    adaptone::kernel::statistic::fast_statistic_linear(
+                        &px,
+                        w,
+                        Some(&m),
+                        stride,
+                        &ModelParams::default(),
+                    )
+                })
+            });
+        }
         g.finish();
     }
 }

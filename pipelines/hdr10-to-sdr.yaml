@@ -13,6 +13,7 @@ input:
   # hlg_peak: 1000             # for HLG input: nominal display peak, cd/m²
 model:
   init: steady
+  stat_stride: 2               # the statistic from one pixel per 2×2 cell (docs/MODEL.md); 1 = every pixel
 display:
   peak: 100
 output:

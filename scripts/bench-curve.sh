@@ -8,7 +8,9 @@
 #   - error: the same run writing lossless x264 (every code kept), compared
 #     frame by frame with the `kernel.mode=reference` run (the f64 model,
 #     reference decode and statistic) by `adaptone trace diff
-#     --golden-frames/--new-frames`: ΔE₀₀ of the decoded 8-bit output, the
+#     --golden-frames/--new-frames`; the reference run also takes every
+#     pixel into the statistic (`model.stat_stride=1`, where the pipelines
+#     say 2), so the error includes the decimated statistic's: ΔE₀₀ of the decoded 8-bit output, the
 #     mean of per-frame means, the largest per-frame p99 and max, and how
 #     many frames miss the kernels' budget (mean 0.3, p99 1, max 2).
 #
@@ -30,14 +32,16 @@ video="$A run -q $P/hdr10-to-sdr.yaml --set plot=null --set input.path=$work/pq1
 exr="$A run -q $P/exr-sequence.yaml --set plot=null --set input.path=$work/exr-zip/frame_%04d.exr --set input.timestamps=$work/exr-zip/timestamps.csv"
 # name | source | --set of the strategy ("" = the default, auto 0.5)
 points=(
-  "video-reference|video|kernel.mode=reference"
+  "video-reference|video|kernel.mode=reference --set model.stat_stride=1"
   "video-auto-0.5|video|"
+  "video-auto-0.5-stride1|video|model.stat_stride=1"
   "video-auto-5|video|kernel.max_delta_e=5"
-  "exr-reference|exr|kernel.mode=reference"
+  "exr-reference|exr|kernel.mode=reference --set model.stat_stride=1"
   "exr-simd|exr|kernel.mode=simd"
   "exr-lut|exr|kernel.mode=lut"
   "exr-auto-0.25|exr|kernel.max_delta_e=0.25"
   "exr-auto-0.5|exr|"
+  "exr-auto-0.5-stride1|exr|model.stat_stride=1"
   "exr-auto-2|exr|kernel.max_delta_e=2"
   "exr-auto-5|exr|kernel.max_delta_e=5"
 )

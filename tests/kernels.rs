@@ -439,7 +439,7 @@ proptest! {
             let out = FusedYuv::new(&fp, planes.signal, lut).map(&planes, 2);
             prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
         }
-        let st = fast_statistic_yuv(&planes, &p);
+        let st = fast_statistic_yuv(&planes, 1, &p);
         prop_assert!(st.g_cone.is_finite() && st.g_rod.is_finite());
     }
 }
@@ -474,8 +474,8 @@ fn fast_statistic_matches_the_reference() {
     let all = real_scenes();
     for s in &all {
         let planes = hdr10_crop(s, 201, 133);
-        let a = fast_statistic_yuv(&planes, &p);
-        let b = reference_statistic_yuv(&planes, &p);
+        let a = fast_statistic_yuv(&planes, 1, &p);
+        let b = reference_statistic_yuv(&planes, 1, &p);
         assert!(
             (a.g_cone / b.g_cone - 1.0).abs() <= 5e-4,
             "{}: {a:?} vs {b:?}",
@@ -487,7 +487,102 @@ fn fast_statistic_matches_the_reference() {
             s.name
         );
         assert!(a.valid_cone.abs_diff(b.valid_cone) <= 2);
-        assert_eq!(a, fast_statistic_yuv(&planes, &p));
+        assert_eq!(a, fast_statistic_yuv(&planes, 1, &p));
+    }
+}
+
+/// The decimated statistic (`model.stat_stride`, docs/MODEL.md "The frame
+/// statistic, decimated"): the fast one samples the reference's pixels
+/// (within 5·10⁻⁴ of it, every chroma layout, odd sizes), and its effect on
+/// the state and the picture stays within what docs/MODEL.md states: on the
+/// real crops (321 × 321, a twentieth of a 1080p frame's pixels: the
+/// sampling error is larger than on a whole frame) as HDR10 and HLG, G
+/// moves by at most 3 % at stride 2 and 10 % at strides 3 and 4, and the
+/// steady-state output (the `f64` reference model, display-linear) by ΔE₀₀
+/// p99 ≤ 1 and mean ≤ 0.1 at stride 2 (the kernel budget's p99 and a third
+/// of its mean). The max is not bounded: near-white highlights the gamut
+/// mapping desaturates move by up to ΔE 3.4 for a G 0.75 % off.
+#[test]
+fn decimated_statistic_keeps_its_bounds() {
+    use adaptone::colour::ycbcr::Transfer;
+    let d = display();
+    let p = ModelParams::default();
+    let hlg = Signal {
+        transfer: Transfer::Hlg { peak: 1000.0 },
+        ..hdr10_signal()
+    };
+    let mut report = String::new();
+    let (mut worst_p99, mut worst_mean) = (0.0f64, 0.0f64);
+    let mut worst_g = Vec::new();
+    for s in &real_scenes() {
+        for (signal, chroma) in [
+            (hdr10_signal(), Chroma::Cs420),
+            (hdr10_signal(), Chroma::Cs422),
+            (hdr10_signal(), Chroma::Cs444),
+            (hlg, Chroma::Cs420),
+        ] {
+            // Odd sizes: partial cells and the per-lane path at the edges.
+            let planes = crop_planes(s, s.width | 1, s.height | 1, signal, chroma);
+            let full = reference_statistic_yuv(&planes, 1, &p);
+            for (stride, bound) in [(2, 0.03), (3, 0.1), (4, 0.1)] {
+                let what = format!(
+                    "{} {:?} {chroma:?} stride {stride}",
+                    s.name, signal.transfer
+                );
+                let r = reference_statistic_yuv(&planes, stride, &p);
+                let f = fast_statistic_yuv(&planes, stride, &p);
+                assert!(
+                    (f.g_cone / r.g_cone - 1.0).abs() <= 5e-4
+                        && (f.g_rod / r.g_rod - 1.0).abs() <= 5e-4,
+                    "{what}: fast {f:?} vs reference {r:?}"
+                );
+                assert!(f.valid_cone.abs_diff(r.valid_cone) <= 2, "{what}");
+                let moved = (r.g_cone / full.g_cone - 1.0)
+                    .abs()
+                    .max((r.g_rod / full.g_rod - 1.0).abs());
+                report += &format!("{what}: G moved {moved:.2e}\n");
+                worst_g.push((moved <= bound, what));
+            }
+        }
+        // The picture at the steady state of each statistic.
+        let planes = hdr10_crop(s, s.width | 1, s.height | 1);
+        let px = planes.to_linear();
+        let scene = Scene {
+            space: PixelSpace::LinearRgb(Primaries::BT2020),
+            pixels: px.clone(),
+            ..s.clone()
+        };
+        let full = reference_statistic_yuv(&planes, 1, &p);
+        let dec = reference_statistic_yuv(&planes, 2, &p);
+        let fp = |st: adaptone::model::FrameStatistic| {
+            FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p)
+        };
+        let a = linear(&Reference, &fp(full), &scene, &px);
+        let b = linear(&Reference, &fp(dec), &scene, &px);
+        let mut de: Vec<f64> = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| {
+                ciede2000(
+                    linear_rgb_to_lab(x.map(f64::from)),
+                    linear_rgb_to_lab(y.map(f64::from)),
+                )
+            })
+            .collect();
+        de.sort_by(f64::total_cmp);
+        let mean = de.iter().sum::<f64>() / de.len() as f64;
+        let p99 = de[de.len() * 99 / 100];
+        report += &format!("{}: ΔE mean {mean:.4} p99 {p99:.3}\n", s.name);
+        worst_p99 = worst_p99.max(p99);
+        worst_mean = worst_mean.max(mean);
+    }
+    eprintln!("{report}");
+    assert!(
+        worst_p99 <= 1.0 && worst_mean <= 0.1,
+        "ΔE p99 {worst_p99} mean {worst_mean}"
+    );
+    for (ok, what) in worst_g {
+        assert!(ok, "{what}: G moved past its bound");
     }
 }
 
@@ -500,7 +595,7 @@ fn fused_yuv_matches_its_reference() {
     let all = real_scenes();
     for s in &all {
         let planes = hdr10_crop(s, 95, 63); // odd: partial blocks at the edges
-        let st = reference_statistic_yuv(&planes, &p);
+        let st = reference_statistic_yuv(&planes, 1, &p);
         for state in [
             AdaptationState::steady(st.g_cone, st.g_rod, &p),
             AdaptationState::steady(0.3, 0.25, &p),
@@ -550,8 +645,8 @@ fn fused_pass_takes_hlg_and_every_chroma_within_its_bounds() {
         ] {
             let what = format!("{} {:?} {:?}", s.name, signal.transfer, chroma);
             let planes = crop_planes(s, 95, 63, signal, chroma);
-            let st = fast_statistic_yuv(&planes, &p);
-            let rs = reference_statistic_yuv(&planes, &p);
+            let st = fast_statistic_yuv(&planes, 1, &p);
+            let rs = reference_statistic_yuv(&planes, 1, &p);
             assert!(
                 (st.g_cone / rs.g_cone - 1.0).abs() <= 5e-4
                     && (st.g_rod / rs.g_rod - 1.0).abs() <= 5e-4,
@@ -641,7 +736,7 @@ fn linear_420_pass_matches_its_reference() {
         let planes = hdr10_crop(s, 97, 61);
         let linear = planes.to_linear();
         let space = PixelSpace::LinearRgb(Primaries::BT2020);
-        let st = reference_statistic_yuv(&planes, &p);
+        let st = reference_statistic_yuv(&planes, 1, &p);
         for state in [
             AdaptationState::steady(st.g_cone, st.g_rod, &p),
             AdaptationState::steady(0.3, 0.25, &p),

@@ -537,7 +537,7 @@ fn fused_rows(
         let mut t = Vec::new();
         for _ in 0..reps {
             let t0 = Instant::now();
-            let st = adaptone::kernel::yuv::fast_statistic_yuv(planes, &ModelParams::default());
+            let st = adaptone::kernel::yuv::fast_statistic_yuv(planes, 1, &ModelParams::default());
             t.push(t0.elapsed().as_secs_f64());
             std::hint::black_box(st);
         }

@@ -6,7 +6,7 @@
 //! row's end (as [`super::yuv::fast_statistic_yuv`] does for planes).
 //!
 //! **Difference**: not bit-identical to the reference; |G_fast/G_ref − 1| ≤
-//! 10⁻⁴ (tested on hard pixels, strides 1–3), and a pixel within that
+//! 10⁻⁴ (tested on hard pixels, strides 1–4), and a pixel within that
 //! margin of the validity floor (10⁻⁶ cd/m²) can fall on the other side of
 //! it. Non-finite pixels are counted and left out exactly as the reference
 //! does. Any split of the frame by rows gives the same bits.
@@ -19,7 +19,7 @@ use super::fast::LANES;
 use crate::colour::Mat3;
 use crate::model::ModelParams;
 use crate::model::input::ROD_FROM_XYZ;
-use crate::model::statistic::{FrameStatistic, RowSums};
+use crate::model::statistic::{FrameStatistic, RowSums, cell_pixel};
 
 /// Per-lane `f32` sums of one row's logs and counts (|ln| ≤ 27 over ≤ a
 /// few hundred blocks: relative rounding ≤ 10⁻⁶), added lane by lane in
@@ -73,8 +73,9 @@ impl LaneSums {
 }
 
 /// The statistic of `pixels` (row-major, `width` per row) whose values
-/// become XYZ through `to_xyz` (`None`: they are XYZ); every `stride`-th
-/// pixel of every `stride`-th row, as the reference samples them.
+/// become XYZ through `to_xyz` (`None`: they are XYZ); one pixel per
+/// `stride` × `stride` cell, the pixels the reference samples
+/// ([`cell_pixel`]).
 pub fn fast_statistic_linear(
     pixels: &[[f32; 3]],
     width: usize,
@@ -106,21 +107,44 @@ fn linear_generic(
     let (stride, width) = (stride.max(1), width.max(1));
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
     let rod = ROD_FROM_XYZ.map(|v| v as f32);
-    let mut rows = Vec::with_capacity(pixels.len() / width / stride + 1);
+    let height = pixels.len().div_ceil(width);
+    let mut rows = Vec::with_capacity(height.div_ceil(stride));
     // A plain loop (not an iterator consumed elsewhere), so that the body is
-    // compiled with the caller's target features.
-    for row in pixels.chunks(width).step_by(stride) {
+    // compiled with the caller's target features. One row of cells
+    // (`cell_pixel`) at a time; with stride 1 a row of pixels.
+    for cy in 0..height.div_ceil(stride) {
         let mut sums = LaneSums::default();
         let mut nonfinite = [0u32; LANES];
-        let n_row = row.len().div_ceil(stride);
+        let row = &pixels[cy * width..pixels.len().min((cy + 1) * width)];
+        let n_row = if stride == 1 {
+            row.len()
+        } else {
+            width.div_ceil(stride)
+        };
         for j0 in (0..n_row).step_by(LANES) {
             let n = LANES.min(n_row - j0);
             let mut px = [[0f32; 3]; LANES];
+            let mut live = [false; LANES];
             if stride == 1 {
                 px[..n].copy_from_slice(&row[j0..j0 + n]);
+                for i in 0..LANES {
+                    live[i] = i < n;
+                }
             } else {
+                // `cell_pixel` of the block's first cell, then stepped cell
+                // by cell (no division per lane).
+                let (mut dx, mut dy) = cell_pixel(stride, j0, cy);
                 for i in 0..n {
-                    px[i] = row[(j0 + i) * stride];
+                    let cx = j0 + i;
+                    let (x, y) = (cx * stride + dx, cy * stride + dy);
+                    (dx, dy) = if dx + 1 < stride {
+                        (dx + 1, dy)
+                    } else {
+                        (0, if dy + 1 < stride { dy + 1 } else { 0 })
+                    };
+                    if let (true, Some(v)) = (x < width, pixels.get(y * width + x)) {
+                        (px[i], live[i]) = (*v, true);
+                    }
                 }
             }
             let (mut ya, mut yb, mut fin) = ([0f32; LANES], [0f32; LANES], [false; LANES]);
@@ -146,10 +170,9 @@ fn linear_generic(
             }
             let (mut va, mut vb) = ([false; LANES], [false; LANES]);
             for i in 0..LANES {
-                let live = i < n;
-                va[i] = live & fin[i] & (ya[i] >= floor);
-                vb[i] = live & fin[i] & (yb[i] >= floor);
-                nonfinite[i] += (live & !fin[i]) as u32;
+                va[i] = live[i] & fin[i] & (ya[i] >= floor);
+                vb[i] = live[i] & fin[i] & (yb[i] >= floor);
+                nonfinite[i] += (live[i] & !fin[i]) as u32;
             }
             sums.add(&ya, &yb, &va, &vb);
         }
@@ -215,7 +238,7 @@ mod tests {
         let p = ModelParams::default();
         let (px, w) = hard_frame();
         let m = crate::colour::Primaries::BT2020.rgb_to_xyz();
-        for stride in [1, 2, 3] {
+        for stride in [1, 2, 3, 4] {
             for to_xyz in [None, Some(&m)] {
                 let r = frame_statistic(&px, w, to_xyz, stride, &p);
                 let f = fast_statistic_linear(&px, w, to_xyz, stride, &p);

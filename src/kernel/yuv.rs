@@ -43,20 +43,24 @@ use crate::model::{Encoding, FrameParams, ModelParams, output, reference_display
 /// how it differs from the reference). Each row is summed in blocks of
 /// [`LANES`] pixels (lanes added left to right, then the block in `f64`);
 /// rows are added in row order, so the result never depends on threads.
-pub fn fast_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+/// `stride` N > 1 samples one pixel per N × N cell, the pixels
+/// [`crate::model::statistic::frame_statistic`] samples
+/// ([`crate::model::statistic::cell_pixel`]; a row of cells is a row).
+pub fn fast_statistic_yuv(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> FrameStatistic {
+    let stride = stride.max(1);
     match super::fast::isa() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
-        super::fast::Isa::Avx2 => unsafe { statistic_avx2(planes, p) },
+        super::fast::Isa::Avx2 => unsafe { statistic_avx2(planes, stride, p) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `isa()` reported every feature `statistic_avx512` is compiled for.
-        super::fast::Isa::Avx512 => unsafe { statistic_avx512(planes, p) },
-        _ => statistic_generic(planes, p),
+        super::fast::Isa::Avx512 => unsafe { statistic_avx512(planes, stride, p) },
+        _ => statistic_generic(planes, stride, p),
     }
 }
 
 #[inline(always)]
-fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+fn statistic_generic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> FrameStatistic {
     let dec = Decoder::new(planes.signal);
     let to_xyz = planes.signal.primaries.rgb_to_xyz();
     let yrow = to_xyz[1].map(|v| v as f32);
@@ -67,6 +71,72 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
     let (w, h) = (planes.width, planes.height);
     let (sx, sy) = planes.chroma.shifts();
     let (cw, _) = planes.chroma.plane_size(w, h);
+    let k = StatConsts {
+        dec: &dec,
+        yrow,
+        rrow,
+        floor,
+        ceil,
+    };
+    if stride > 1 {
+        // One pixel per cell: its codes gathered lane by lane.
+        let cells = w.div_ceil(stride);
+        let mut rows = Vec::with_capacity(h.div_ceil(stride));
+        for cyc in 0..h.div_ceil(stride) {
+            let mut sums = super::statistic::LaneSums::default();
+            for j0 in (0..cells).step_by(LANES) {
+                let (y0, y1) = (2 * cyc, 2 * cyc + 1);
+                if stride == 2 && sx == 1 && 2 * (j0 + LANES) <= w && y1 < h {
+                    // Horizontally subsampled, a whole strip inside: the
+                    // pattern of `cell_pixel` with constant lanes (it
+                    // repeats every 4 cells; `j0` is a multiple of 4).
+                    // Cell i takes pixel dx = i mod 2 of the top row when
+                    // bit 1 of i + 2·cy is 0, of the bottom row when it is 1.
+                    let (top, bottom) = (
+                        &planes.y[y0 * w + 2 * j0..][..2 * LANES],
+                        &planes.y[y1 * w + 2 * j0..][..2 * LANES],
+                    );
+                    let (ct, cb) = ((y0 >> sy) * cw + j0, (y1 >> sy) * cw + j0);
+                    let (ut, ub) = (&planes.u[ct..][..LANES], &planes.u[cb..][..LANES]);
+                    let (vt, vb) = (&planes.v[ct..][..LANES], &planes.v[cb..][..LANES]);
+                    let flip = cyc & 1 == 1;
+                    let mut c = [[0u16; LANES]; 3];
+                    for i in 0..LANES {
+                        let x = 2 * i + (i & 1);
+                        let down = ((i >> 1) & 1 == 1) != flip;
+                        c[0][i] = if down { bottom[x] } else { top[x] };
+                        c[1][i] = if down { ub[i] } else { ut[i] };
+                        c[2][i] = if down { vb[i] } else { vt[i] };
+                    }
+                    k.add(&mut sums, &c, &[true; LANES]);
+                    continue;
+                }
+                let mut c = [[0u16; LANES]; 3];
+                let mut live = [false; LANES];
+                // `cell_pixel` of the strip's first cell, then stepped
+                // cell by cell (no division per lane).
+                let (mut dx, mut dy) = crate::model::statistic::cell_pixel(stride, j0, cyc);
+                for i in 0..LANES.min(cells - j0) {
+                    let cx = j0 + i;
+                    let (x, y) = (cx * stride + dx, cyc * stride + dy);
+                    (dx, dy) = if dx + 1 < stride {
+                        (dx + 1, dy)
+                    } else {
+                        (0, if dy + 1 < stride { dy + 1 } else { 0 })
+                    };
+                    if x < w && y < h {
+                        let ci = (y >> sy) * cw + (x >> sx);
+                        (c[0][i], c[1][i], c[2][i]) =
+                            (planes.y[y * w + x], planes.u[ci], planes.v[ci]);
+                        live[i] = true;
+                    }
+                }
+                k.add(&mut sums, &c, &live);
+            }
+            rows.push(sums.row(0));
+        }
+        return FrameStatistic::from_rows(rows, p);
+    }
     // A plain loop (not an iterator consumed elsewhere), so that the body is
     // compiled with the caller's target features.
     let mut rows = Vec::with_capacity(h);
@@ -94,26 +164,53 @@ fn statistic_generic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
                     (cy[i], cu[i], cv[i]) = (yrow_codes[x], planes.u[ci], planes.v[ci]);
                 }
             }
-            let c = dec.decode_block_planar(&cy, &cu, &cv);
-            // Lane loops without branches or scalar counters, so that the
-            // decode, the two log2 and the sums vectorise.
-            let (mut ya, mut yb) = ([0f32; LANES], [0f32; LANES]);
+            let mut live = [false; LANES];
             for i in 0..LANES {
-                ya[i] = yrow[0] * c[0][i] + yrow[1] * c[1][i] + yrow[2] * c[2][i];
-                yb[i] = (rrow[0] * c[0][i] + rrow[1] * c[1][i] + rrow[2] * c[2][i]).max(0.0);
+                live[i] = i < n;
             }
-            let (mut va, mut vb) = ([false; LANES], [false; LANES]);
-            for i in 0..LANES {
-                let live = i < n;
-                va[i] = live & (ya[i] >= floor);
-                vb[i] = live & (yb[i] >= floor);
-                (ya[i], yb[i]) = (ya[i].min(ceil), yb[i].min(ceil));
-            }
-            sums.add(&ya, &yb, &va, &vb);
+            k.add(&mut sums, &[cy, cu, cv], &live);
         }
         rows.push(sums.row(0));
     }
     FrameStatistic::from_rows(rows, p)
+}
+
+/// What the fast statistic of planes needs per block of lanes.
+struct StatConsts<'a> {
+    dec: &'a Decoder,
+    /// Rows of Y and of the rod luminance from the signal's RGB.
+    yrow: [f32; 3],
+    rrow: [f32; 3],
+    floor: f32,
+    ceil: f32,
+}
+
+impl StatConsts<'_> {
+    /// Adds the logs of one block of codes (`live`: the lanes that hold a pixel).
+    #[inline(always)]
+    fn add(
+        &self,
+        sums: &mut super::statistic::LaneSums,
+        c: &[[u16; LANES]; 3],
+        live: &[bool; LANES],
+    ) {
+        let (yrow, rrow) = (self.yrow, self.rrow);
+        let c = self.dec.decode_block_planar(&c[0], &c[1], &c[2]);
+        // Lane loops without branches or scalar counters, so that the
+        // decode, the two log2 and the sums vectorise.
+        let (mut ya, mut yb) = ([0f32; LANES], [0f32; LANES]);
+        for i in 0..LANES {
+            ya[i] = yrow[0] * c[0][i] + yrow[1] * c[1][i] + yrow[2] * c[2][i];
+            yb[i] = (rrow[0] * c[0][i] + rrow[1] * c[1][i] + rrow[2] * c[2][i]).max(0.0);
+        }
+        let (mut va, mut vb) = ([false; LANES], [false; LANES]);
+        for i in 0..LANES {
+            va[i] = live[i] & (ya[i] >= self.floor);
+            vb[i] = live[i] & (yb[i] >= self.floor);
+            (ya[i], yb[i]) = (ya[i].min(self.ceil), yb[i].min(self.ceil));
+        }
+        sums.add(&ya, &yb, &va, &vb);
+    }
 }
 
 /// The tone of the fused pass.
@@ -347,8 +444,8 @@ macro_rules! fused_isa_variant {
 
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $feat)]
-        fn $statistic(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
-            statistic_generic(planes, p)
+        fn $statistic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> FrameStatistic {
+            statistic_generic(planes, stride, p)
         }
     };
 }
@@ -428,11 +525,15 @@ pub fn delta_e_yuv(a: &YuvPlanes, b: &YuvPlanes) -> (Vec<f64>, u16) {
 }
 
 /// The reference frame statistic of decoded planes: `frame_statistic` of
-/// [`YuvPlanes::to_linear`] (for tests and the bench).
-pub fn reference_statistic_yuv(planes: &YuvPlanes, p: &ModelParams) -> FrameStatistic {
+/// [`YuvPlanes::to_linear`] at `stride` (for tests and the bench).
+pub fn reference_statistic_yuv(
+    planes: &YuvPlanes,
+    stride: usize,
+    p: &ModelParams,
+) -> FrameStatistic {
     let lin = planes.to_linear();
     let m = planes.signal.primaries.rgb_to_xyz();
-    crate::model::statistic::frame_statistic(&lin, planes.width, Some(&m), 1, p)
+    crate::model::statistic::frame_statistic(&lin, planes.width, Some(&m), stride, p)
 }
 
 /// Encodes linear RGB (cd/m², in `signal`'s primaries) as Y'CbCr planes with

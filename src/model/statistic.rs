@@ -111,10 +111,25 @@ impl FrameStatistic {
     }
 }
 
+/// The pixel that cell `(cx, cy)` contributes to a statistic sampled at
+/// `stride` N ≥ 1, as offsets `(dx, dy)` inside the cell (docs/MODEL.md,
+/// "The frame statistic, decimated"). The picture is cut into N × N cells
+/// and each cell gives one pixel, the `k`-th of its N² in row order with
+/// `k = (cx + N·cy) mod N²`. Along a cell row, any N² consecutive cells take
+/// every position once, so stripes and checkers down to one pixel wide are
+/// sampled in proportion; a regular grid (the same position in every cell)
+/// would see only one phase of them. N = 1 is every pixel.
+#[inline(always)]
+pub fn cell_pixel(stride: usize, cx: usize, cy: usize) -> (usize, usize) {
+    let k = (cx + stride * cy) % (stride * stride);
+    (k % stride, k / stride)
+}
+
 /// The statistic of an image (row-major, `width` pixels per row) whose
 /// pixels become XYZ through `to_xyz` (`None`: they are XYZ), in the fixed
-/// reduction order. `stride` ≥ 1 samples every `stride`-th pixel of every
-/// `stride`-th row (1 in tests).
+/// reduction order. `stride` ≥ 1 samples one pixel per `stride` × `stride`
+/// cell ([`cell_pixel`]; cells whose pixel falls outside the picture give
+/// none); the sums of a row of cells count as one row.
 pub fn frame_statistic(
     pixels: &[[f32; 3]],
     width: usize,
@@ -124,31 +139,24 @@ pub fn frame_statistic(
 ) -> FrameStatistic {
     let stride = stride.max(1);
     let width = width.max(1);
-    let rows = pixels
-        .chunks(width)
-        .step_by(stride)
-        .map(|row| row_sums(row, to_xyz, stride, p));
+    let height = pixels.len().div_ceil(width);
+    let rows = (0..height.div_ceil(stride)).map(|cy| {
+        let mut s = RowSums::default();
+        for cx in 0..width.div_ceil(stride) {
+            let (dx, dy) = cell_pixel(stride, cx, cy);
+            let (x, y) = (cx * stride + dx, cy * stride + dy);
+            if let (true, Some(px)) = (x < width, pixels.get(y * width + x)) {
+                let v = px.map(f64::from);
+                let xyz = match to_xyz {
+                    Some(m) => crate::colour::mat3_vec(m, v),
+                    None => v,
+                };
+                s.add_xyz(xyz, p);
+            }
+        }
+        s
+    });
     FrameStatistic::from_rows(rows, p)
-}
-
-/// The sums of one row (every `stride`-th pixel).
-#[inline]
-pub fn row_sums(
-    row: &[[f32; 3]],
-    to_xyz: Option<&crate::colour::Mat3>,
-    stride: usize,
-    p: &ModelParams,
-) -> RowSums {
-    let mut s = RowSums::default();
-    for px in row.iter().step_by(stride.max(1)) {
-        let v = px.map(f64::from);
-        let xyz = match to_xyz {
-            Some(m) => crate::colour::mat3_vec(m, v),
-            None => v,
-        };
-        s.add_xyz(xyz, p);
-    }
-    s
 }
 
 /// [`frame_statistic`] for XYZ pixels.
@@ -193,6 +201,64 @@ mod tests {
         let s = frame_statistic_xyz(&one, 4, 1, &p);
         assert!((s.g_cone - 42.0).abs() < 1e-12);
         assert!((s.g_rod - rod_luminance([40.0, 42.0, 45.0])).abs() < 1e-12);
+    }
+
+    /// Decimated (stride 2 and 4), one-pixel stripes and checkers are
+    /// sampled in proportion: the statistic equals the full one, where a
+    /// regular grid would have seen only the bright or only the dark phase.
+    #[test]
+    fn decimated_statistic_sees_one_pixel_patterns_in_proportion() {
+        let p = ModelParams::default();
+        let w = crate::colour::D65.to_xyz_unit_y();
+        let px = |y: f32| [w[0] as f32 * y, y, w[2] as f32 * y];
+        let (width, height) = (64, 48);
+        type Pattern = fn(usize, usize) -> bool;
+        let patterns: [(&str, Pattern); 4] = [
+            ("columns", |x, _| x % 2 == 0),
+            ("rows", |_, y| y % 2 == 0),
+            ("checker", |x, y| (x + y) % 2 == 0),
+            ("two-pixel columns", |x, _| x / 2 % 2 == 0),
+        ];
+        for (name, bright) in patterns {
+            let img: Vec<[f32; 3]> = (0..width * height)
+                .map(|i| {
+                    px(if bright(i % width, i / width) {
+                        1000.0
+                    } else {
+                        0.1
+                    })
+                })
+                .collect();
+            let full = frame_statistic_xyz(&img, width, 1, &p);
+            assert!((full.g_cone / 10.0 - 1.0).abs() < 1e-6, "{name}: {full:?}");
+            for stride in [2, 4] {
+                let d = frame_statistic_xyz(&img, width, stride, &p);
+                assert_eq!(d.valid_cone as usize, width * height / (stride * stride));
+                assert!(
+                    (d.g_cone / full.g_cone - 1.0).abs() < 1e-12,
+                    "{name}, stride {stride}: {d:?} vs {full:?}"
+                );
+            }
+        }
+    }
+
+    /// Each cell's pixel lies inside it, and N² consecutive cells of a cell
+    /// row take all N² positions.
+    #[test]
+    fn cell_pixels_cycle_through_the_cell() {
+        for n in 1..=5 {
+            for cy in 0..7 {
+                for cx0 in 0..9 {
+                    let mut seen = vec![false; n * n];
+                    for cx in cx0..cx0 + n * n {
+                        let (dx, dy) = cell_pixel(n, cx, cy);
+                        assert!(dx < n && dy < n);
+                        seen[dy * n + dx] = true;
+                    }
+                    assert!(seen.iter().all(|&s| s), "n {n}, cy {cy}, cx0 {cx0}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -67,11 +67,11 @@ fn luminance_stat(
 ) -> crate::model::FrameStatistic {
     match &frame.pixels {
         // Fast path: the statistic straight from the planes (within
-        // 5·10⁻⁴ of the reference, `kernel::yuv`; any chroma subsampling and
-        // transfer, HLG included), and the frame stays Y'CbCr for the fused
-        // tone-mapping pass.
-        FramePixels::Yuv(planes) if fast && stride == 1 => {
-            crate::kernel::yuv::fast_statistic_yuv(planes, p)
+        // 5·10⁻⁴ of the reference, `kernel::yuv`; any chroma subsampling,
+        // transfer and stride, HLG included), and the frame stays Y'CbCr for
+        // the fused tone-mapping pass.
+        FramePixels::Yuv(planes) if fast => {
+            crate::kernel::yuv::fast_statistic_yuv(planes, stride, p)
         }
         _ => {
             if let FramePixels::Yuv(_) = &frame.pixels {
