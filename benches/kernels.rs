@@ -89,19 +89,8 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group("fused_hdr10_to_bt709_420_1080p");
         g.throughput(Throughput::Elements((w * h) as u64));
         g.sample_size(10);
-        for (name, lut) in [
-            ("simd", None),
-            (
-                "lut2d-32x32",
-                Some(LutShape {
-                    m: 5,
-                    ratio_bits: Some(1),
-                }),
-            ),
-        ] {
-            let k = FusedYuv::new(&fp, planes.signal, lut);
-            g.bench_function(name, |b| b.iter(|| k.map(&planes, 1)));
-        }
+        let k = FusedYuv::new(&fp, planes.signal);
+        g.bench_function("simd", |b| b.iter(|| k.map(&planes, 1)));
         g.bench_function("fast_statistic", |b| {
             b.iter(|| {
                 adaptone::kernel::yuv::fast_statistic_yuv(&planes, 1, &ModelParams::default())

@@ -10,7 +10,6 @@ input:
   # luminance_scale: 100      # cd/m² per unit, for relative data without whiteLuminance
 model:
   init: steady
-  stat_stride: 2               # the statistic from one pixel per 2×2 cell (docs/MODEL.md); 1 = every pixel
 output:
   kind: png-sequence
   path: ../out/exr-sequence/frame_%04d.png

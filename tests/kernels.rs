@@ -435,10 +435,8 @@ proptest! {
             u: codes[30..39].to_vec(),
             v: codes[39..48].to_vec(),
         };
-        for lut in [None, Some(LutShape { m: 4, ratio_bits: Some(0) })] {
-            let out = FusedYuv::new(&fp, planes.signal, lut).map(&planes, 2);
-            prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
-        }
+        let out = FusedYuv::new(&fp, planes.signal).map(&planes, 2);
+        prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
         let st = fast_statistic_yuv(&planes, 1, &p);
         prop_assert!(st.g_cone.is_finite() && st.g_rod.is_finite());
     }
@@ -602,21 +600,12 @@ fn fused_yuv_matches_its_reference() {
         ] {
             let fp = FrameParams::from_state(state, &d, &p);
             let r = reference_yuv420(&fp, &planes);
-            for lut in [
-                None,
-                Some(LutShape {
-                    m: 5,
-                    ratio_bits: Some(1),
-                }),
-            ] {
-                let k = FusedYuv::new(&fp, planes.signal, lut);
-                let f = k.map(&planes, 1);
-                assert_eq!(f, k.map(&planes, 3), "thread split");
-                let bound = if lut.is_none() { 1 } else { 3 };
-                for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
-                    let worst = max_code_diff(a, b);
-                    assert!(worst <= bound, "{} {name} {lut:?}: off by {worst}", s.name);
-                }
+            let k = FusedYuv::new(&fp, planes.signal);
+            let f = k.map(&planes, 1);
+            assert_eq!(f, k.map(&planes, 3), "thread split");
+            for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {
+                let worst = max_code_diff(a, b);
+                assert!(worst <= 1, "{} {name}: off by {worst}", s.name);
             }
         }
     }
@@ -658,7 +647,7 @@ fn fused_pass_takes_hlg_and_every_chroma_within_its_bounds() {
             ] {
                 let fp = FrameParams::from_state(state, &d, &p);
                 let r = reference_yuv420(&fp, &planes);
-                let k = FusedYuv::new(&fp, planes.signal, None);
+                let k = FusedYuv::new(&fp, planes.signal);
                 let f = k.map(&planes, 1);
                 assert_eq!(f, k.map(&planes, 3), "{what}: thread split");
                 for (name, a, b) in [("Y", &r.y, &f.y), ("Cb", &r.u, &f.u), ("Cr", &r.v, &f.v)] {

@@ -380,14 +380,19 @@ fn hdr10_pipeline_output_does_not_depend_on_the_instruction_set() {
     }
 }
 
-/// The trace names the fused strategy the budget picked: `simd` at the
-/// default budget, the 2-D tables from `kernel::yuv::LUT2D_MAX_DELTA_E` up.
+/// The trace names the fused strategy: `simd` at every budget (the 2-D
+/// tables it took from a budget of 3.5 were slower end to end and removed,
+/// `kernel::yuv::FusedYuv`).
 #[test]
 fn hdr10_trace_names_the_fused_strategy_of_the_budget() {
     let dir = tempfile::tempdir().unwrap();
     let clip = dir.path().join("pq.mkv");
     write_pq_clip(&clip, 64, 48, &VFR_MS[..3]);
-    for (budget, want) in [("0.5", "fused-simd"), ("4", "fused-lut2d")] {
+    for (budget, want) in [
+        ("0.5", "fused-simd"),
+        ("4", "fused-simd"),
+        ("10", "fused-simd"),
+    ] {
         let csv = dir.path().join(format!("{budget}.csv"));
         run_ok(
             &pipeline("hdr10-to-sdr.yaml"),

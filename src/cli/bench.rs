@@ -17,9 +17,7 @@ use super::CliResult;
 use adaptone::io::Chroma;
 use adaptone::kernel::lut::{LutKernel, LutShape};
 use adaptone::kernel::simd::Simd;
-use adaptone::kernel::yuv::{
-    FusedStrategy, FusedYuv, delta_e_yuv, encode_planes, hdr10_signal, reference_yuv420,
-};
+use adaptone::kernel::yuv::{FusedYuv, delta_e_yuv, encode_planes, hdr10_signal, reference_yuv420};
 use adaptone::kernel::{Auto, Kernel, OutputBuffer, PreparedKernel, fast, reference::Reference};
 use adaptone::metrics::scenes::{self, Scene, StateKind};
 use adaptone::metrics::{DeltaEStats, DisplayLight, compare8, delta_e_values8};
@@ -450,16 +448,7 @@ fn fused_rows(
     reps: usize,
     quick: bool,
 ) -> (Vec<FusedRow>, Vec<(String, f64, f64)>) {
-    let strategies: Vec<(String, FusedStrategy)> = vec![
-        ("fused YUV simd".into(), FusedStrategy::Simd),
-        (
-            "fused YUV lut 2-D 32×32".into(),
-            FusedStrategy::Lut2d(LutShape {
-                m: 5,
-                ratio_bits: Some(1),
-            }),
-        ),
-    ];
+    let strategies: Vec<String> = vec!["fused YUV simd".into()];
     // Error cases.
     let mut cases = Vec::new();
     for s in real {
@@ -491,18 +480,18 @@ fn fused_rows(
         .collect();
     let fp = scenes::frame_params(s, StateKind::Steady, d);
     let mut rows = Vec::new();
-    for (name, st) in strategies {
+    for name in strategies {
         tracing::info!("measuring {name}");
         let (mut all, mut max_code) = (Vec::new(), 0u16);
         for (cfp, planes, r) in &cases {
-            let k = FusedYuv::with_strategy(cfp, planes.signal, st);
+            let k = FusedYuv::new(cfp, planes.signal);
             let (mut de, code) = delta_e_yuv(r, &k.map(planes, threads));
             max_code = max_code.max(code);
             all.append(&mut de);
         }
         let mut speeds = Vec::new();
         for planes in &frames {
-            let k = FusedYuv::with_strategy(&fp, planes.signal, st);
+            let k = FusedYuv::new(&fp, planes.signal);
             let mut out = k.map(planes, threads);
             for th in [1, threads] {
                 let (mut wv, mut cv) = (Vec::new(), Vec::new());

@@ -24,15 +24,14 @@
 //! (unquantised) Cb, Cr of the block's pixels inside the picture**, then
 //! quantised the same way. The fused kernel computes the same in `f32` with
 //! the fast strategy's error plus the decode and encode tables': codes
-//! differ from the reference by at most ±1 with `simd` and ±3 with the
-//! 32 × 32 table (tested in `tests/kernels.rs` on real images as HDR10).
+//! differ from the reference by at most ±1 (tested in `tests/kernels.rs`
+//! on real images as HDR10).
 
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
 use super::decode::Decoder;
 use super::fast::{Consts, Direct, LANES, Tone};
-use super::lut::{Lut, LutShape};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
@@ -213,58 +212,6 @@ impl StatConsts<'_> {
     }
 }
 
-/// The tone of the fused pass.
-#[derive(Clone, Debug)]
-pub enum FusedTone {
-    Direct,
-    Lut(Lut),
-}
-
-/// How the fused pass maps a frame ([`FusedYuv::with_strategy`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum FusedStrategy {
-    /// Every pixel in `f32` (`simd`): codes within ±1 of the reference.
-    Simd,
-    /// Per-frame 2-D tables of the tone (`lut`).
-    Lut2d(LutShape),
-}
-
-impl FusedStrategy {
-    /// The fastest strategy per frame (table build included) whose error on
-    /// the real images as HDR10 is within `max_delta_e` (largest ΔE₀₀ of the
-    /// decoded 8-bit output against [`reference_yuv420`], every adaptation
-    /// state; measured in `docs/PERFORMANCE.md`): the 2-D tables (32 × 32,
-    /// measured max 3.2, mean 0.02) when `max_delta_e ≥ LUT2D_MAX_DELTA_E`,
-    /// else `simd` (measured max 2.1, single code flips of dark saturated
-    /// colours). A per-frame 3-D table of the whole chain was measured and
-    /// removed: on this model it was both less accurate (max 4.2) and, with
-    /// its per-frame build, slower per frame than the 2-D tables
-    /// (`docs/PERFORMANCE.md`, "3-D tables on the video path").
-    pub fn for_budget(max_delta_e: f32) -> Self {
-        if max_delta_e >= LUT2D_MAX_DELTA_E {
-            FusedStrategy::Lut2d(LutShape {
-                m: 5,
-                ratio_bits: Some(1),
-            })
-        } else {
-            FusedStrategy::Simd
-        }
-    }
-}
-
-impl FusedStrategy {
-    /// The name the trace's `kernel` column gives this strategy.
-    pub fn name(&self) -> &'static str {
-        match self {
-            FusedStrategy::Simd => "fused-simd",
-            FusedStrategy::Lut2d(_) => "fused-lut2d",
-        }
-    }
-}
-
-/// The budget from which [`FusedStrategy::for_budget`] uses the 2-D tables.
-pub const LUT2D_MAX_DELTA_E: f32 = 3.5;
-
 /// Output signal of the fused pass: BT.709 matrix and primaries, limited
 /// range, 8 bits, BT.1886 at the display's peak.
 pub fn bt709_out_signal(peak: f64) -> Signal {
@@ -277,38 +224,34 @@ pub fn bt709_out_signal(peak: f64) -> Signal {
     }
 }
 
-/// The one-pass Y'CbCr → BT.709 Y'CbCr 4:2:0 kernel, prepared for one frame.
+/// The one-pass Y'CbCr → BT.709 Y'CbCr 4:2:0 kernel, prepared for one frame:
+/// every pixel in `f32` (the `simd` tone), codes within ±1 of
+/// [`reference_yuv420`].
+///
+/// It is the only fused strategy. Per-frame 2-D tables of the tone
+/// (`fused-lut2d`, for budgets ≥ 3.5) were measured slower than it end to
+/// end (61 against 49 CPU-ms per 1080p frame, `scripts/bench-curve.sh`)
+/// and less accurate, and were removed; so was a 3-D table of the whole
+/// chain before them (docs/PERFORMANCE.md, "3-D tables on the video path").
 pub struct FusedYuv {
     consts: Consts,
-    tone: FusedTone,
     decoder: Decoder,
     peak: f64,
 }
 
 impl FusedYuv {
-    /// `lut: None` evaluates every pixel (`simd`), `Some(shape)` uses a table.
-    pub fn new(fp: &FrameParams, signal: Signal, lut: Option<LutShape>) -> Self {
-        match lut {
-            None => Self::with_strategy(fp, signal, FusedStrategy::Simd),
-            Some(s) => Self::with_strategy(fp, signal, FusedStrategy::Lut2d(s)),
-        }
-    }
+    /// The name the trace's `kernel` column gives the fused pass.
+    pub const NAME: &'static str = "fused-simd";
 
-    /// The fused pass with a chosen strategy.
-    pub fn with_strategy(fp: &FrameParams, signal: Signal, strategy: FusedStrategy) -> Self {
+    pub fn new(fp: &FrameParams, signal: Signal) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
             consts: Consts::new(fp, &space),
-            tone: match strategy {
-                FusedStrategy::Simd => FusedTone::Direct,
-                FusedStrategy::Lut2d(s) => FusedTone::Lut(Lut::build(fp, s)),
-            },
             decoder: Decoder::new(signal),
             peak: fp.display.peak,
         }
     }
 
-    /// An empty output frame for `input`'s size.
     pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes {
         Self::empty_output(input.width, input.height, self.peak)
     }
@@ -376,10 +319,7 @@ impl FusedYuv {
         u_out: &mut [u16],
         v_out: &mut [u16],
     ) {
-        match &self.tone {
-            FusedTone::Direct => self.rows_with(&Direct, input, cy0, y_out, u_out, v_out),
-            FusedTone::Lut(l) => self.rows_with(l, input, cy0, y_out, u_out, v_out),
-        }
+        self.rows_with(&Direct, input, cy0, y_out, u_out, v_out)
     }
 
     fn strip<'a>(&'a self, input: &'a YuvPlanes) -> super::yuv420::YuvStrip<'a> {

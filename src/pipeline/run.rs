@@ -502,9 +502,8 @@ impl ToneMap<'_> {
     /// plan pass writes the same trace as a full run.
     pub fn decisions(&self, params: &FrameParams, frame: &Frame) -> KernelDecisions {
         if self.fused(params, frame).is_some() {
-            let strategy = crate::kernel::yuv::FusedStrategy::for_budget(self.config.max_delta_e);
             return KernelDecisions {
-                strategy: strategy.name(),
+                strategy: crate::kernel::yuv::FusedYuv::NAME,
                 ..fused_decisions(params)
             };
         }
@@ -528,17 +527,16 @@ impl ToneMap<'_> {
             kernel,
             format,
             peak,
-            config,
+            config: _,
         } = *self;
         if let Some(planes) = self.fused(params, frame) {
-            use crate::kernel::yuv::{FusedStrategy, FusedYuv};
-            let strategy = FusedStrategy::for_budget(config.max_delta_e);
-            let fused = FusedYuv::with_strategy(params, planes.signal, strategy);
+            use crate::kernel::yuv::FusedYuv;
+            let fused = FusedYuv::new(params, planes.signal);
             let mut out = fused.map(planes, 1);
             // The sink tags BT.1886 with the display's white.
             out.signal.transfer = Transfer::Bt1886 { white: peak };
             let decisions = KernelDecisions {
-                strategy: strategy.name(),
+                strategy: FusedYuv::NAME,
                 ..fused_decisions(params)
             };
             return Ok((OutputPixels::Yuv(out), decisions));
