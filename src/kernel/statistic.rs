@@ -19,7 +19,7 @@ use super::fast::LANES;
 use crate::colour::Mat3;
 use crate::model::ModelParams;
 use crate::model::input::ROD_FROM_XYZ;
-use crate::model::statistic::{FrameStatistic, RowSums, cell_pixel};
+use crate::model::statistic::{FrameStatistic, RowSums, cell_pixel, next_cell_pixel};
 
 /// Per-lane `f32` sums of one row's logs and counts (|ln| ≤ 27 over ≤ a
 /// few hundred blocks: relative rounding ≤ 10⁻⁶), added lane by lane in
@@ -137,11 +137,7 @@ fn linear_generic(
                 for i in 0..n {
                     let cx = j0 + i;
                     let (x, y) = (cx * stride + dx, cy * stride + dy);
-                    (dx, dy) = if dx + 1 < stride {
-                        (dx + 1, dy)
-                    } else {
-                        (0, if dy + 1 < stride { dy + 1 } else { 0 })
-                    };
+                    (dx, dy) = next_cell_pixel(stride, (dx, dy));
                     if let (true, Some(v)) = (x < width, pixels.get(y * width + x)) {
                         (px[i], live[i]) = (*v, true);
                     }

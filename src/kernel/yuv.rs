@@ -35,7 +35,7 @@ use super::fast::{Consts, Direct, LANES, Tone};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
 use crate::io::{Chroma, PixelSpace, YuvPlanes};
-use crate::model::statistic::FrameStatistic;
+use crate::model::statistic::{FrameStatistic, cell_pixel, next_cell_pixel};
 use crate::model::{Encoding, FrameParams, ModelParams, output, reference_display_linear};
 
 /// The frame statistic (S3) of decoded planes, fast (see the module docs for
@@ -114,15 +114,11 @@ fn statistic_generic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> Fram
                 let mut live = [false; LANES];
                 // `cell_pixel` of the strip's first cell, then stepped
                 // cell by cell (no division per lane).
-                let (mut dx, mut dy) = crate::model::statistic::cell_pixel(stride, j0, cyc);
+                let (mut dx, mut dy) = cell_pixel(stride, j0, cyc);
                 for i in 0..LANES.min(cells - j0) {
                     let cx = j0 + i;
                     let (x, y) = (cx * stride + dx, cyc * stride + dy);
-                    (dx, dy) = if dx + 1 < stride {
-                        (dx + 1, dy)
-                    } else {
-                        (0, if dy + 1 < stride { dy + 1 } else { 0 })
-                    };
+                    (dx, dy) = next_cell_pixel(stride, (dx, dy));
                     if x < w && y < h {
                         let ci = (y >> sy) * cw + (x >> sx);
                         (c[0][i], c[1][i], c[2][i]) =

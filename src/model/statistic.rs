@@ -125,6 +125,17 @@ pub fn cell_pixel(stride: usize, cx: usize, cy: usize) -> (usize, usize) {
     (k % stride, k / stride)
 }
 
+/// The [`cell_pixel`] of cell `cx + 1` from that of cell `cx` (same row of
+/// cells), without a division: the fast statistics step along a row with it.
+#[inline(always)]
+pub fn next_cell_pixel(stride: usize, (dx, dy): (usize, usize)) -> (usize, usize) {
+    if dx + 1 < stride {
+        (dx + 1, dy)
+    } else {
+        (0, if dy + 1 < stride { dy + 1 } else { 0 })
+    }
+}
+
 /// The statistic of an image (row-major, `width` pixels per row) whose
 /// pixels become XYZ through `to_xyz` (`None`: they are XYZ), in the fixed
 /// reduction order. `stride` ≥ 1 samples one pixel per `stride` × `stride`
@@ -242,8 +253,8 @@ mod tests {
         }
     }
 
-    /// Each cell's pixel lies inside it, and N² consecutive cells of a cell
-    /// row take all N² positions.
+    /// Each cell's pixel lies inside it, N² consecutive cells of a cell
+    /// row take all N² positions, and `next_cell_pixel` steps to the next cell.
     #[test]
     fn cell_pixels_cycle_through_the_cell() {
         for n in 1..=5 {
@@ -256,6 +267,11 @@ mod tests {
                         seen[dy * n + dx] = true;
                     }
                     assert!(seen.iter().all(|&s| s), "n {n}, cy {cy}, cx0 {cx0}");
+                    assert_eq!(
+                        next_cell_pixel(n, cell_pixel(n, cx0, cy)),
+                        cell_pixel(n, cx0 + 1, cy),
+                        "n {n}, cy {cy}, cx0 {cx0}"
+                    );
                 }
             }
         }
