@@ -414,6 +414,50 @@ proptest! {
         }
     }
 
+    /// The fast Y'CbCr statistic samples the reference's pixels at any
+    /// stride, size and chroma layout (narrow, short and odd frames: partial
+    /// cells, the per-lane path and the constant-lane path of 2 × 2 cells),
+    /// within 5·10⁻⁴, with the same pixel counts (the codes keep every
+    /// pixel well above the validity floor).
+    #[test]
+    fn fast_statistic_any_stride_and_size(
+        w in 1usize..140,
+        h in 1usize..8,
+        chroma in 0usize..3,
+        stride in 1usize..5,
+        luma in prop::collection::vec(200u16..940, 140 * 8),
+        chr in prop::collection::vec(448u16..576, 2 * 140 * 8),
+    ) {
+        let p = ModelParams::default();
+        let chroma = [Chroma::Cs420, Chroma::Cs422, Chroma::Cs444][chroma];
+        let (cw, ch) = chroma.plane_size(w, h);
+        let planes = YuvPlanes {
+            signal: hdr10_signal(),
+            chroma,
+            width: w,
+            height: h,
+            y: luma[..w * h].to_vec(),
+            u: chr[..cw * ch].to_vec(),
+            v: chr[cw * ch..2 * cw * ch].to_vec(),
+        };
+        let f = fast_statistic_yuv(&planes, stride, &p);
+        let r = reference_statistic_yuv(&planes, stride, &p);
+        prop_assert_eq!(f.valid_cone, r.valid_cone);
+        prop_assert_eq!(f.valid_cone as usize, w.div_ceil(stride) * h.div_ceil(stride) - {
+            // Cells whose pixel falls outside the picture give none.
+            let mut out = 0;
+            for cy in 0..h.div_ceil(stride) {
+                for cx in 0..w.div_ceil(stride) {
+                    let (dx, dy) = adaptone::model::statistic::cell_pixel(stride, cx, cy);
+                    out += usize::from(cx * stride + dx >= w || cy * stride + dy >= h);
+                }
+            }
+            out
+        });
+        prop_assert!((f.g_cone / r.g_cone - 1.0).abs() <= 5e-4, "{:?} vs {:?}", f, r);
+        prop_assert!((f.g_rod / r.g_rod - 1.0).abs() <= 5e-4, "{:?} vs {:?}", f, r);
+    }
+
     /// The fused Y'CbCr pass accepts any u16 codes (even above the bit
     /// depth) and writes codes within 8 bits.
     #[test]
