@@ -486,6 +486,14 @@ proptest! {
     }
 }
 
+/// HLG (BT.2100, nominal peak 1000 cd/m²) in the HDR10 signal's primaries and matrix.
+fn hlg_signal() -> Signal {
+    Signal {
+        transfer: adaptone::colour::ycbcr::Transfer::Hlg { peak: 1000.0 },
+        ..hdr10_signal()
+    }
+}
+
 /// HDR10 planes of a real image, `w × h` (a crop), at its luminance scale.
 fn hdr10_crop(s: &Scene, w: usize, h: usize) -> YuvPlanes {
     crop_planes(s, w, h, hdr10_signal(), Chroma::Cs420)
@@ -546,13 +554,9 @@ fn fast_statistic_matches_the_reference() {
 /// mapping desaturates move by up to ΔE 3.4 for a G 0.75 % off.
 #[test]
 fn decimated_statistic_keeps_its_bounds() {
-    use adaptone::colour::ycbcr::Transfer;
     let d = display();
     let p = ModelParams::default();
-    let hlg = Signal {
-        transfer: Transfer::Hlg { peak: 1000.0 },
-        ..hdr10_signal()
-    };
+    let hlg = hlg_signal();
     let mut report = String::new();
     let (mut worst_p99, mut worst_mean) = (0.0f64, 0.0f64);
     let mut worst_g = Vec::new();
@@ -611,9 +615,8 @@ fn decimated_statistic_keeps_its_bounds() {
                 )
             })
             .collect();
-        de.sort_by(f64::total_cmp);
-        let mean = de.iter().sum::<f64>() / de.len() as f64;
-        let p99 = de[de.len() * 99 / 100];
+        let adaptone::metrics::DeltaEStats { mean, p99, .. } =
+            adaptone::metrics::DeltaEStats::from_values(&mut de);
         report += &format!("{}: ΔE mean {mean:.4} p99 {p99:.3}\n", s.name);
         worst_p99 = worst_p99.max(p99);
         worst_mean = worst_mean.max(mean);
@@ -662,13 +665,9 @@ fn fused_yuv_matches_its_reference() {
 /// 5·10⁻⁴, on odd-sized crops in two states.
 #[test]
 fn fused_pass_takes_hlg_and_every_chroma_within_its_bounds() {
-    use adaptone::colour::ycbcr::Transfer;
     let d = display();
     let p = ModelParams::default();
-    let hlg = Signal {
-        transfer: Transfer::Hlg { peak: 1000.0 },
-        ..hdr10_signal()
-    };
+    let hlg = hlg_signal();
     for s in &real_scenes() {
         for (signal, chroma) in [
             (hlg, Chroma::Cs420),

@@ -448,7 +448,6 @@ fn fused_rows(
     reps: usize,
     quick: bool,
 ) -> (Vec<FusedRow>, Vec<(String, f64, f64)>) {
-    let strategies: Vec<String> = vec!["fused YUV simd".into()];
     // Error cases.
     let mut cases = Vec::new();
     for s in real {
@@ -479,47 +478,44 @@ fn fused_rows(
         .map(|&(w, h)| hdr10_planes(s, &scenes::tile(s, w, h), w, h))
         .collect();
     let fp = scenes::frame_params(s, StateKind::Steady, d);
-    let mut rows = Vec::new();
-    for name in strategies {
-        tracing::info!("measuring {name}");
-        let (mut all, mut max_code) = (Vec::new(), 0u16);
-        for (cfp, planes, r) in &cases {
-            let k = FusedYuv::new(cfp, planes.signal);
-            let (mut de, code) = delta_e_yuv(r, &k.map(planes, threads));
-            max_code = max_code.max(code);
-            all.append(&mut de);
-        }
-        let mut speeds = Vec::new();
-        for planes in &frames {
-            let k = FusedYuv::new(&fp, planes.signal);
-            let mut out = k.map(planes, threads);
-            for th in [1, threads] {
-                let (mut wv, mut cv) = (Vec::new(), Vec::new());
-                for _ in 0..reps {
-                    let (t, c0) = (Instant::now(), process_cpu_s());
-                    k.map_into(planes, &mut out, th);
-                    wv.push(t.elapsed().as_secs_f64());
-                    cv.push(process_cpu_s() - c0);
-                }
-                let mpx = (planes.width * planes.height) as f64 / 1e6;
-                let c = median(&mut cv);
-                speeds.push((
-                    mpx / median(&mut wv),
-                    if c > 0.0 {
-                        mpx / c * th as f64
-                    } else {
-                        f64::NAN
-                    },
-                ));
-            }
-        }
-        rows.push(FusedRow {
-            name,
-            speeds,
-            err: DeltaEStats::from_values(&mut all),
-            max_code,
-        });
+    tracing::info!("measuring the fused pass");
+    let (mut all, mut max_code) = (Vec::new(), 0u16);
+    for (cfp, planes, r) in &cases {
+        let k = FusedYuv::new(cfp, planes.signal);
+        let (mut de, code) = delta_e_yuv(r, &k.map(planes, threads));
+        max_code = max_code.max(code);
+        all.append(&mut de);
     }
+    let mut speeds = Vec::new();
+    for planes in &frames {
+        let k = FusedYuv::new(&fp, planes.signal);
+        let mut out = k.map(planes, threads);
+        for th in [1, threads] {
+            let (mut wv, mut cv) = (Vec::new(), Vec::new());
+            for _ in 0..reps {
+                let (t, c0) = (Instant::now(), process_cpu_s());
+                k.map_into(planes, &mut out, th);
+                wv.push(t.elapsed().as_secs_f64());
+                cv.push(process_cpu_s() - c0);
+            }
+            let mpx = (planes.width * planes.height) as f64 / 1e6;
+            let c = median(&mut cv);
+            speeds.push((
+                mpx / median(&mut wv),
+                if c > 0.0 {
+                    mpx / c * th as f64
+                } else {
+                    f64::NAN
+                },
+            ));
+        }
+    }
+    let rows = vec![FusedRow {
+        name: "fused YUV simd".into(),
+        speeds,
+        err: DeltaEStats::from_values(&mut all),
+        max_code,
+    }];
     let mut extra = Vec::new();
     for planes in &frames {
         let (w, h) = (planes.width, planes.height);

@@ -239,6 +239,7 @@ impl FusedYuv {
     /// The name the trace's `kernel` column gives the fused pass.
     pub const NAME: &'static str = "fused-simd";
 
+    /// The pass for one frame's parameters, decoding `signal`.
     pub fn new(fp: &FrameParams, signal: Signal) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
@@ -248,6 +249,7 @@ impl FusedYuv {
         }
     }
 
+    /// An empty output frame for `input`'s size.
     pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes {
         Self::empty_output(input.width, input.height, self.peak)
     }
