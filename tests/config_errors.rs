@@ -43,6 +43,8 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("unknown scene white", format!("{io}model:\n  scene_white: blue\n"), 7, 16, &["blue", "estimate"]),
         ("illuminant back before switch", "input:\n  kind: synthetic\n  scene: illuminant-switch\n  illuminant_switch:\n    back_s: 5\noutput: {kind: null}\n".into(), 5, 5, &["back_s", "switch_s"]),
         ("10-bit x264", "input: {kind: synthetic, scene: tunnel}\noutput:\n  kind: video\n  path: out.mp4\n  bits: 10\n".into(), 5, 9, &["libx265"]),
+        ("stat_stride zero", format!("{io}model:\n  stat_stride: 0\n"), 7, 16, &["model.stat_stride", "1–64"]),
+        ("stat_stride too large", format!("{io}model:\n  stat_stride: 65\n"), 7, 16, &["model.stat_stride", "65"]),
     ]
 }
 
