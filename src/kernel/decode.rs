@@ -74,6 +74,10 @@ impl DecodeTable {
 
     #[inline(always)]
     pub fn decode(&self, s: f32) -> f32 {
+        // Every field read up front, unconditionally: read only in the
+        // below-the-table select, LLVM loaded `first` and `inv_base` with a
+        // masked gather per vector (5 % of the fused pass's row loop).
+        let (first, inv_base) = (self.v.first(), self.inv_base);
         let x = s.min(1.0);
         let above = x >= self.base;
         let d = if above {
@@ -94,7 +98,7 @@ impl DecodeTable {
         if above {
             r
         } else {
-            self.v.first() * (x.max(0.0) * self.inv_base)
+            first * (x.max(0.0) * inv_base)
         }
     }
 

@@ -189,6 +189,9 @@ impl OetfF {
     /// [`Self::encode`] of a block (scalar table loads only).
     #[inline(always)]
     pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
+        // Read unconditionally (see `DecodeTable::decode`: a field read only
+        // in a select becomes a masked gather per vector).
+        let below = self.below;
         let (mut idx, mut w) = ([0usize; N], [0f32; N]);
         for i in 0..N {
             let (j, ww) = index(x[i], self.base_bits);
@@ -207,7 +210,7 @@ impl OetfF {
             let r = if x[i] >= self.base {
                 r
             } else {
-                self.below * x[i].max(0.0)
+                below * x[i].max(0.0)
             };
             out[i] = if x[i].is_nan() || x[i] == f32::INFINITY {
                 0.0
@@ -256,14 +259,17 @@ impl PqTable {
     #[inline(always)]
     pub fn encode_block<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
         let last = self.v.len() - 2;
+        // Read unconditionally (a field read only in a select becomes a
+        // masked gather per vector).
+        let (at_zero, at_one) = (self.at_zero, self.at_one);
         let mut out = [0f32; N];
         for i in 0..N {
             let (j, w) = index(x[i], self.base_bits);
             let j = j.min(last);
             let (a, b) = (self.v[j], self.v[j + 1]);
             let r = (b - a).mul_add(w, a);
-            let r = if x[i] >= 1.0 { self.at_one } else { r };
-            out[i] = if x[i] >= self.base { r } else { self.at_zero };
+            let r = if x[i] >= 1.0 { at_one } else { r };
+            out[i] = if x[i] >= self.base { r } else { at_zero };
         }
         out
     }

@@ -260,13 +260,19 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
                 yq[i] = q8(16.0 + 219.0 * yy);
             }
             if interior {
+                // Both luma rows interleaved in registers, then stored as
+                // slices (one bounds check each, not one scalar store and
+                // check per pixel).
                 let base = 2 * r * w + 2 * bx0;
+                let (mut top, mut bottom) = ([0u16; 2 * BLOCKS], [0u16; 2 * BLOCKS]);
                 for b in 0..BLOCKS {
-                    y_out[base + 2 * b] = yq[lane(b, 0)];
-                    y_out[base + 2 * b + 1] = yq[lane(b, 1)];
-                    y_out[base + w + 2 * b] = yq[lane(b, 2)];
-                    y_out[base + w + 2 * b + 1] = yq[lane(b, 3)];
+                    top[2 * b] = yq[lane(b, 0)];
+                    top[2 * b + 1] = yq[lane(b, 1)];
+                    bottom[2 * b] = yq[lane(b, 2)];
+                    bottom[2 * b + 1] = yq[lane(b, 3)];
                 }
+                y_out[base..base + 2 * BLOCKS].copy_from_slice(&top);
+                y_out[base + w..base + w + 2 * BLOCKS].copy_from_slice(&bottom);
                 let (mut u, mut v) = ([0u16; BLOCKS], [0u16; BLOCKS]);
                 for b in 0..BLOCKS {
                     // Summed in lane order from 0, as the edge loop does.
