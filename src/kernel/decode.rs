@@ -75,8 +75,9 @@ impl DecodeTable {
     #[inline(always)]
     pub fn decode(&self, s: f32) -> f32 {
         // Every field read up front, unconditionally: read only in the
-        // below-the-table select, LLVM loaded `first` and `inv_base` with a
-        // masked gather per vector (5 % of the fused pass's row loop).
+        // below-the-table select, `first` and `inv_base` became a masked
+        // gather per vector in the criterion bench's build of the fused
+        // pass (not in the binary's; docs/PERFORMANCE.md, sixth session).
         let (first, inv_base) = (self.v.first(), self.inv_base);
         let x = s.min(1.0);
         let above = x >= self.base;

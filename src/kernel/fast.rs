@@ -435,9 +435,10 @@ pub fn block_planar<T: Tone>(k: &Consts, tone: &T, c: &[[f32; LANES]; 3]) -> [[f
             rgb[c][i] = q[c][0].mul_add(xd, q[c][1].mul_add(yd, q[c][2].mul_add(zd, k.o[c])));
         }
     }
-    // Lane by lane with non-short-circuit `&` (NaN is outside): the loop
-    // over channels then lanes with `&&` was vectorised across the three
-    // channels, one 3-element gather per lane (a tenth of this function).
+    // Lane by lane with non-short-circuit `&` (NaN is outside): in the
+    // criterion bench's build, the loop over channels then lanes with `&&`
+    // was vectorised across the three channels, one 3-element gather per
+    // lane (a tenth of this function; docs/PERFORMANCE.md, sixth session).
     let mut inside = true;
     for i in 0..LANES {
         for ch in &rgb {
