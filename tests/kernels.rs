@@ -895,3 +895,96 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
     }
     eprintln!("linear 4:2:0 pass on the hard cases: codes within ±{worst}");
 }
+
+/// The interpolating fused pass (`FusedYuv::interpolating`, the pipeline's
+/// at the default budget): smooth 2×2 blocks are evaluated at their luma
+/// ends and interpolated in Y'. On the real crops as HDR10 4:2:0 (in two
+/// states) and on smooth ramps that cross the display's clips and gamut
+/// boundary, its codes stay within ±2 of `reference_yuv420` and differ from
+/// the exact pass's in at most 1 % of the samples (by at most 2 codes); it
+/// gives the same bits for any thread split; and on the ramps it does
+/// interpolate (some of their codes differ from the exact pass's).
+#[test]
+fn interpolating_fused_pass_keeps_its_bounds() {
+    let d = display();
+    let p = ModelParams::default();
+    let (w, h) = (257, 131); // odd: edge strips and an odd strip count
+    let mut frames: Vec<(String, YuvPlanes)> = real_scenes()
+        .iter()
+        .map(|s| (s.name.clone(), hdr10_crop(s, w, h)))
+        .collect();
+    // Ramps: luma rising across the row from near black to bright, with a
+    // checker of 7 codes on top (every 2×2 block spans 7 codes, inside the
+    // pass's range of 8), and saturated and neutral chroma per band of rows;
+    // the bright saturated bands leave the BT.709 gamut and clip.
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let chroma = [
+        (512u16, 512u16),
+        (420, 880),
+        (880, 420),
+        (300, 300),
+        (700, 200),
+    ];
+    let band = |cy: usize| chroma[cy * chroma.len() / ch];
+    for (lo, span) in [(64u16, 300usize), (380, 420)] {
+        let y: Vec<u16> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                lo + (x * span / w) as u16 + 7 * ((x + y) % 2) as u16
+            })
+            .collect();
+        let u = (0..cw * ch).map(|i| band(i / cw).0).collect();
+        let v = (0..cw * ch).map(|i| band(i / cw).1).collect();
+        let planes = YuvPlanes {
+            signal: hdr10_signal(),
+            chroma: Chroma::Cs420,
+            width: w,
+            height: h,
+            y,
+            u,
+            v,
+        };
+        frames.push((format!("ramp from code {lo}"), planes));
+    }
+    let mut ramp_differ = 0;
+    for (name, planes) in &frames {
+        let st = reference_statistic_yuv(planes, 1, &p);
+        for state in [
+            AdaptationState::steady(st.g_cone, st.g_rod, &p),
+            AdaptationState::steady(0.3, 0.25, &p),
+        ] {
+            let fp = FrameParams::from_state(state, &d, &p);
+            let r = reference_yuv420(&fp, planes);
+            let exact = FusedYuv::new(&fp, planes.signal).map(planes, 1);
+            let k = FusedYuv::interpolating(&fp, planes.signal);
+            assert_eq!(k.name(), "fused-simd-interp");
+            let f = k.map(planes, 1);
+            assert_eq!(f, k.map(planes, 3), "{name}: thread split");
+            let (mut differ, mut n, mut worst_exact) = (0usize, 0usize, 0u16);
+            for (plane, a, b, e) in [
+                ("Y", &r.y, &f.y, &exact.y),
+                ("Cb", &r.u, &f.u, &exact.u),
+                ("Cr", &r.v, &f.v, &exact.v),
+            ] {
+                let worst = max_code_diff(a, b);
+                assert!(worst <= 2, "{name} {plane}: off the reference by {worst}");
+                worst_exact = worst_exact.max(max_code_diff(e, b));
+                differ += b.iter().zip(e).filter(|(x, y)| x != y).count();
+                n += b.len();
+            }
+            println!(
+                "{name}, A {:.3}: {differ} of {n} codes differ from the exact pass, by at most {worst_exact}",
+                state.a_cone
+            );
+            assert!(
+                worst_exact <= 2,
+                "{name}: off the exact pass by {worst_exact}"
+            );
+            assert!(differ * 100 <= n, "{name}: {differ} of {n} codes differ");
+            if name.starts_with("ramp") {
+                ramp_differ += differ;
+            }
+        }
+    }
+    assert!(ramp_differ > 0, "nothing was interpolated on the ramps");
+}

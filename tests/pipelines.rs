@@ -380,18 +380,20 @@ fn hdr10_pipeline_output_does_not_depend_on_the_instruction_set() {
     }
 }
 
-/// The trace names the fused strategy: `simd` at every budget (the 2-D
-/// tables it took from a budget of 3.5 were slower end to end and removed,
-/// `kernel::yuv::FusedYuv`).
+/// The trace names the fused strategy of the budget: every pixel evaluated
+/// below 0.5, smooth blocks interpolated from the default budget (0.5) up
+/// (the 2-D tables it took from a budget of 3.5 were slower end to end and
+/// removed, `kernel::yuv::FusedYuv`).
 #[test]
 fn hdr10_trace_names_the_fused_strategy_of_the_budget() {
     let dir = tempfile::tempdir().unwrap();
     let clip = dir.path().join("pq.mkv");
     write_pq_clip(&clip, 64, 48, &VFR_MS[..3]);
     for (budget, want) in [
-        ("0.5", "fused-simd"),
-        ("4", "fused-simd"),
-        ("10", "fused-simd"),
+        ("0.25", "fused-simd"),
+        ("0.5", "fused-simd-interp"),
+        ("4", "fused-simd-interp"),
+        ("10", "fused-simd-interp"),
     ] {
         let csv = dir.path().join(format!("{budget}.csv"));
         run_ok(

@@ -220,11 +220,17 @@ pub fn bt709_out_signal(peak: f64) -> Signal {
     }
 }
 
+/// The smallest `kernel.max_delta_e` for which the pipeline takes
+/// [`FusedYuv::interpolating`] (the default budget, 0.5, does; smaller
+/// budgets evaluate every pixel).
+pub const INTERP_MIN_BUDGET: f32 = 0.5;
+
 /// The one-pass Y'CbCr → BT.709 Y'CbCr 4:2:0 kernel, prepared for one frame:
 /// every pixel in `f32` (the `simd` tone), codes within ±1 of
 /// [`reference_yuv420`].
 ///
-/// It is the only fused strategy. Per-frame 2-D tables of the tone
+/// Its one variant, [`FusedYuv::interpolating`], evaluates smooth blocks at
+/// their luma ends only. Per-frame 2-D tables of the tone
 /// (`fused-lut2d`, for budgets ≥ 3.5) were measured slower than it end to
 /// end (61 against 49 CPU-ms per 1080p frame, `scripts/bench-curve.sh`)
 /// and less accurate, and were removed; so was a 3-D table of the whole
@@ -233,19 +239,48 @@ pub struct FusedYuv {
     consts: Consts,
     decoder: Decoder,
     peak: f64,
+    /// Smooth 4:2:0 blocks evaluated at their luma ends only
+    /// ([`Self::interpolating`]).
+    interp: bool,
 }
 
 impl FusedYuv {
     /// The name the trace's `kernel` column gives the fused pass.
     pub const NAME: &'static str = "fused-simd";
+    /// The name of the interpolating pass ([`Self::interpolating`]).
+    pub const NAME_INTERP: &'static str = "fused-simd-interp";
 
-    /// The pass for one frame's parameters, decoding `signal`.
+    /// The pass for one frame's parameters, decoding `signal`: every pixel
+    /// evaluated.
     pub fn new(fp: &FrameParams, signal: Signal) -> Self {
         let space = PixelSpace::LinearRgb(signal.primaries);
         FusedYuv {
             consts: Consts::new(fp, &space),
             decoder: Decoder::new(signal),
             peak: fp.display.peak,
+            interp: false,
+        }
+    }
+
+    /// [`Self::new`], but 4:2:0 input's 2×2 blocks whose luma codes span at
+    /// most [`super::yuv420::INTERP_RANGE_10BIT`] 10-bit codes are evaluated
+    /// at their smallest and largest luma only, in pairs of strips, and each
+    /// pixel's encoded R'G'B' is interpolated linearly in Y' between them
+    /// (docs/MODEL.md, "Interpolation within smooth blocks"). Other input
+    /// takes [`Self::new`]'s pass.
+    pub fn interpolating(fp: &FrameParams, signal: Signal) -> Self {
+        FusedYuv {
+            interp: true,
+            ..Self::new(fp, signal)
+        }
+    }
+
+    /// The trace's name of this pass.
+    pub fn name(&self) -> &'static str {
+        if self.interp {
+            Self::NAME_INTERP
+        } else {
+            Self::NAME
         }
     }
 
@@ -324,6 +359,11 @@ impl FusedYuv {
         super::yuv420::YuvStrip {
             decoder: &self.decoder,
             input,
+            pair_range: if self.interp {
+                super::yuv420::interp_range(input.signal.bits)
+            } else {
+                0
+            },
         }
     }
 

@@ -497,13 +497,25 @@ impl ToneMap<'_> {
         }
     }
 
+    /// The fused pass of this budget: interpolating within smooth blocks
+    /// from [`crate::kernel::yuv::INTERP_MIN_BUDGET`] up, every pixel
+    /// evaluated below it.
+    fn fused_pass(&self, params: &FrameParams, planes: &YuvPlanes) -> crate::kernel::yuv::FusedYuv {
+        use crate::kernel::yuv::{FusedYuv, INTERP_MIN_BUDGET};
+        if self.config.max_delta_e >= INTERP_MIN_BUDGET {
+            FusedYuv::interpolating(params, planes.signal)
+        } else {
+            FusedYuv::new(params, planes.signal)
+        }
+    }
+
     /// What [`ToneMap::frame`] decides for this frame, without mapping a
     /// pixel (the kernel is prepared, its decisions read): a split run's
     /// plan pass writes the same trace as a full run.
     pub fn decisions(&self, params: &FrameParams, frame: &Frame) -> KernelDecisions {
-        if self.fused(params, frame).is_some() {
+        if let Some(planes) = self.fused(params, frame) {
             return KernelDecisions {
-                strategy: crate::kernel::yuv::FusedYuv::NAME,
+                strategy: self.fused_pass(params, planes).name(),
                 ..fused_decisions(params)
             };
         }
@@ -530,13 +542,12 @@ impl ToneMap<'_> {
             config: _,
         } = *self;
         if let Some(planes) = self.fused(params, frame) {
-            use crate::kernel::yuv::FusedYuv;
-            let fused = FusedYuv::new(params, planes.signal);
+            let fused = self.fused_pass(params, planes);
             let mut out = fused.map(planes, 1);
             // The sink tags BT.1886 with the display's white.
             out.signal.transfer = Transfer::Bt1886 { white: peak };
             let decisions = KernelDecisions {
-                strategy: FusedYuv::NAME,
+                strategy: fused.name(),
                 ..fused_decisions(params)
             };
             return Ok((OutputPixels::Yuv(out), decisions));
