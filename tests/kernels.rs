@@ -898,7 +898,7 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
 
 /// The interpolating fused pass (`FusedYuv::interpolating`, the pipeline's
 /// at the default budget): smooth 2×2 blocks are evaluated at their luma
-/// ends and interpolated in Y'. On the real crops as HDR10 4:2:0 (in two
+/// ends and interpolated in Y'. On the real crops as HDR10 and HLG 4:2:0 (in two
 /// states) and on smooth ramps that cross the display's clips and gamut
 /// boundary, its codes stay within ±2 of `reference_yuv420` and differ from
 /// the exact pass's in at most 1 % of the samples (by at most 2 codes); it
@@ -909,10 +909,12 @@ fn interpolating_fused_pass_keeps_its_bounds() {
     let d = display();
     let p = ModelParams::default();
     let (w, h) = (257, 131); // odd: edge strips and an odd strip count
-    let mut frames: Vec<(String, YuvPlanes)> = real_scenes()
-        .iter()
-        .map(|s| (s.name.clone(), hdr10_crop(s, w, h)))
-        .collect();
+    let mut frames: Vec<(String, YuvPlanes)> = Vec::new();
+    for s in &real_scenes() {
+        frames.push((s.name.clone(), hdr10_crop(s, w, h)));
+        let hlg = crop_planes(s, w, h, hlg_signal(), Chroma::Cs420);
+        frames.push((format!("{} HLG", s.name), hlg));
+    }
     // Ramps: luma rising across the row from near black to bright, with a
     // checker of 7 codes on top (every 2×2 block spans 7 codes, inside the
     // pass's range of 8), and saturated and neutral chroma per band of rows;

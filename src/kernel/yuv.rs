@@ -275,7 +275,8 @@ impl FusedYuv {
         }
     }
 
-    /// The trace's name of this pass.
+    /// The trace's name of this pass (the pipeline makes the interpolating
+    /// pass for 4:2:0 input only, where it interpolates).
     pub fn name(&self) -> &'static str {
         if self.interp {
             Self::NAME_INTERP

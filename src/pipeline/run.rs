@@ -497,12 +497,18 @@ impl ToneMap<'_> {
         }
     }
 
-    /// The fused pass of this budget: interpolating within smooth blocks
-    /// from [`crate::kernel::yuv::INTERP_MIN_BUDGET`] up, every pixel
-    /// evaluated below it.
+    /// Whether the fused pass interpolates within smooth blocks: for 4:2:0
+    /// input from [`crate::kernel::yuv::INTERP_MIN_BUDGET`] up (other
+    /// input, and smaller budgets, evaluate every pixel).
+    fn interpolates(&self, planes: &YuvPlanes) -> bool {
+        planes.chroma == Chroma::Cs420
+            && self.config.max_delta_e >= crate::kernel::yuv::INTERP_MIN_BUDGET
+    }
+
+    /// The fused pass of this budget and input ([`Self::interpolates`]).
     fn fused_pass(&self, params: &FrameParams, planes: &YuvPlanes) -> crate::kernel::yuv::FusedYuv {
-        use crate::kernel::yuv::{FusedYuv, INTERP_MIN_BUDGET};
-        if self.config.max_delta_e >= INTERP_MIN_BUDGET {
+        use crate::kernel::yuv::FusedYuv;
+        if self.interpolates(planes) {
             FusedYuv::interpolating(params, planes.signal)
         } else {
             FusedYuv::new(params, planes.signal)
@@ -514,8 +520,13 @@ impl ToneMap<'_> {
     /// plan pass writes the same trace as a full run.
     pub fn decisions(&self, params: &FrameParams, frame: &Frame) -> KernelDecisions {
         if let Some(planes) = self.fused(params, frame) {
+            use crate::kernel::yuv::FusedYuv;
             return KernelDecisions {
-                strategy: self.fused_pass(params, planes).name(),
+                strategy: if self.interpolates(planes) {
+                    FusedYuv::NAME_INTERP
+                } else {
+                    FusedYuv::NAME
+                },
                 ..fused_decisions(params)
             };
         }
