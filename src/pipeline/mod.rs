@@ -10,6 +10,7 @@ pub mod control;
 pub mod run;
 pub mod split;
 pub mod stats;
+pub mod tonemap;
 pub mod usage;
 pub mod white;
 
