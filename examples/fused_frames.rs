@@ -41,8 +41,12 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .map(|pl| {
             let st = fast_statistic_yuv(pl, 1, &p);
-            let fp = FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p);
-            (FusedYuv::new(&fp, pl.signal), FusedYuv::interpolating(&fp, pl.signal))
+            let fp =
+                FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p);
+            (
+                FusedYuv::new(&fp, pl.signal),
+                FusedYuv::interpolating(&fp, pl.signal),
+            )
         })
         .collect();
     let (mut differ, mut n) = (0usize, 0usize);
@@ -56,10 +60,6 @@ fn main() -> anyhow::Result<()> {
     let (mut ta, mut tb) = (Vec::new(), Vec::new());
     for _ in 0..rounds {
         for (times, interp) in [(&mut ta, false), (&mut tb, true)] {
-            if std::env::var("ONLY").is_ok_and(|v| (v == "interp") != interp) {
-                times.push(0.0);
-                continue;
-            }
             let t = Instant::now();
             for (pl, (a, b)) in planes.iter().zip(&passes) {
                 std::hint::black_box(if interp { b } else { a }.map(pl, 1));

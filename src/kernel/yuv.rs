@@ -263,7 +263,7 @@ impl FusedYuv {
     }
 
     /// [`Self::new`], but 4:2:0 input's 2×2 blocks whose luma codes span at
-    /// most [`super::interp::INTERP_RANGE_10BIT`] 10-bit codes are evaluated
+    /// most [`super::yuv420::INTERP_RANGE_10BIT`] 10-bit codes are evaluated
     /// at their smallest and largest luma only, in pairs of strips, and each
     /// pixel's encoded R'G'B' is interpolated linearly in Y' between them
     /// (docs/MODEL.md, "Interpolation within smooth blocks"). Other input
@@ -361,7 +361,7 @@ impl FusedYuv {
             decoder: &self.decoder,
             input,
             pair_range: if self.interp {
-                super::interp::interp_range(input.signal.bits)
+                super::yuv420::interp_range(input.signal.bits)
             } else {
                 0
             },
@@ -377,40 +377,18 @@ impl FusedYuv {
         u_out: &mut [u16],
         v_out: &mut [u16],
     ) {
-        // The interpolating row loop (4:2:0 only) and the per-pixel one are
-        // separate functions per ISA: both inlined into one, LLVM compiled
-        // the per-pixel loop a third slower.
-        let interp = self.interp && input.chroma == Chroma::Cs420;
-        match (super::fast::isa(), interp) {
+        match super::fast::isa() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `isa()` reported AVX2 and FMA (or more) on this CPU.
-            (super::fast::Isa::Avx2, false) => unsafe {
+            super::fast::Isa::Avx2 => unsafe {
                 rows_avx2(self, tone, input, cy0, y_out, u_out, v_out)
             },
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            (super::fast::Isa::Avx2, true) => unsafe {
-                interp_rows_avx2(self, tone, input, cy0, y_out, u_out, v_out)
-            },
-            #[cfg(target_arch = "x86_64")]
             // SAFETY: `isa()` reported every feature `rows_avx512` is compiled for.
-            (super::fast::Isa::Avx512, false) => unsafe {
+            super::fast::Isa::Avx512 => unsafe {
                 rows_avx512(self, tone, input, cy0, y_out, u_out, v_out)
             },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            (super::fast::Isa::Avx512, true) => unsafe {
-                interp_rows_avx512(self, tone, input, cy0, y_out, u_out, v_out)
-            },
-            (_, false) => super::yuv420::rows(
-                &self.strip(input),
-                |px: &[[f32; LANES]; 3]| super::fast::planar_baseline(&self.consts, tone, px),
-                cy0,
-                y_out,
-                u_out,
-                v_out,
-            ),
-            (_, true) => super::interp::rows(
+            _ => super::yuv420::rows(
                 &self.strip(input),
                 |px: &[[f32; LANES]; 3]| super::fast::planar_baseline(&self.consts, tone, px),
                 cy0,
@@ -425,7 +403,7 @@ impl FusedYuv {
 /// The fused pass and the statistic compiled for one instruction set: the
 /// bodies are the generic ones, inlined under `$feat`.
 macro_rules! fused_isa_variant {
-    ($rows:ident, $interp_rows:ident, $statistic:ident, $block:ident, $feat:literal) => {
+    ($rows:ident, $statistic:ident, $block:ident, $feat:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $feat)]
         fn $rows<T: Tone>(
@@ -445,31 +423,15 @@ macro_rules! fused_isa_variant {
 
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $feat)]
-        fn $interp_rows<T: Tone>(
-            k: &FusedYuv,
-            tone: &T,
-            input: &YuvPlanes,
-            cy0: usize,
-            y_out: &mut [u16],
-            u_out: &mut [u16],
-            v_out: &mut [u16],
-        ) {
-            let block = |px: &[[f32; LANES]; 3]| super::fast::$block(&k.consts, tone, px);
-            super::memo::rows(&k.strip(input), block, cy0, y_out, u_out, v_out)
-        }
-
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $feat)]
         fn $statistic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> FrameStatistic {
             statistic_generic(planes, stride, p)
         }
     };
 }
 
-fused_isa_variant!(rows_avx2, interp_rows_avx2, statistic_avx2, planar_avx2, "avx2,fma");
+fused_isa_variant!(rows_avx2, statistic_avx2, planar_avx2, "avx2,fma");
 fused_isa_variant!(
     rows_avx512,
-    interp_rows_avx512,
     statistic_avx512,
     planar_avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"

@@ -26,7 +26,7 @@ pub(crate) const BLOCKS: usize = LANES / 4;
 
 /// The lane of pixel `d = 2·dy + dx` of block `b` of a strip.
 #[inline(always)]
-pub(super) const fn lane(b: usize, d: usize) -> usize {
+const fn lane(b: usize, d: usize) -> usize {
     d * BLOCKS + b
 }
 
@@ -51,6 +51,25 @@ pub(crate) trait Strip {
     /// The same for a strip on an edge: lanes outside the picture are black
     /// and `false` in the mask.
     fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]);
+    /// The two strips at blocks `bx0 .. bx0 + 2·BLOCKS` of block row `cy`
+    /// (all inside the picture) as a [`Pair`], when the source interpolates
+    /// and every block of both is smooth; `None` otherwise (the default).
+    fn pair(&self, _cy: usize, _bx0: usize) -> Option<Pair> {
+        None
+    }
+}
+
+/// Two strips of smooth 4:2:0 blocks, to be evaluated at their blocks' ends
+/// only (the `fused-simd-interp` pass; docs/MODEL.md, "Interpolation
+/// within smooth blocks").
+pub(crate) struct Pair {
+    /// Linear RGB of the `LANES` end lanes: lane `j < 2·BLOCKS` is block `j`
+    /// of the pair at its smallest luma code, lane `2·BLOCKS + j` at its
+    /// largest (the block's chroma codes at both).
+    px: [[f32; LANES]; 3],
+    /// Each pixel's place between its block's ends, `(Y' − Y'min)/(Y'max −
+    /// Y'min)` (0 where they are equal), per strip in the strips' lane order.
+    t: [[f32; LANES]; 2],
 }
 
 /// Decoded Y'CbCr planes of any chroma subsampling (4:2:0 and 4:2:2
@@ -58,54 +77,30 @@ pub(crate) trait Strip {
 pub(crate) struct YuvStrip<'a> {
     pub(crate) decoder: &'a Decoder,
     pub(crate) input: &'a YuvPlanes,
-    /// Largest luma-code range of a smooth block for the interpolating
-    /// pass ([`super::interp`], in the input's codes); 0: none is.
+    /// Largest luma-code range of a block that [`Strip::pair`] accepts
+    /// (in the input's codes); 0: never pairs.
     pub(crate) pair_range: u16,
 }
 
-impl YuvStrip<'_> {
-    /// The codes of [`Strip::interior`]'s lanes, before decoding.
-    #[inline(always)]
-    pub(super) fn interior_codes(&self, cy: usize, bx0: usize) -> [[u16; LANES]; 3] {
-        let p = self.input;
-        // The chroma rows under the strip's top and bottom luma rows (the
-        // same one for 4:2:0), when they are contiguous planes of half width.
-        let rows = match p.chroma {
-            crate::io::Chroma::Cs420 => Some((cy, cy)),
-            crate::io::Chroma::Cs422 => Some((2 * cy, 2 * cy + 1)),
-            crate::io::Chroma::Cs444 => None,
-        };
-        if let Some((rt, rb)) = rows {
-            // Contiguous rows: two luma rows of `2·BLOCKS`, a chroma row of `BLOCKS` under each.
-            let w = p.width;
-            let cw = w.div_ceil(2);
-            let top = &p.y[2 * cy * w + 2 * bx0..][..2 * BLOCKS];
-            let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * BLOCKS];
-            let (ut, ub) = (
-                &p.u[rt * cw + bx0..][..BLOCKS],
-                &p.u[rb * cw + bx0..][..BLOCKS],
-            );
-            let (vt, vb) = (
-                &p.v[rt * cw + bx0..][..BLOCKS],
-                &p.v[rb * cw + bx0..][..BLOCKS],
-            );
-            let mut c = [[0u16; LANES]; 3];
-            for b in 0..BLOCKS {
-                c[0][lane(b, 0)] = top[2 * b];
-                c[0][lane(b, 1)] = top[2 * b + 1];
-                c[0][lane(b, 2)] = bottom[2 * b];
-                c[0][lane(b, 3)] = bottom[2 * b + 1];
-                for d in 0..2 {
-                    (c[1][lane(b, d)], c[2][lane(b, d)]) = (ut[b], vt[b]);
-                    (c[1][lane(b, 2 + d)], c[2][lane(b, 2 + d)]) = (ub[b], vb[b]);
-                }
-            }
-            c
-        } else {
-            self.codes(cy, bx0, &[true; LANES])
-        }
-    }
+/// The luma-code range of a smooth block for [`YuvStrip::pair_range`], in
+/// 10-bit codes (scaled to the input's depth, at least 1 code).
+pub const INTERP_RANGE_10BIT: u16 = 8;
 
+/// The largest ratio of a channel's linear light between a smooth block's
+/// two luma ends (larger ranges of light are evaluated pixel by pixel).
+pub const INTERP_RATIO: f32 = 1.25;
+
+/// [`INTERP_RANGE_10BIT`] in codes of `bits`-bit input.
+pub fn interp_range(bits: u32) -> u16 {
+    let bits = bits.clamp(8, 16);
+    if bits >= 10 {
+        INTERP_RANGE_10BIT << (bits - 10)
+    } else {
+        (INTERP_RANGE_10BIT >> (10 - bits)).max(1)
+    }
+}
+
+impl YuvStrip<'_> {
     #[inline(always)]
     fn codes(&self, cy: usize, bx0: usize, lanes: &[bool; LANES]) -> [[u16; LANES]; 3] {
         let p = self.input;
@@ -134,8 +129,103 @@ impl Strip for YuvStrip<'_> {
 
     #[inline(always)]
     fn interior(&self, cy: usize, bx0: usize) -> [[f32; LANES]; 3] {
-        let c = self.interior_codes(cy, bx0);
+        let p = self.input;
+        // The chroma rows under the strip's top and bottom luma rows (the
+        // same one for 4:2:0), when they are contiguous planes of half width.
+        let rows = match p.chroma {
+            crate::io::Chroma::Cs420 => Some((cy, cy)),
+            crate::io::Chroma::Cs422 => Some((2 * cy, 2 * cy + 1)),
+            crate::io::Chroma::Cs444 => None,
+        };
+        let c = if let Some((rt, rb)) = rows {
+            // Contiguous rows: two luma rows of `2·BLOCKS`, a chroma row of `BLOCKS` under each.
+            let w = p.width;
+            let cw = w.div_ceil(2);
+            let top = &p.y[2 * cy * w + 2 * bx0..][..2 * BLOCKS];
+            let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * BLOCKS];
+            let (ut, ub) = (
+                &p.u[rt * cw + bx0..][..BLOCKS],
+                &p.u[rb * cw + bx0..][..BLOCKS],
+            );
+            let (vt, vb) = (
+                &p.v[rt * cw + bx0..][..BLOCKS],
+                &p.v[rb * cw + bx0..][..BLOCKS],
+            );
+            let mut c = [[0u16; LANES]; 3];
+            for b in 0..BLOCKS {
+                c[0][lane(b, 0)] = top[2 * b];
+                c[0][lane(b, 1)] = top[2 * b + 1];
+                c[0][lane(b, 2)] = bottom[2 * b];
+                c[0][lane(b, 3)] = bottom[2 * b + 1];
+                for d in 0..2 {
+                    (c[1][lane(b, d)], c[2][lane(b, d)]) = (ut[b], vt[b]);
+                    (c[1][lane(b, 2 + d)], c[2][lane(b, 2 + d)]) = (ub[b], vb[b]);
+                }
+            }
+            c
+        } else {
+            self.codes(cy, bx0, &[true; LANES])
+        };
         self.decoder.decode_block_planar(&c[0], &c[1], &c[2])
+    }
+
+    #[inline(always)]
+    fn pair(&self, cy: usize, bx0: usize) -> Option<Pair> {
+        let p = self.input;
+        if self.pair_range == 0 || p.chroma != crate::io::Chroma::Cs420 {
+            return None;
+        }
+        const N: usize = 2 * BLOCKS;
+        let w = p.width;
+        let cw = w.div_ceil(2);
+        let top = &p.y[2 * cy * w + 2 * bx0..][..2 * N];
+        let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * N];
+        let (mut lo, mut hi) = ([0u16; N], [0u16; N]);
+        let mut smooth = true;
+        for j in 0..N {
+            let (a, b) = (top[2 * j], top[2 * j + 1]);
+            let (c, d) = (bottom[2 * j], bottom[2 * j + 1]);
+            lo[j] = a.min(b).min(c.min(d));
+            hi[j] = a.max(b).max(c.max(d));
+            smooth &= hi[j] - lo[j] <= self.pair_range;
+        }
+        if !smooth {
+            return None;
+        }
+        let u = &p.u[cy * cw + bx0..][..N];
+        let v = &p.v[cy * cw + bx0..][..N];
+        let mut c = [[0u16; LANES]; 3];
+        for j in 0..N {
+            (c[0][j], c[0][N + j]) = (lo[j], hi[j]);
+            (c[1][j], c[1][N + j]) = (u[j], u[j]);
+            (c[2][j], c[2][N + j]) = (v[j], v[j]);
+        }
+        let px = self.decoder.decode_block_planar(&c[0], &c[1], &c[2]);
+        // Near black a few codes span a large ratio of light (PQ: codes 68
+        // and 76 are 7× apart), where the output is far from linear in Y':
+        // every channel's light must be within INTERP_RATIO at the two ends.
+        let mut close = true;
+        for ch in &px {
+            for j in 0..N {
+                close &= ch[N + j] <= ch[j] * INTERP_RATIO;
+            }
+        }
+        if !close {
+            return None;
+        }
+        let mut t = [[0f32; LANES]; 2];
+        for (s, ts) in t.iter_mut().enumerate() {
+            for b in 0..BLOCKS {
+                let j = s * BLOCKS + b;
+                let range = hi[j] - lo[j];
+                let inv = if range > 0 { 1.0 / range as f32 } else { 0.0 };
+                let q = [top[2 * j], top[2 * j + 1], bottom[2 * j], bottom[2 * j + 1]];
+                for (d, &y) in q.iter().enumerate() {
+                    ts[lane(b, d)] = (y - lo[j]) as f32 * inv;
+                }
+            }
+        }
+        Some(Pair { px, t })
     }
 
     #[inline(always)]
@@ -229,7 +319,7 @@ fn q8(v: f32) -> u16 {
 /// (`array::map`'s closure wrapper is compiled without them: a third of the
 /// row loop's time once went to software `fmaf` calls).
 #[inline(always)]
-pub(super) fn encode3(oetf: &OetfF, rgb: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3] {
+fn encode3(oetf: &OetfF, rgb: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3] {
     [
         oetf.encode_block(&rgb[0]),
         oetf.encode_block(&rgb[1]),
@@ -254,22 +344,18 @@ fn ycbcr(e: &[[f32; LANES]; 3]) -> ([u16; LANES], [f32; LANES], [f32; LANES]) {
 }
 
 /// Output slices of the row loop, and the picture's width.
-pub(super) struct Out<'o> {
+struct Out<'o> {
     w: usize,
     y: &'o mut [u16],
     u: &'o mut [u16],
     v: &'o mut [u16],
 }
 
-impl<'o> Out<'o> {
-    pub(super) fn new(w: usize, y: &'o mut [u16], u: &'o mut [u16], v: &'o mut [u16]) -> Self {
-        Self { w, y, u, v }
-    }
-
+impl Out<'_> {
     /// Stores an interior strip (blocks `bx0 ..`, block row `r` of the
     /// slices) from its encoded R'G'B' per lane.
     #[inline(always)]
-    pub(super) fn interior(&mut self, e: &[[f32; LANES]; 3], r: usize, bx0: usize) {
+    fn interior(&mut self, e: &[[f32; LANES]; 3], r: usize, bx0: usize) {
         let (yq, cbl, crl) = ycbcr(e);
         let w = self.w;
         let cw = w.div_ceil(2);
@@ -300,7 +386,7 @@ impl<'o> Out<'o> {
 
     /// Stores a strip on an edge: only its lanes inside the picture.
     #[inline(always)]
-    pub(super) fn edge(&mut self, e: &[[f32; LANES]; 3], valid: &[bool; LANES], r: usize, bx0: usize) {
+    fn edge(&mut self, e: &[[f32; LANES]; 3], valid: &[bool; LANES], r: usize, bx0: usize) {
         let (yq, cbl, crl) = ycbcr(e);
         let w = self.w;
         let cw = w.div_ceil(2);
@@ -328,11 +414,35 @@ impl<'o> Out<'o> {
     }
 }
 
+/// Whether every channel of every block of a [`Pair`] is on the same side
+/// of the encoder's clips at both of the block's ends (encoded R'G'B', end
+/// lanes `j` and `LANES/2 + j`): exactly 0 at both or at neither, exactly 1
+/// at both or at neither. A block whose ends differ may cross a clip or
+/// the gamut mapping's boundary (which puts a channel at 0 or 1), where
+/// the output is not smooth in Y'.
+#[inline(always)]
+fn ends_agree(e: &[[f32; LANES]; 3]) -> bool {
+    let mut ok = true;
+    for ch in e {
+        for j in 0..LANES / 2 {
+            let (a, b) = (ch[j], ch[LANES / 2 + j]);
+            ok &= ((a <= 0.0) == (b <= 0.0)) & ((a >= 1.0) == (b >= 1.0));
+        }
+    }
+    ok
+}
+
 /// The fused passes' row loop: block rows `cy0 ..` (as many as `u_out`
 /// holds) of `src` into the given slices of the output planes (luma rows
 /// `2·cy0 ..`); `block` computes a strip's display-linear RGB.
 ///
-/// (The interpolating pass of 4:2:0 input has its own, [`super::interp::rows`].)
+/// Where `src` pairs strips ([`Strip::pair`]: two interior strips whose
+/// 2×2 blocks all have a small luma range), the pair's blocks are
+/// evaluated at their two ends only, in one strip's lanes, and each pixel's
+/// encoded R'G'B' is interpolated between its block's ends in Y'; unless an
+/// end sits on a clip the other does not ([`ends_agree`]), when both strips
+/// are evaluated pixel by pixel. Which strips pair depends only on the
+/// row's codes, so the output never depends on the threads.
 #[inline(always)]
 pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     src: &S,
@@ -346,11 +456,37 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     let cw = w.div_ceil(2);
     let rows = u_out.len() / cw.max(1);
     let oetf = Encoders::get().table_f(Encoding::Bt1886);
-    let mut out = Out::new(w, y_out, u_out, v_out);
+    let mut out = Out {
+        w,
+        y: y_out,
+        u: u_out,
+        v: v_out,
+    };
     for r in 0..rows {
         let cy = cy0 + r;
         let mut bx0 = 0;
         while bx0 < cw {
+            if 2 * (bx0 + 2 * BLOCKS) <= w
+                && 2 * cy + 1 < h
+                && let Some(pair) = src.pair(cy, bx0)
+            {
+                let e = encode3(oetf, &block(&pair.px));
+                if ends_agree(&e) {
+                    for (s, t) in pair.t.iter().enumerate() {
+                        let mut ep = [[0f32; LANES]; 3];
+                        for c in 0..3 {
+                            for i in 0..LANES {
+                                let j = s * BLOCKS + block_pixel(i).0;
+                                let (e0, e1) = (e[c][j], e[c][LANES / 2 + j]);
+                                ep[c][i] = (e1 - e0).mul_add(t[i], e0);
+                            }
+                        }
+                        out.interior(&ep, r, bx0 + s * BLOCKS);
+                    }
+                    bx0 += 2 * BLOCKS;
+                    continue;
+                }
+            }
             if 2 * (bx0 + BLOCKS) <= w && 2 * cy + 1 < h {
                 out.interior(&encode3(oetf, &block(&src.interior(cy, bx0))), r, bx0);
             } else {
