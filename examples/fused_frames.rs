@@ -25,7 +25,7 @@ fn main() -> anyhow::Result<()> {
         std::process::exit(2);
     };
     let frames: usize = args.get(1).map_or(Ok(10), |s| s.parse())?;
-    let rounds: usize = args.get(2).map_or(Ok(5), |s| s.parse())?;
+    let rounds: usize = args.get(2).map_or(Ok(5), |s| s.parse::<usize>())?.max(1);
     let mut src = VideoSource::open(std::path::Path::new(input), &VideoSourceOptions::default())?;
     let mut planes: Vec<YuvPlanes> = Vec::new();
     while planes.len() < frames {
