@@ -1231,3 +1231,64 @@ fn bench_read_counts_the_frames_and_names_what_is_missing() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The source reads `READ_AHEAD` files ahead on their own threads: frames
+/// still come in order with their own files' pixels, through seeks back and
+/// forward (which drop the reads in flight), and a bad file among them is
+/// reported at its own frame, the frames before it whole and the one after
+/// it read.
+#[test]
+fn read_ahead_keeps_order_through_seeks() {
+    use adaptone::io::sequence::READ_AHEAD;
+    let d = tmp();
+    let n = 4 * READ_AHEAD as u32 + 3;
+    for k in 0..n {
+        write_tiny(&d.path().join(format!("f_{k:04}.exr")), 10 + k);
+    }
+    // The file's value, in its units (the source scales relative files to
+    // cd/m², 100 per unit).
+    let tag = |f: &adaptone::io::Frame| linear(f).1[0][0] / 100.0;
+    let mut src = SequenceSource::open(&opts(d.path(), "f_%04d.exr")).unwrap();
+    let mut seen = Vec::new();
+    for _ in 0..3 {
+        let f = src.next_frame().unwrap().unwrap();
+        seen.push((f.index, tag(&f)));
+    }
+    // Back, then forward past the reads in flight.
+    src.seek_frame(1, ns("0")).unwrap();
+    for _ in 0..2 {
+        let f = src.next_frame().unwrap().unwrap();
+        seen.push((f.index, tag(&f)));
+    }
+    let far = 3 + 2 * READ_AHEAD as u64;
+    src.seek_frame(far, ns("0")).unwrap();
+    while let Some(f) = src.next_frame().unwrap() {
+        seen.push((f.index, tag(&f)));
+    }
+    let mut want: Vec<u64> = vec![0, 1, 2, 1, 2];
+    want.extend(far..n as u64);
+    assert_eq!(seen.iter().map(|s| s.0).collect::<Vec<_>>(), want);
+    for (index, t) in &seen {
+        assert_eq!(
+            *t,
+            10.0 + *index as f32,
+            "frame {index} has another file's pixels"
+        );
+    }
+    // A bad file within the read-ahead window of the first frames.
+    let mut src = SequenceSource::open(&opts(d.path(), "f_%04d.exr")).unwrap();
+    let bad = READ_AHEAD as u64 + 1;
+    std::fs::write(
+        d.path().join(format!("f_{bad:04}.exr")),
+        b"v/1\x01 not an exr",
+    )
+    .unwrap();
+    for k in 0..bad {
+        let f = src.next_frame().unwrap().unwrap();
+        assert_eq!((f.index, tag(&f)), (k, 10.0 + k as f32));
+    }
+    let e = src.next_frame().unwrap_err().to_string();
+    assert!(e.contains(&format!("f_{bad:04}.exr")), "{e}");
+    let f = src.next_frame().unwrap().unwrap();
+    assert_eq!((f.index, tag(&f)), (bad + 1, 11.0 + bad as f32));
+}

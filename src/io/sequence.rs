@@ -155,6 +155,13 @@ fn read_file(format: Format, path: &Path, select: &ExrSelect) -> Result<HdrImage
     }
 }
 
+/// Files read ahead of the consumer, each on its own thread. With one, the
+/// two cores of the bench machine were 90 % busy on an EXR DWAA sequence to
+/// null (a file's decode waited for the consumer's, and the reverse); with
+/// two, 98 %, and the run took 8 % less time (docs/PERFORMANCE.md, seventh
+/// session).
+pub const READ_AHEAD: usize = 2;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {
     Exr,
@@ -168,7 +175,8 @@ enum Timing {
 }
 
 /// An image sequence as a [`FrameSource`] (rules in the [module docs](self)).
-/// Holds at most one decoded frame at a time.
+/// Holds at most [`READ_AHEAD`] + 1 decoded frames at a time: the one being
+/// delivered and the files being read ahead.
 ///
 /// After an error from [`next_frame`](FrameSource::next_frame), the next call
 /// moves on to the following file, so a caller with a skip policy can go on.
@@ -184,9 +192,10 @@ pub struct SequenceSource {
     height: usize,
     next: u64,
     pending: Option<Frame>,
-    /// The file after the last one delivered, being read on its own thread
-    /// (one frame ahead, so that decoding overlaps the consumer's work).
-    ahead: Option<(u64, std::thread::JoinHandle<Result<HdrImage, IoError>>)>,
+    /// The next [`READ_AHEAD`] files after the last one delivered, each being
+    /// read on its own thread (so that decoding overlaps the consumer's
+    /// work), oldest first.
+    ahead: std::collections::VecDeque<(u64, std::thread::JoinHandle<Result<HdrImage, IoError>>)>,
     info: SourceInfo,
     bad: BadPixelCounts,
     reported: bool,
@@ -300,7 +309,7 @@ impl SequenceSource {
             height: 0,
             next: 0,
             pending: None,
-            ahead: None,
+            ahead: std::collections::VecDeque::new(),
             info: SourceInfo::default(),
             bad: BadPixelCounts::default(),
             reported: false,
@@ -481,9 +490,9 @@ impl SequenceSource {
     }
 
     /// File `k` of the sequence: the one read ahead if it is `k`, else read
-    /// now; then file `k + 1` starts on its own thread.
+    /// now; then the files after it start on their own threads.
     fn image_ahead(&mut self, k: u64, path: &Path) -> Result<HdrImage, IoError> {
-        let img = match self.ahead.take() {
+        let img = match self.ahead.pop_front() {
             Some((i, handle)) if i == k => handle.join().unwrap_or_else(|_| {
                 Err(IoError::Decode {
                     path: path.to_path_buf(),
@@ -491,23 +500,33 @@ impl SequenceSource {
                     reason: "the reading thread failed".into(),
                 })
             }),
-            // A seek moved away from it: the thread finishes on its own.
-            _ => self.read_image(path),
+            // A seek moved away from them: the threads finish on their own.
+            _ => {
+                self.ahead.clear();
+                self.read_image(path)
+            }
         };
         self.start_ahead(k + 1);
         img
     }
 
-    /// Starts reading file `k` on its own thread (nothing past the end; no
-    /// thread, no read-ahead).
+    /// Keeps files `k ..` being read ahead, [`READ_AHEAD`] of them (nothing
+    /// past the end; no thread, no read-ahead).
     fn start_ahead(&mut self, k: u64) {
-        if k < self.count {
-            let (format, next, select) = (self.format, self.frame_path(k), self.select.clone());
-            self.ahead = std::thread::Builder::new()
+        if self.ahead.front().is_some_and(|&(i, _)| i != k) {
+            self.ahead.clear();
+        }
+        let mut next = self.ahead.back().map_or(k, |&(i, _)| i + 1);
+        while self.ahead.len() < READ_AHEAD && next < self.count {
+            let (format, path, select) = (self.format, self.frame_path(next), self.select.clone());
+            match std::thread::Builder::new()
                 .name("source-ahead".into())
-                .spawn(move || read_file(format, &next, &select))
-                .ok()
-                .map(|h| (k, h));
+                .spawn(move || read_file(format, &path, &select))
+            {
+                Ok(h) => self.ahead.push_back((next, h)),
+                Err(_) => break,
+            }
+            next += 1;
         }
     }
 
