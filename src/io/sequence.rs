@@ -513,9 +513,10 @@ impl SequenceSource {
     /// Keeps files `k ..` being read ahead, [`READ_AHEAD`] of them (nothing
     /// past the end; no thread, no read-ahead).
     fn start_ahead(&mut self, k: u64) {
-        if self.ahead.front().is_some_and(|&(i, _)| i != k) {
-            self.ahead.clear();
-        }
+        // Both callers leave only reads of `k ..` in flight: `image_ahead`
+        // drops them on a mismatch, and the pending frame 0 is delivered
+        // before any read ahead starts.
+        debug_assert!(self.ahead.front().is_none_or(|&(i, _)| i == k));
         let mut next = self.ahead.back().map_or(k, |&(i, _)| i + 1);
         while self.ahead.len() < READ_AHEAD && next < self.count {
             let (format, path, select) = (self.format, self.frame_path(next), self.select.clone());
