@@ -445,3 +445,154 @@ fn a_failing_sink_does_not_leave_the_source_waiting_for_the_budget() {
         other => panic!("expected the sink's error, got {other:?}"),
     }
 }
+
+/// Y'CbCr 4:2:0 output, kept as copies. With `scribble`, the sink hands
+/// each frame's planes back to the pipeline (`write_returning`) after
+/// overwriting every sample and changing the planes' lengths, and records
+/// the luma buffer's address, so that a later frame mapped into a recycled
+/// buffer shows it.
+#[derive(Clone, Default)]
+struct YuvSink {
+    scribble: bool,
+    frames: Arc<Mutex<Vec<adaptone::io::YuvPlanes>>>,
+    returned: Arc<Mutex<Vec<usize>>>,
+    reused: Arc<Mutex<usize>>,
+}
+
+impl FrameSink for YuvSink {
+    fn format(&self) -> OutputFormat {
+        OutputFormat::Yuv {
+            bits: 8,
+            chroma: adaptone::io::Chroma::Cs420,
+            encoding: Encoding::Bt1886.into(),
+        }
+    }
+    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
+        self.write_returning(frame).map(|_| ())
+    }
+    fn write_returning(&mut self, frame: OutputFrame) -> Result<Option<OutputPixels>, IoError> {
+        let OutputPixels::Yuv(mut p) = frame.pixels else {
+            panic!("expected Y'CbCr planes");
+        };
+        self.frames.lock().unwrap().push(p.clone());
+        if !self.scribble {
+            return Ok(None);
+        }
+        let addr = p.y.as_ptr() as usize;
+        if self.returned.lock().unwrap().contains(&addr) {
+            *self.reused.lock().unwrap() += 1;
+        }
+        self.returned.lock().unwrap().push(addr);
+        for plane in [&mut p.y, &mut p.u, &mut p.v] {
+            plane.iter_mut().for_each(|s| *s = 0xab);
+        }
+        p.y.truncate(p.y.len() - 5);
+        p.u.push(7);
+        p.width += 2;
+        p.signal.bits = 10;
+        Ok(Some(OutputPixels::Yuv(p)))
+    }
+    fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        Ok(SinkSummary {
+            path: PathBuf::from("mem"),
+            frames: self.frames.lock().unwrap().len() as u64,
+        })
+    }
+    fn abort(self: Box<Self>) -> Result<SinkSummary, IoError> {
+        self.finish()
+    }
+}
+
+/// 10-bit HDR10 4:2:0 frames (8×6) of varying codes, for the fused pass.
+struct YuvSource {
+    info: SourceInfo,
+    n: usize,
+    next: usize,
+}
+
+impl FrameSource for YuvSource {
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+    fn next_frame(&mut self) -> Result<Option<Frame>, IoError> {
+        if self.next == self.n {
+            return Ok(None);
+        }
+        let i = self.next;
+        self.next += 1;
+        let code = |k: usize, lo: usize, span: usize| (lo + (k * 37 + i * 11) % span) as u16;
+        let planes = adaptone::io::YuvPlanes {
+            signal: adaptone::kernel::yuv::hdr10_signal(),
+            chroma: adaptone::io::Chroma::Cs420,
+            width: 8,
+            height: 6,
+            y: (0..48).map(|k| code(k, 64, 876)).collect(),
+            u: (0..12).map(|k| code(k, 400, 224)).collect(),
+            v: (0..12).map(|k| code(k + 5, 400, 224)).collect(),
+        };
+        Ok(Some(Frame {
+            index: i as u64,
+            pts: Timestamp::new(i as i64 * 40, TimeBase::new(1, 1000).unwrap()),
+            width: 8,
+            height: 6,
+            pixels: FramePixels::Yuv(planes),
+            white: None,
+        }))
+    }
+}
+
+/// The sink hands its output planes back (`pipeline::recycle`) and a later
+/// frame is mapped into them: the output is the same as with fresh planes,
+/// whatever the returned buffers held and however long they were, on the
+/// fused Y'CbCr pass and on the linear frame's 4:2:0 pass.
+#[test]
+fn recycled_output_planes_change_no_output() {
+    let n = 12;
+    for fused in [true, false] {
+        let mut runs = Vec::new();
+        for scribble in [false, true] {
+            let sink = YuvSink {
+                scribble,
+                ..Default::default()
+            };
+            let source: Box<dyn FrameSource> = if fused {
+                Box::new(YuvSource {
+                    info: SourceInfo {
+                        width: 8,
+                        height: 6,
+                        frame_count: Some(n as u64),
+                        ..Default::default()
+                    },
+                    n,
+                    next: 0,
+                })
+            } else {
+                Box::new(VecSource::new(step_input()))
+            };
+            let mut s = settings(2, None, Init::Dark);
+            s.kernel.mode = adaptone::kernel::auto::KernelMode::Auto;
+            run(
+                source,
+                Box::new(sink.clone()),
+                Arc::new(adaptone::kernel::simd::Simd),
+                s,
+                Arc::new(Control::default()),
+            )
+            .unwrap();
+            if scribble {
+                assert!(
+                    *sink.reused.lock().unwrap() > 0,
+                    "no frame was mapped into a returned buffer (fused: {fused})"
+                );
+            }
+            runs.push(sink.frames.lock().unwrap().clone());
+        }
+        assert!(!runs[0].is_empty());
+        for (a, b) in runs[0].iter().zip(&runs[1]) {
+            assert_eq!((a.width, a.height), (b.width, b.height));
+            assert_eq!((&a.y, &a.u, &a.v), (&b.y, &b.u, &b.v), "fused: {fused}");
+            assert_eq!(a.signal, b.signal);
+        }
+        assert_eq!(runs[0].len(), runs[1].len());
+    }
+}

@@ -121,6 +121,14 @@ pub trait FrameSink: Send {
     /// The pixel form this sink takes.
     fn format(&self) -> OutputFormat;
     fn write(&mut self, frame: OutputFrame) -> Result<(), IoError>;
+    /// [`FrameSink::write`], handing the frame's pixels back once the sink
+    /// is done with them, so that the pipeline can map a later frame into
+    /// the same buffers instead of allocating and page-faulting new ones
+    /// (`pipeline::recycle`). `None`: the sink kept them or dropped them
+    /// (the default).
+    fn write_returning(&mut self, frame: OutputFrame) -> Result<Option<OutputPixels>, IoError> {
+        self.write(frame).map(|()| None)
+    }
     /// Completes the output and moves it to its final path.
     fn finish(self: Box<Self>) -> Result<SinkSummary, IoError>;
     /// Completes what was written (playable, trailer written) and keeps it

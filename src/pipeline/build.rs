@@ -8,7 +8,8 @@ use crate::io::sequence_sink::{ExrSequenceSink, ExrValues, PngSequenceSink};
 use crate::io::timestamps::FrameRate;
 use crate::io::video::{Container, StreamPlan, VideoSink, VideoSource, remux};
 use crate::io::{
-    FrameSink, FrameSource, IoError, OutputFormat, OutputFrame, SinkSummary, SourceInfo,
+    FrameSink, FrameSource, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary,
+    SourceInfo,
 };
 use crate::kernel::Kernel;
 use std::path::Path;
@@ -366,6 +367,10 @@ impl FrameSink for NullSink {
     fn write(&mut self, _frame: OutputFrame) -> Result<(), IoError> {
         self.frames += 1;
         Ok(())
+    }
+    fn write_returning(&mut self, frame: OutputFrame) -> Result<Option<OutputPixels>, IoError> {
+        self.frames += 1;
+        Ok(Some(frame.pixels))
     }
     fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
         Ok(SinkSummary {

@@ -7,6 +7,7 @@ pub mod build;
 pub mod checkpoint;
 pub mod config;
 pub mod control;
+pub mod recycle;
 pub mod run;
 pub mod split;
 pub mod stats;

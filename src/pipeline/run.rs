@@ -8,12 +8,16 @@
 //!
 //! Every channel holds at most `queue` frames, so the frames alive at any
 //! time are bounded by the queue sizes and worker counts, never by the
-//! length of the input (see [`frames_in_flight_bound`]).
+//! length of the input (see [`frames_in_flight_bound`]). The sink hands the
+//! output planes it is done with back to the tone-mapping pool through a
+//! [`PlanePool`] of `workers + 1` buffers (`recycle`), so a run keeps at most
+//! that many output frames more than it has in flight.
 
 use super::actor::{self, ActorSettings, ActorState, Stated};
 use super::budget::{CloseOnDrop, FrameBudget, frame_bytes};
 use super::checkpoint::ActorCheckpoint;
 use super::control::{Control, Stage, StageError};
+use super::recycle::PlanePool;
 use super::stats::StatMsg;
 use super::tonemap::ToneMap;
 use super::usage::{StageUsage, UsageStage};
@@ -170,6 +174,9 @@ pub fn run(
     let usage = &usage;
     let budget = FrameBudget::new(frames_in_flight_bound(workers, queue));
     let budget = &budget;
+    // Output planes the sink hands back, for later frames: at most one per
+    // tone-mapping worker and one more (`recycle`).
+    let pool = PlanePool::new(workers + 1);
 
     let result = std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).
@@ -202,11 +209,12 @@ pub fn run(
 
         // 4. Tone-mapping pool.
         for i in 0..workers {
-            let (rx, tx, c, k) = (
+            let (rx, tx, c, k, pool) = (
                 job_rx.clone(),
                 out_tx.clone(),
                 control.clone(),
                 kernel.clone(),
+                pool.clone(),
             );
             let (peak, kernel_config) = (settings.display.peak, settings.kernel);
             std::thread::Builder::new()
@@ -218,7 +226,9 @@ pub fn run(
                         peak,
                         config: kernel_config,
                     };
-                    usage.timed(UsageStage::ToneMapping, || tonemap_stage(rx, tx, &c, &tm))
+                    usage.timed(UsageStage::ToneMapping, || {
+                        tonemap_stage(rx, tx, &c, &tm, &pool)
+                    })
                 })
                 .expect("spawning a tone-mapping thread");
         }
@@ -233,7 +243,18 @@ pub fn run(
             .spawn_scoped(scope, move || {
                 usage.timed(UsageStage::Sink, || {
                     let _close = CloseOnDrop(budget);
-                    sink_stage(sink, trace_file, out_rx, &c, prog, first_index, budget)
+                    sink_stage(
+                        sink,
+                        trace_file,
+                        out_rx,
+                        &c,
+                        prog,
+                        first_index,
+                        Upstream {
+                            budget,
+                            pool: &pool,
+                        },
+                    )
                 })
             })
             .expect("spawning the sink thread");
@@ -418,6 +439,7 @@ fn tonemap_stage(
     tx: cb::Sender<Written>,
     c: &Control,
     tm: &ToneMap<'_>,
+    pool: &PlanePool,
 ) {
     for job in rx {
         if c.aborted() {
@@ -425,7 +447,7 @@ fn tonemap_stage(
         }
         let frame = job.payload;
         let (index, pts) = (frame.index, frame.pts);
-        let out = match tm.frame(&job.params, &frame) {
+        let out = match tm.frame(&job.params, &frame, pool.take()) {
             Ok((pixels, decisions)) => {
                 let trace = job.trace.map(|mut r| {
                     r.decisions = Some(decisions);
@@ -459,6 +481,14 @@ fn tonemap_stage(
     }
 }
 
+/// What the sink stage gives back upstream for each frame it writes: its
+/// place in the frame budget, and its output planes to the tone-mapping pool.
+#[derive(Clone, Copy)]
+struct Upstream<'a> {
+    budget: &'a FrameBudget,
+    pool: &'a PlanePool,
+}
+
 fn sink_stage(
     mut sink: Box<dyn FrameSink>,
     mut trace: Option<TraceFile>,
@@ -466,8 +496,9 @@ fn sink_stage(
     c: &Control,
     progress: &ProgressSink,
     first_index: u64,
-    budget: &FrameBudget,
+    upstream: Upstream<'_>,
 ) -> (Option<SinkSummary>, u64, Option<std::path::PathBuf>, bool) {
+    let Upstream { budget, pool } = upstream;
     let mut pending: BTreeMap<u64, Written> = BTreeMap::new();
     let mut next = first_index;
     let mut written = 0u64;
@@ -479,15 +510,19 @@ fn sink_stage(
         pending.insert(w.0.index, w);
         while let Some((f, row)) = pending.remove(&next) {
             let (index, pts) = (f.index, f.pts);
-            if let Err(e) = sink.write(f) {
-                c.fail(StageError {
-                    stage: Stage::Sink,
-                    frame: Some(index),
-                    pts_s: Some(pts.seconds()),
-                    error: e.into(),
-                });
-                failed = true;
-                break 'recv;
+            match sink.write_returning(f) {
+                Ok(Some(pixels)) => pool.give(pixels),
+                Ok(None) => {}
+                Err(e) => {
+                    c.fail(StageError {
+                        stage: Stage::Sink,
+                        frame: Some(index),
+                        pts_s: Some(pts.seconds()),
+                        error: e.into(),
+                    });
+                    failed = true;
+                    break 'recv;
+                }
             }
             // The row goes in after its frame: the trace matches the output.
             if let (Some(t), Some(row)) = (trace.as_mut(), row)

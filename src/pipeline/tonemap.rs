@@ -88,11 +88,15 @@ impl ToneMap<'_> {
     /// Tone-maps one frame into the sink's format; also returns what the kernel
     /// decided. Unless the mode is `reference`, Y'CbCr input going to 8-bit
     /// 4:2:0 BT.1886 video takes the fused pass (`kernel::yuv::FusedYuv`: one
-    /// pass, no linear frame).
+    /// pass, no linear frame). The 8-bit 4:2:0 passes write into `reuse`'s
+    /// planes if given (a buffer the sink handed back,
+    /// [`super::recycle::PlanePool`]: resized, every sample overwritten, so
+    /// the result does not depend on it).
     pub fn frame(
         &self,
         params: &FrameParams,
         frame: &Frame,
+        reuse: Option<YuvPlanes>,
     ) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
         let ToneMap {
             kernel,
@@ -102,7 +106,8 @@ impl ToneMap<'_> {
         } = *self;
         if let Some(planes) = self.fused(params, frame) {
             let fused = self.fused_pass(params, planes);
-            let mut out = fused.map(planes, 1);
+            let mut out = reuse.unwrap_or_else(|| fused.output_for(planes));
+            fused.map_into(planes, &mut out, 1);
             // The sink tags BT.1886 with the display's white.
             out.signal.transfer = Transfer::Bt1886 { white: peak };
             let decisions = KernelDecisions {
@@ -127,8 +132,11 @@ impl ToneMap<'_> {
         // 4:2:0 planes of an SDR BT.709 video (`kernel::yuv420`); the
         // reference kernel has no such pass and takes the general arm below.
         if format == Self::SDR_420 && params.display.is_sdr_bt709() {
-            // Empty planes: the pass sizes them, the reference allocates nothing.
-            let mut out = crate::kernel::yuv::FusedYuv::empty_output(0, 0, peak);
+            // Empty planes unless recycled: the pass sizes them, the
+            // reference allocates nothing.
+            let mut out =
+                reuse.unwrap_or_else(|| crate::kernel::yuv::FusedYuv::empty_output(0, 0, peak));
+            out.signal = crate::kernel::yuv::bt709_out_signal(peak);
             if prepared.map_yuv420_8(&input, frame.width, frame.height, &mut out) {
                 return Ok((OutputPixels::Yuv(out), decisions));
             }

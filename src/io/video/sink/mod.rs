@@ -418,22 +418,9 @@ impl VideoSink {
         Ok(())
     }
 
-    fn discard(&mut self) {
-        self.open = None;
-        let _ = std::fs::remove_file(&self.temp);
-    }
-}
-
-impl FrameSink for VideoSink {
-    fn format(&self) -> OutputFormat {
-        self.opts.format()
-    }
-
-    /// Encodes one frame. Its timestamp is kept exactly: the first frame's
-    /// time base becomes the encoder's, and every later timestamp must be
-    /// exactly representable in it and later than the previous one.
-    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
-        let (picture, light) = self.picture(&frame)?;
+    /// Encodes one frame (see [`FrameSink::write`]).
+    fn encode(&mut self, frame: &OutputFrame) -> Result<(), IoError> {
+        let (picture, light) = self.picture(frame)?;
         if let Some((max, avg)) = light {
             let (m, a) = self.light.get_or_insert((0.0, 0.0));
             *m = m.max(max);
@@ -502,6 +489,31 @@ impl FrameSink for VideoSink {
         self.send(picture, ticks, index)?;
         self.frames += 1;
         Ok(())
+    }
+
+    fn discard(&mut self) {
+        self.open = None;
+        let _ = std::fs::remove_file(&self.temp);
+    }
+}
+
+impl FrameSink for VideoSink {
+    fn format(&self) -> OutputFormat {
+        self.opts.format()
+    }
+
+    /// Encodes one frame. Its timestamp is kept exactly: the first frame's
+    /// time base becomes the encoder's, and every later timestamp must be
+    /// exactly representable in it and later than the previous one.
+    fn write(&mut self, frame: OutputFrame) -> Result<(), IoError> {
+        self.encode(&frame)
+    }
+
+    /// The encoder has its own copy of the pixels ([`Self::picture`]), so
+    /// the frame's planes go back to the pipeline.
+    fn write_returning(&mut self, frame: OutputFrame) -> Result<Option<OutputPixels>, IoError> {
+        self.encode(&frame)?;
+        Ok(Some(frame.pixels))
     }
 
     /// Completes the file and renames it to the final path. With no frame

@@ -1,0 +1,74 @@
+//! Output buffers handed back by the sink for later frames (issue 13).
+//!
+//! A fused frame's output planes are 1.5 bytes per pixel, allocated and
+//! zeroed (or page-faulted) anew for every frame unless they are reused:
+//! about 2–3 % of a 1080p run's CPU in the profile
+//! (`docs/PERFORMANCE.md`, "Issue 13, eighth session"). The sink stage gives
+//! back what [`crate::io::FrameSink::write_returning`] returns; a
+//! tone-mapping worker takes one before mapping. The pool holds at most
+//! `capacity` buffers and drops the rest, so the memory it keeps is bounded
+//! by its capacity, not by the length of the input; an empty pool means a
+//! fresh allocation, never a wait.
+
+use crate::io::{OutputPixels, YuvPlanes};
+use crossbeam_channel as cb;
+
+/// A bounded pool of output Y'CbCr planes (see the module docs).
+#[derive(Clone)]
+pub struct PlanePool {
+    tx: cb::Sender<YuvPlanes>,
+    rx: cb::Receiver<YuvPlanes>,
+}
+
+impl PlanePool {
+    /// A pool keeping at most `capacity` buffers (at least 1).
+    pub fn new(capacity: usize) -> Self {
+        let (tx, rx) = cb::bounded(capacity.max(1));
+        PlanePool { tx, rx }
+    }
+
+    /// A buffer handed back earlier, if any (its size and contents are
+    /// whatever the last frame left; the passes that take it resize and
+    /// overwrite every sample).
+    pub fn take(&self) -> Option<YuvPlanes> {
+        self.rx.try_recv().ok()
+    }
+
+    /// Keeps `pixels`' planes for a later frame if they are Y'CbCr and the
+    /// pool has room; drops them otherwise.
+    pub fn give(&self, pixels: OutputPixels) {
+        if let OutputPixels::Yuv(planes) = pixels {
+            let _ = self.tx.try_send(planes);
+        }
+    }
+
+    /// Buffers in the pool now.
+    pub fn len(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// Whether the pool holds no buffer.
+    pub fn is_empty(&self) -> bool {
+        self.rx.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::yuv::FusedYuv;
+
+    #[test]
+    fn keeps_at_most_its_capacity_and_only_planes() {
+        let pool = PlanePool::new(2);
+        assert!(pool.take().is_none());
+        for _ in 0..3 {
+            pool.give(OutputPixels::Yuv(FusedYuv::empty_output(4, 2, 100.0)));
+        }
+        pool.give(OutputPixels::Rgb8(vec![[0; 3]; 8]));
+        assert_eq!(pool.len(), 2);
+        let p = pool.take().expect("a buffer");
+        assert_eq!((p.width, p.height, p.y.len()), (4, 2, 8));
+        assert_eq!(pool.len(), 1);
+    }
+}
