@@ -104,7 +104,7 @@ pub(super) type BadPixels = (u64, u64);
 /// or infinite component makes it non-finite. Branch-free, for counting
 /// loops that vectorise.
 #[inline(always)]
-fn bad_flags(r: f32, g: f32, b: f32) -> (u32, u32) {
+pub(super) fn bad_flags(r: f32, g: f32, b: f32) -> (u32, u32) {
     let finite = r.is_finite() & g.is_finite() & b.is_finite();
     let neg = (r < 0.0) | (g < 0.0) | (b < 0.0);
     (u32::from(!finite), u32::from(finite & neg))
@@ -113,7 +113,7 @@ fn bad_flags(r: f32, g: f32, b: f32) -> (u32, u32) {
 /// Counts in `u32` per run of 2¹⁶ pixels (so that the loop vectorises) and
 /// adds the run's counts to `counts`.
 #[inline(always)]
-fn count_runs(counts: &mut BadPixels, n: usize, flags: impl Fn(usize) -> (u32, u32)) {
+pub(super) fn count_runs(counts: &mut BadPixels, n: usize, flags: impl Fn(usize) -> (u32, u32)) {
     for start in (0..n).step_by(1 << 16) {
         let (mut non_finite, mut negative) = (0u32, 0u32);
         for i in start..n.min(start + (1 << 16)) {
@@ -251,6 +251,20 @@ pub(super) fn read_rgb_half_with_crate(
     if !rgb.iter().all(|&i| half(i)) {
         return Ok(None);
     }
+    if header.blocks == exr::meta::BlockDescription::ScanLines {
+        // Each line straight into the triples (`rgb_half`).
+        use exr::prelude::*;
+        let reading = ReadPart {
+            index: part,
+            channels: super::rgb_half::ReadRgbHalf { rgb },
+        };
+        let image = reading
+            .all_attributes()
+            .from_file(path)
+            .map_err(|e| e.to_string())?;
+        return image.layer_data.map(Some);
+    }
+    // Tiles: the crate's planes, then interleaved.
     let channels = crate_channels(path, part)?;
     let n = header.layer_size.width() * header.layer_size.height();
     let mut planes = [&[][..]; 3];

@@ -25,6 +25,7 @@
 
 mod decode;
 pub mod parts;
+mod rgb_half;
 pub mod yc;
 
 pub(crate) use decode::count_bad;
