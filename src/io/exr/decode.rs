@@ -4,7 +4,10 @@
 //! * **The `exr` crate's reader**, for every file it accepts (any flat
 //!   scanline or tiled part, largest resolution level), restricted to the
 //!   chosen part by a small [`ReadLayers`] implementation, so that the other
-//!   parts of a multi-part file are not decompressed.
+//!   parts of a multi-part file are not decompressed. Half R, G, B of a
+//!   scanline part (the usual frame) go from its decompressed lines straight
+//!   into pixel triples (`super::rgb_half`); other channels and tiled parts
+//!   into the crate's planes first.
 //! * **Our own scanline reader**, for what the crate refuses as a whole file:
 //!   channels with x/y sampling ≠ 1 (luminance/chroma files: `RY`, `BY` at
 //!   half resolution both ways, as OpenEXR's `RgbaOutputFile` writes them),
