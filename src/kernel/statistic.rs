@@ -107,6 +107,12 @@ fn linear_generic(
     let (stride, width) = (stride.max(1), width.max(1));
     let (floor, ceil) = (p.l_floor as f32, p.l_ceil as f32);
     let rod = ROD_FROM_XYZ.map(|v| v as f32);
+    let k = LinearConsts {
+        m: *m,
+        rod,
+        floor,
+        ceil,
+    };
     let height = pixels.len().div_ceil(width);
     let mut rows = Vec::with_capacity(height.div_ceil(stride));
     // A plain loop (not an iterator consumed elsewhere), so that the body is
@@ -123,6 +129,12 @@ fn linear_generic(
         };
         for j0 in (0..n_row).step_by(LANES) {
             let n = LANES.min(n_row - j0);
+            if stride == 1 && n == LANES {
+                // A whole block of the row, read in place (no copy).
+                let px: &[[f32; 3]; LANES] = row[j0..j0 + LANES].try_into().expect("a whole block");
+                k.add(px, &[true; LANES], &mut sums, &mut nonfinite);
+                continue;
+            }
             let mut px = [[0f32; 3]; LANES];
             let mut live = [false; LANES];
             if stride == 1 {
@@ -143,38 +155,67 @@ fn linear_generic(
                     }
                 }
             }
-            let (mut ya, mut yb, mut fin) = ([0f32; LANES], [0f32; LANES], [false; LANES]);
-            for i in 0..LANES {
-                let c = px[i];
-                fin[i] = c[0].is_finite() & c[1].is_finite() & c[2].is_finite();
-                let c = if fin[i] { c } else { [0.0; 3] };
-                // S0: negative components → 0, chromaticity-preserving
-                // scale when one exceeds the ceiling.
-                let xyz: [f32; 3] = std::array::from_fn(|r| {
-                    m[r][0]
-                        .mul_add(c[0], m[r][1].mul_add(c[1], m[r][2] * c[2]))
-                        .max(0.0)
-                });
-                let big = xyz[0].max(xyz[1]).max(xyz[2]);
-                let s = if big > ceil { ceil / big } else { 1.0 };
-                let (x, y, z) = (xyz[0] * s, xyz[1] * s, xyz[2] * s);
-                ya[i] = y.min(ceil);
-                yb[i] = rod[0]
-                    .mul_add(x, rod[1].mul_add(y, rod[2] * z))
-                    .max(0.0)
-                    .min(ceil);
-            }
-            let (mut va, mut vb) = ([false; LANES], [false; LANES]);
-            for i in 0..LANES {
-                va[i] = live[i] & fin[i] & (ya[i] >= floor);
-                vb[i] = live[i] & fin[i] & (yb[i] >= floor);
-                nonfinite[i] += (live[i] & !fin[i]) as u32;
-            }
-            sums.add(&ya, &yb, &va, &vb);
+            k.add(&px, &live, &mut sums, &mut nonfinite);
         }
         rows.push(sums.row(nonfinite.iter().map(|&v| v as u64).sum()));
     }
     FrameStatistic::from_rows(rows, p)
+}
+
+/// What the linear statistic needs per block of lanes.
+struct LinearConsts {
+    m: [[f32; 3]; 3],
+    rod: [f32; 3],
+    floor: f32,
+    ceil: f32,
+}
+
+impl LinearConsts {
+    /// Adds one block of pixels (`live`: the lanes that hold one) to the
+    /// row's sums and non-finite counts.
+    #[inline(always)]
+    fn add(
+        &self,
+        px: &[[f32; 3]; LANES],
+        live: &[bool; LANES],
+        sums: &mut LaneSums,
+        nonfinite: &mut [u32; LANES],
+    ) {
+        let LinearConsts {
+            m,
+            rod,
+            floor,
+            ceil,
+        } = *self;
+        let (mut ya, mut yb, mut fin) = ([0f32; LANES], [0f32; LANES], [false; LANES]);
+        for i in 0..LANES {
+            let c = px[i];
+            fin[i] = c[0].is_finite() & c[1].is_finite() & c[2].is_finite();
+            let c = if fin[i] { c } else { [0.0; 3] };
+            // S0: negative components → 0, chromaticity-preserving
+            // scale when one exceeds the ceiling.
+            let xyz: [f32; 3] = std::array::from_fn(|r| {
+                m[r][0]
+                    .mul_add(c[0], m[r][1].mul_add(c[1], m[r][2] * c[2]))
+                    .max(0.0)
+            });
+            let big = xyz[0].max(xyz[1]).max(xyz[2]);
+            let s = if big > ceil { ceil / big } else { 1.0 };
+            let (x, y, z) = (xyz[0] * s, xyz[1] * s, xyz[2] * s);
+            ya[i] = y.min(ceil);
+            yb[i] = rod[0]
+                .mul_add(x, rod[1].mul_add(y, rod[2] * z))
+                .max(0.0)
+                .min(ceil);
+        }
+        let (mut va, mut vb) = ([false; LANES], [false; LANES]);
+        for i in 0..LANES {
+            va[i] = live[i] & fin[i] & (ya[i] >= floor);
+            vb[i] = live[i] & fin[i] & (yb[i] >= floor);
+            nonfinite[i] += (live[i] & !fin[i]) as u32;
+        }
+        sums.add(&ya, &yb, &va, &vb);
+    }
 }
 
 macro_rules! statistic_isa_variant {
