@@ -43,7 +43,7 @@
 //! Non-finite and negative values are passed through unchanged, for the
 //! model's sanitiser, and counted ([`SequenceSource::bad_pixels`]).
 
-use super::exr::{ExrSelect, HdrImage};
+use super::exr::{ExrSelect, HdrImage, UnitScale};
 use super::hdr::RADIANCE_EFFICACY;
 use super::pattern::FramePattern;
 use super::timestamps::{FrameRate, MonotonicCheck, read_timestamps_csv, seconds_text};
@@ -147,11 +147,20 @@ pub struct BadPixelCounts {
     pub frames: u64,
 }
 
-/// Reads one file of a sequence (any thread).
-fn read_file(format: Format, path: &Path, select: &ExrSelect) -> Result<HdrImage, IoError> {
+/// Reads one file of a sequence (any thread), its values in cd/m²
+/// (`scale`; an EXR frame is scaled while it is decoded).
+fn read_file(
+    format: Format,
+    path: &Path,
+    select: &ExrSelect,
+    scale: UnitScale,
+) -> Result<HdrImage, IoError> {
     match format {
-        Format::Exr => super::exr::read_exr_with(path, select),
-        Format::Hdr => super::hdr::read_hdr(path),
+        Format::Exr => super::exr::read_exr_scaled(path, select, scale),
+        Format::Hdr => super::hdr::read_hdr(path).map(|img| {
+            let factor = scale.of(img.white_luminance);
+            img.scaled(factor)
+        }),
     }
 }
 
@@ -485,8 +494,17 @@ impl SequenceSource {
         }
     }
 
+    /// cd/m² per file unit: `luminance_scale`, else the file's, else the
+    /// format's default.
+    fn unit_scale(&self) -> UnitScale {
+        UnitScale {
+            given: self.scale_override,
+            default: self.default_scale(),
+        }
+    }
+
     fn read_image(&self, path: &Path) -> Result<HdrImage, IoError> {
-        read_file(self.format, path, &self.select)
+        read_file(self.format, path, &self.select, self.unit_scale())
     }
 
     /// File `k` of the sequence: the one read ahead if it is `k`, else read
@@ -520,9 +538,10 @@ impl SequenceSource {
         let mut next = self.ahead.back().map_or(k, |&(i, _)| i + 1);
         while self.ahead.len() < READ_AHEAD && next < self.count {
             let (format, path, select) = (self.format, self.frame_path(next), self.select.clone());
+            let scale = self.unit_scale();
             match std::thread::Builder::new()
                 .name("source-ahead".into())
-                .spawn(move || read_file(format, &path, &select))
+                .spawn(move || read_file(format, &path, &select, scale))
             {
                 Ok(h) => self.ahead.push_back((next, h)),
                 Err(_) => break,
@@ -543,16 +562,8 @@ impl SequenceSource {
                 expected_height: self.height,
             });
         }
-        let scale = self
-            .scale_override
-            .or(img.white_luminance)
-            .unwrap_or_else(|| self.default_scale()) as f32;
-        let mut data = img.pixels;
-        if scale != 1.0 {
-            for px in &mut data {
-                *px = [px[0] * scale, px[1] * scale, px[2] * scale];
-            }
-        }
+        // In cd/m² already (`read_file`).
+        let data = img.pixels;
         // Counted by the reader where it could (a positive scale keeps signs
         // and finiteness; a value it overflows to +∞ is the sanitiser's).
         let (nonfinite, negative) = img

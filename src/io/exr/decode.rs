@@ -235,14 +235,16 @@ pub(super) fn read_with_crate(
 }
 
 /// Three half channels `rgb` of part `part`, read by the `exr` crate and
-/// written straight into pixel triples (no `f32` planes in between), with
-/// the (non-finite, negative) pixel counts; `Ok(None)` when a channel is
-/// not half (the caller takes [`read_with_crate`]).
+/// written straight into pixel triples (no `f32` planes in between) times
+/// `scale`, with the (non-finite, negative) pixel counts of the file's
+/// values; `Ok(None)` when a channel is not half (the caller takes
+/// [`read_with_crate`]).
 pub(super) fn read_rgb_half_with_crate(
     path: &Path,
     header: &Header,
     part: usize,
     rgb: [usize; 3],
+    scale: f32,
 ) -> Result<Option<CountedPixels>, String> {
     let half = |i: usize| {
         header
@@ -259,7 +261,7 @@ pub(super) fn read_rgb_half_with_crate(
         use exr::prelude::*;
         let reading = ReadPart {
             index: part,
-            channels: super::rgb_half::ReadRgbHalf { rgb },
+            channels: super::rgb_half::ReadRgbHalf { rgb, scale },
         };
         let image = reading
             .all_attributes()
@@ -289,6 +291,11 @@ pub(super) fn read_rgb_half_with_crate(
         }
         let [r, g, b] = &buf;
         push_counted(&mut out, &mut bad, &r[..len], &g[..len], &b[..len]);
+    }
+    if scale != 1.0 {
+        for px in &mut out {
+            *px = px.map(|c| c * scale);
+        }
     }
     Ok(Some((out, bad)))
 }

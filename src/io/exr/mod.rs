@@ -86,6 +86,28 @@ pub const MAX_EXR_PIXELS: usize = 1 << 26;
 const SUPPORTED_CHANNELS: &str =
     "R,G,B[,A] | X,Y,Z | Y,RY,BY (luminance/chroma) | Y | a single channel (as luminance)";
 
+/// How many cd/m² one unit of a file is: the one `given` (a pipeline's
+/// `luminance_scale`), else the file's own (EXR `whiteLuminance`), else
+/// `default`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitScale {
+    pub given: Option<f64>,
+    pub default: f64,
+}
+
+impl UnitScale {
+    /// File units as they are (one cd/m² per unit whatever the file says).
+    pub const NONE: UnitScale = UnitScale {
+        given: Some(1.0),
+        default: 1.0,
+    };
+
+    /// The scale for a file whose own is `white_luminance`.
+    pub fn of(&self, white_luminance: Option<f64>) -> f64 {
+        self.given.or(white_luminance).unwrap_or(self.default)
+    }
+}
+
 /// Reads an OpenEXR file at its largest resolution: the part and view
 /// chosen automatically ([`read_exr_with`] with no choice).
 pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
@@ -95,6 +117,20 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, IoError> {
 /// Reads an OpenEXR file at its largest resolution, from the part and view
 /// `select` asks for (rules in [`parts`]).
 pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoError> {
+    read_exr_scaled(path, select, UnitScale::NONE)
+}
+
+/// [`read_exr_with`], the pixels multiplied by `scale`'s factor for this
+/// file ([`UnitScale::of`] its `whiteLuminance`): the same values as
+/// [`HdrImage::scaled`] afterwards, without a second pass over the frame
+/// (the usual half RGB frame is scaled while its rows are in cache). The
+/// bad-pixel counts are of the file's values; a positive scale keeps signs
+/// and finiteness.
+pub fn read_exr_scaled(
+    path: &Path,
+    select: &ExrSelect,
+    scale: UnitScale,
+) -> Result<HdrImage, IoError> {
     // Open first so that a missing file reports the OS error.
     std::fs::File::open(path).map_err(|e| IoError::open(path, e))?;
     let decode = |reason: String| IoError::Decode {
@@ -171,12 +207,13 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
     // The exr crate does not panic by design; the guard keeps that promise
     // ours even for inputs it has never seen.
     let (width, height) = (header.layer_size.width(), header.layer_size.height());
+    let factor = scale.of(attrs.white_luminance) as f32;
     // The usual frame, half RGB that the crate reads: straight into pixels.
     if let ColourSet::Rgb(rgb) = plan.set
         && !decode::crate_refuses(&meta)
     {
         match std::panic::catch_unwind(|| {
-            decode::read_rgb_half_with_crate(path, header, plan.part, rgb)
+            decode::read_rgb_half_with_crate(path, header, plan.part, rgb, factor)
         }) {
             Ok(Ok(Some((pixels, bad)))) => {
                 let decoded = (attrs.rgb_space(), pixels, Some(bad));
@@ -214,13 +251,7 @@ pub fn read_exr_with(path: &Path, select: &ExrSelect) -> Result<HdrImage, IoErro
             Err(_) => return Err(decode("the luminance/chroma conversion failed".into())),
         };
     debug_assert_eq!(pixels.len(), width * height);
-    Ok(image(
-        width,
-        height,
-        (space, pixels, bad_pixels),
-        &attrs,
-        plan,
-    ))
+    Ok(image(width, height, (space, pixels, bad_pixels), &attrs, plan).scaled(f64::from(factor)))
 }
 
 /// RGB, XYZ and luminance channels at full resolution; chroma at full or half.

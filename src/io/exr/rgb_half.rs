@@ -29,6 +29,8 @@ fn invalid(message: impl Into<std::borrow::Cow<'static, str>>) -> Error {
 /// a scanline part into pixel triples, with their [`BadPixels`].
 pub(super) struct ReadRgbHalf {
     pub rgb: [usize; 3],
+    /// Every value is multiplied by it (cd/m² per file unit; 1: as stored).
+    pub scale: f32,
 }
 
 /// The state of [`ReadRgbHalf`] while blocks arrive.
@@ -43,6 +45,7 @@ pub(super) struct RgbHalfReader {
     out: Vec<[f32; 3]>,
     rows: Vec<bool>,
     bad: BadPixels,
+    scale: f32,
     line16: Vec<f16>,
     /// The current row's R, G and B lines.
     row: [Vec<f32>; 3],
@@ -73,6 +76,7 @@ impl<'s> ReadChannels<'s> for ReadRgbHalf {
             out: Vec::with_capacity(n),
             rows: vec![false; height],
             bad: (0, 0),
+            scale: self.scale,
             line16: vec![f16::ZERO; width],
             row: std::array::from_fn(|_| vec![0.0; width]),
         })
@@ -97,9 +101,19 @@ impl RgbHalfReader {
         let [r, g, b] = &self.row;
         let (r, g, b) = (&r[..w], &g[..w], &b[..w]);
         let dst = &mut self.out.spare_capacity_mut()[y * w..(y + 1) * w];
-        for (i, d) in dst.iter_mut().enumerate() {
-            d.write([r[i], g[i], b[i]]);
+        let s = self.scale;
+        if s == 1.0 {
+            for (i, d) in dst.iter_mut().enumerate() {
+                d.write([r[i], g[i], b[i]]);
+            }
+        } else {
+            // The file's units to cd/m² here, while the row is in cache
+            // (`read_exr_scaled`), not in a pass over the frame.
+            for (i, d) in dst.iter_mut().enumerate() {
+                d.write([r[i] * s, g[i] * s, b[i] * s]);
+            }
         }
+        // Counted on the file's values.
         let mut bad = (0, 0);
         count_runs(&mut bad, w, |i| bad_flags(r[i], g[i], b[i]));
         self.bad.0 += bad.0;
@@ -203,7 +217,7 @@ mod tests {
             if header.blocks != exr::meta::BlockDescription::ScanLines {
                 continue;
             }
-            let (direct, bad) = read_rgb_half_with_crate(&path, header, 0, rgb)
+            let (direct, bad) = read_rgb_half_with_crate(&path, header, 0, rgb, 1.0)
                 .unwrap()
                 .expect("half channels");
             let planes = read_with_crate(&path, header, 0, &rgb).unwrap();
@@ -246,7 +260,7 @@ mod tests {
         let meta = MetaData::read_from_file(&path, false).unwrap();
         let header = meta.headers[0].clone();
         let rgb = half_rgb(&header).unwrap();
-        assert!(read_rgb_half_with_crate(&path, &header, 0, rgb).is_ok());
+        assert!(read_rgb_half_with_crate(&path, &header, 0, rgb, 1.0).is_ok());
         // The offset table follows the header: 3 u64 offsets; each chunk
         // starts with its row (i32).
         let mut bytes = std::fs::read(&path).unwrap();
@@ -264,7 +278,7 @@ mod tests {
         assert_eq!(&bytes[chunk1..chunk1 + 4], &1i32.to_le_bytes());
         bytes[chunk1..chunk1 + 4].copy_from_slice(&0i32.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
-        let err = read_rgb_half_with_crate(&path, &header, 0, rgb).unwrap_err();
+        let err = read_rgb_half_with_crate(&path, &header, 0, rgb, 1.0).unwrap_err();
         assert!(
             err.contains("row 0 appears twice") || err.contains("row 1 is missing"),
             "{err}"

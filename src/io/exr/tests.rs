@@ -337,3 +337,40 @@ fn sampling_rules() {
     h.channels.list[3].sampling = Vec2(2, 1);
     assert_eq!(check_sampling(&h, &rgb).unwrap_err(), "R 2×1");
 }
+
+/// `read_exr_scaled` gives the values of `read_exr` times the file's
+/// factor, bit for bit (NaN and infinities included) with the same counts,
+/// on every file in `tests/data` (the direct half RGB route and the others).
+#[test]
+fn scaled_reading_is_reading_then_scaling() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let mut read = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "exr") {
+            continue;
+        }
+        let Ok(plain) = read_exr(&path) else { continue };
+        for scale in [
+            UnitScale {
+                given: Some(2.5),
+                default: 7.0,
+            },
+            UnitScale {
+                given: None,
+                default: 3.0,
+            },
+        ] {
+            let factor = scale.of(plain.white_luminance);
+            let want = plain.clone().scaled(factor);
+            let got = read_exr_scaled(&path, &ExrSelect::default(), scale).unwrap();
+            let bits = |v: &[[f32; 3]]| -> Vec<[u32; 3]> {
+                v.iter().map(|p| p.map(f32::to_bits)).collect()
+            };
+            assert_eq!(bits(&got.pixels), bits(&want.pixels), "{}", path.display());
+            assert_eq!(got.bad_pixels, plain.bad_pixels, "{}", path.display());
+        }
+        read += 1;
+    }
+    assert!(read >= 6, "only {read} files read");
+}
