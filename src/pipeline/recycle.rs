@@ -41,16 +41,6 @@ impl PlanePool {
             let _ = self.tx.try_send(planes);
         }
     }
-
-    /// Buffers in the pool now.
-    pub fn len(&self) -> usize {
-        self.rx.len()
-    }
-
-    /// Whether the pool holds no buffer.
-    pub fn is_empty(&self) -> bool {
-        self.rx.is_empty()
-    }
 }
 
 #[cfg(test)]
@@ -66,9 +56,9 @@ mod tests {
             pool.give(OutputPixels::Yuv(FusedYuv::empty_output(4, 2, 100.0)));
         }
         pool.give(OutputPixels::Rgb8(vec![[0; 3]; 8]));
-        assert_eq!(pool.len(), 2);
         let p = pool.take().expect("a buffer");
         assert_eq!((p.width, p.height, p.y.len()), (4, 2, 8));
-        assert_eq!(pool.len(), 1);
+        assert!(pool.take().is_some());
+        assert!(pool.take().is_none(), "more than its capacity, or RGB kept");
     }
 }
