@@ -66,6 +66,12 @@ pub fn check(args: CheckArgs) -> CliResult {
 
 pub fn run(args: RunArgs, quiet: bool) -> CliResult {
     let spec = load(&args.file, &args.sets)?;
+    if matches!(
+        spec.output,
+        adaptone::pipeline::config::OutputSpec::Video { .. }
+    ) {
+        no_huge_pages_for_the_encoder();
+    }
     let progress = if quiet {
         Progress::Quiet
     } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -189,5 +195,38 @@ fn summary(r: &pl::RunReport, what: &str) {
     }
     if let Some(t) = &r.trace {
         tracing::info!("trace: {}", t.display());
+    }
+}
+
+/// Transparent huge pages off for this process (`PR_SET_THP_DISABLE`) when
+/// it encodes video, unless `ADAPTONE_HUGE_PAGES=1`. libx264 asks for huge
+/// pages on its large buffers (`madvise`). On the bench machine (THP in
+/// `madvise` mode) 11 % of an encode's CPU went to the kernel zeroing
+/// 2 MiB pages at first touch, in the ffmpeg CLI's x264 encode as in ours;
+/// with them off an HDR10 → x264 veryfast run took 13 % less CPU. Runs
+/// without an encoder keep them: an EXR sequence to null took 4 % more CPU
+/// without (docs/PERFORMANCE.md, issue 13, eighth session). A failure (an
+/// old kernel) changes nothing.
+fn no_huge_pages_for_the_encoder() {
+    #[cfg(target_os = "linux")]
+    if std::env::var_os("ADAPTONE_HUGE_PAGES").is_none_or(|v| v != "1") {
+        // SAFETY: prctl with PR_SET_THP_DISABLE only sets a flag of this
+        // process, before the pipeline's threads start.
+        unsafe {
+            libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
+        }
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    /// The flag is this test process's own from then on (harmless here).
+    #[test]
+    fn an_encoding_run_turns_huge_pages_off() {
+        // SAFETY: prctl with PR_GET_THP_DISABLE only reads a flag of this process.
+        let get = || unsafe { libc::prctl(libc::PR_GET_THP_DISABLE, 0, 0, 0, 0) };
+        let keep = std::env::var_os("ADAPTONE_HUGE_PAGES").is_some_and(|v| v == "1");
+        super::no_huge_pages_for_the_encoder();
+        assert_eq!(get(), if keep { 0 } else { 1 });
     }
 }
