@@ -122,6 +122,16 @@ pub fn plan(args: PlanArgs) -> CliResult {
 }
 
 pub fn render(args: RenderArgs, quiet: bool) -> CliResult {
+    // Chunks of a video output are encoded here (an unreadable plan is
+    // reported by the render below).
+    if let Ok(spec) = split::Plan::read(&args.dir).and_then(|p| p.pipeline.spec())
+        && matches!(
+            spec.output,
+            adaptone::pipeline::config::OutputSpec::Video { .. }
+        )
+    {
+        super::run::no_huge_pages_for_the_encoder();
+    }
     let opts = RenderOptions {
         progress: if quiet {
             Progress::Quiet
