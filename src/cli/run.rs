@@ -199,14 +199,14 @@ fn summary(r: &pl::RunReport, what: &str) {
 }
 
 /// Transparent huge pages off for this process (`PR_SET_THP_DISABLE`) when
-/// it encodes video (`run`, and `render` of a video plan's chunks), unless `ADAPTONE_HUGE_PAGES=1`. libx264 asks for huge
-/// pages on its large buffers (`madvise`). On the bench machine (THP in
-/// `madvise` mode) 11 % of an encode's CPU went to the kernel zeroing
-/// 2 MiB pages at first touch, in the ffmpeg CLI's x264 encode as in ours;
-/// with them off an HDR10 → x264 veryfast run took 13 % less CPU. Runs
-/// without an encoder keep them: an EXR sequence to null took 4 % more CPU
-/// without (docs/PERFORMANCE.md, issue 13, eighth session). A failure (an
-/// old kernel) changes nothing.
+/// it encodes video (`run`, and `render` of a video plan's chunks), unless
+/// `ADAPTONE_HUGE_PAGES=1`. libx264 asks for huge pages on its large
+/// buffers (`madvise`). On the bench machine (THP in `madvise` mode) 11 % of
+/// an encode's CPU went to the kernel zeroing 2 MiB pages at first touch,
+/// in the ffmpeg CLI's x264 encode as in ours; with them off an HDR10 →
+/// x264 veryfast run took 13 % less CPU. Runs without an encoder keep them:
+/// an EXR sequence to null took 4 % more CPU without (docs/PERFORMANCE.md,
+/// issue 13, eighth session). A failure (an old kernel) changes nothing.
 pub(crate) fn no_huge_pages_for_the_encoder() {
     #[cfg(target_os = "linux")]
     if std::env::var_os("ADAPTONE_HUGE_PAGES").is_none_or(|v| v != "1") {
