@@ -21,9 +21,12 @@ pub struct PlanePool {
 }
 
 impl PlanePool {
-    /// A pool keeping at most `capacity` buffers (at least 1).
+    /// A pool keeping at most `capacity` buffers (0: keeps none, every
+    /// [`Self::give`] drops its planes).
     pub fn new(capacity: usize) -> Self {
-        let (tx, rx) = cb::bounded(capacity.max(1));
+        // With capacity 0 a send succeeds only into a waiting receive, and
+        // `take` never waits: nothing is ever kept.
+        let (tx, rx) = cb::bounded(capacity);
         PlanePool { tx, rx }
     }
 
@@ -60,5 +63,8 @@ mod tests {
         assert_eq!((p.width, p.height, p.y.len()), (4, 2, 8));
         assert!(pool.take().is_some());
         assert!(pool.take().is_none(), "more than its capacity, or RGB kept");
+        let none = PlanePool::new(0);
+        none.give(OutputPixels::Yuv(FusedYuv::empty_output(4, 2, 100.0)));
+        assert!(none.take().is_none(), "a pool of capacity 0 kept planes");
     }
 }

@@ -175,8 +175,13 @@ pub fn run(
     let budget = FrameBudget::new(frames_in_flight_bound(workers, queue));
     let budget = &budget;
     // Output planes the sink hands back, for later frames: at most one per
-    // tone-mapping worker and one more (`recycle`).
-    let pool = PlanePool::new(workers + 1);
+    // tone-mapping worker and one more (`recycle`); none kept for sinks
+    // whose planes no pass maps into (10-bit HDR video).
+    let pool = PlanePool::new(if ToneMap::maps_into_recycled(format) {
+        workers + 1
+    } else {
+        0
+    });
 
     let result = std::thread::scope(|scope| {
         // 1. Source (FFmpeg and file reads block: a plain thread).

@@ -31,6 +31,12 @@ impl ToneMap<'_> {
         encoding: OutputEncoding::Sdr(Encoding::Bt1886),
     };
 
+    /// Whether frames going to a sink of `format` can be mapped into
+    /// recycled planes (the 8-bit 4:2:0 passes; [`Self::frame`]'s `reuse`).
+    pub fn maps_into_recycled(format: OutputFormat) -> bool {
+        format == Self::SDR_420
+    }
+
     /// The planes of a frame the fused Y'CbCr pass maps, if it does.
     fn fused<'f>(&self, params: &FrameParams, frame: &'f Frame) -> Option<&'f YuvPlanes> {
         match &frame.pixels {

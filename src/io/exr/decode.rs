@@ -156,6 +156,16 @@ pub(crate) fn push_counted(
     count_runs(bad, n, |i| bad_flags(r[i], g[i], b[i]));
 }
 
+/// Multiplies every component by `s` (nothing to do for 1: the values,
+/// NaN payloads included, stay as stored).
+pub(super) fn scale_pixels(px: &mut [[f32; 3]], s: f32) {
+    if s != 1.0 {
+        for p in px {
+            *p = p.map(|c| c * s);
+        }
+    }
+}
+
 /// Pixel triples with their [`BadPixels`].
 pub(super) type CountedPixels = (Vec<[f32; 3]>, BadPixels);
 
@@ -292,11 +302,7 @@ pub(super) fn read_rgb_half_with_crate(
         let [r, g, b] = &buf;
         push_counted(&mut out, &mut bad, &r[..len], &g[..len], &b[..len]);
     }
-    if scale != 1.0 {
-        for px in &mut out {
-            *px = px.map(|c| c * scale);
-        }
-    }
+    scale_pixels(&mut out, scale);
     Ok(Some((out, bad)))
 }
 

@@ -69,12 +69,7 @@ pub struct HdrImage {
 impl HdrImage {
     /// Converts the values to absolute cd/m² with `scale` cd/m² per unit.
     pub fn scaled(mut self, scale: f64) -> Self {
-        let s = scale as f32;
-        if s != 1.0 {
-            for px in &mut self.pixels {
-                *px = px.map(|c| c * s);
-            }
-        }
+        decode::scale_pixels(&mut self.pixels, scale as f32);
         self
     }
 }

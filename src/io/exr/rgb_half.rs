@@ -244,6 +244,20 @@ mod tests {
         }
     }
 
+    /// The length is never set over rows no block delivered: a reader that
+    /// got no block refuses, naming the first row.
+    #[test]
+    fn rows_no_block_delivered_are_an_error() {
+        use exr::image::read::layers::{ChannelsReader, ReadChannels};
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/Tree_crop.exr");
+        let meta = MetaData::read_from_file(&path, false).unwrap();
+        let header = &meta.headers[0];
+        let rgb = half_rgb(header).expect("half RGB");
+        let read = super::ReadRgbHalf { rgb, scale: 1.0 };
+        let reader = read.create_channels_reader(header).unwrap();
+        assert_eq!(reader.into_channels().unwrap_err(), "row 0 is missing");
+    }
+
     /// An uncompressed 4×3 half RGB file, one row per chunk, with chunk 1
     /// relabelled as row 0: row 0 arrives twice and row 1 never.
     #[test]
