@@ -122,6 +122,27 @@ impl RgbHalfReader {
     }
 }
 
+/// The little-endian half samples `bytes` (`2 · out.len()` of them) as
+/// `f32`. Aligned bytes (as in the crate's block buffers) are read as halves
+/// in place; others are copied into `scratch` (`out.len()` long) first.
+fn half_line_to_f32(bytes: &[u8], scratch: &mut [f16], out: &mut [f32]) {
+    #[cfg(target_endian = "little")]
+    let in_place = <[f16] as zerocopy::FromBytes>::ref_from_bytes(bytes)
+        .ok()
+        .filter(|h| h.len() == out.len());
+    #[cfg(not(target_endian = "little"))]
+    let in_place: Option<&[f16]> = None;
+    match in_place {
+        Some(h) => h.convert_to_f32_slice(out),
+        None => {
+            for (h, b) in scratch.iter_mut().zip(bytes.chunks_exact(2)) {
+                *h = f16::from_bits(u16::from_le_bytes([b[0], b[1]]));
+            }
+            scratch.convert_to_f32_slice(out);
+        }
+    }
+}
+
 impl ChannelsReader for RgbHalfReader {
     type Channels = Result<CountedPixels, String>;
 
@@ -156,8 +177,7 @@ impl ChannelsReader for RgbHalfReader {
             let Some(k) = self.component.get(at.channel).copied().flatten() else {
                 continue;
             };
-            line.read_samples_into_slice(&mut self.line16)?;
-            self.line16.convert_to_f32_slice(&mut self.row[k]);
+            half_line_to_f32(line.value, &mut self.line16, &mut self.row[k]);
             if let Some((_, have)) = current.as_mut() {
                 *have |= 1 << k;
             }
@@ -260,6 +280,34 @@ mod tests {
 
     /// An uncompressed 4×3 half RGB file, one row per chunk, with chunk 1
     /// relabelled as row 0: row 0 arrives twice and row 1 never.
+    /// A line's halves are the same whether its bytes are aligned (read in
+    /// place) or not (copied first), and are its little-endian samples.
+    #[test]
+    fn half_lines_read_the_same_aligned_or_not() {
+        use half::f16;
+        let halves: Vec<u16> = (0..=u16::MAX).step_by(7).collect();
+        let n = halves.len();
+        let want: Vec<f32> = halves.iter().map(|&h| f16::from_bits(h).to_f32()).collect();
+        let mut store = vec![0u16; n + 1];
+        let raw: &mut [u8] = zerocopy::IntoBytes::as_mut_bytes(&mut store[..]);
+        let mut scratch = vec![f16::ZERO; n];
+        for offset in [0, 1] {
+            for (i, h) in halves.iter().enumerate() {
+                raw[offset + 2 * i..][..2].copy_from_slice(&h.to_le_bytes());
+            }
+            let line = &raw[offset..offset + 2 * n];
+            // Offset 0 takes the in-place route, offset 1 the copy.
+            let aligned = <[f16] as zerocopy::FromBytes>::ref_from_bytes(line).is_ok();
+            assert_eq!(aligned, offset == 0);
+            scratch.fill(f16::ZERO);
+            let mut out = vec![0f32; n];
+            super::half_line_to_f32(line, &mut scratch, &mut out);
+            for (i, (g, w)) in out.iter().zip(&want).enumerate() {
+                assert_eq!(g.to_bits(), w.to_bits(), "offset {offset}, sample {i}");
+            }
+        }
+    }
+
     #[test]
     fn a_row_given_twice_is_an_error_naming_it() {
         use exr::prelude::*;
