@@ -21,6 +21,7 @@
 // The polynomial coefficients are Cephes' as published (more digits than f32).
 #![allow(clippy::excessive_precision)]
 
+#[cfg(test)]
 const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
 const MIN_NORMAL: f32 = f32::MIN_POSITIVE;
 
@@ -58,18 +59,32 @@ pub fn log2_pos(x: f32) -> f32 {
     log2_normal(x.max(MIN_NORMAL))
 }
 
+/// `x = m·2^e` with `m` in [√½, √2) (√½ rounded to `f32`, as Cephes
+/// compares it) for a positive normal `x`: the exponent and the mantissa.
+///
+/// One integer add moves the boundary of the mantissa's interval from 1 to
+/// √½ before the exponent is read (as musl's `logf` does), where Cephes
+/// takes the mantissa in [½, 1) and doubles it below √½ (a compare and two
+/// selects more per call). The decomposition on a half-open interval one
+/// octave wide is unique, so both give the same `(m, e)`, bit for bit
+/// (tested against the Cephes form).
+#[inline(always)]
+fn reduce(x: f32) -> (i32, f32) {
+    const OFFSET: u32 = 0x3f80_0000 - SQRT_HALF_BITS;
+    let ix = x.to_bits().wrapping_add(OFFSET);
+    let e = (ix >> 23) as i32 - 127;
+    let m = f32::from_bits((ix & 0x007f_ffff) + SQRT_HALF_BITS);
+    (e, m)
+}
+
+/// The bits of √½ rounded to `f32` (`FRAC_1_SQRT_2`).
+const SQRT_HALF_BITS: u32 = 0x3f35_04f3;
+
 /// The exponent (as `f32`) and ln of the mantissa in [√½, √2) of a
 /// positive normal `x` (Cephes `logf`).
 #[inline(always)]
 fn log2_parts(x: f32) -> (f32, f32) {
-    let bits = x.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 126;
-    // Mantissa in [0.5, 1).
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000);
-    // Move to [√½, √2).
-    let small = m < SQRT_HALF;
-    e -= small as i32;
-    m = if small { m + m } else { m };
+    let (e, m) = reduce(x);
     let t = m - 1.0;
     let z = t * t;
     let mut p = 7.037_683_6e-2_f32;
@@ -88,6 +103,19 @@ fn log2_parts(x: f32) -> (f32, f32) {
 /// 2^x, see the module docs for the error bound and special values.
 #[inline(always)]
 pub fn exp2(x: f32) -> f32 {
+    let r = exp2_clamped(x);
+    let r = if x >= 128.0 { f32::INFINITY } else { r };
+    let r = if x < -126.0 { 0.0 } else { r };
+    if x.is_nan() { f32::NAN } else { r }
+}
+
+/// [`exp2`] without its special values: 2^x for x in [−126, 127], the
+/// same bits as [`exp2`] there; x outside clamps to that range (2^−126 and
+/// 2^127, never 0 or +∞), and NaN gives a meaningless finite value. For
+/// the kernels' arguments that are finite by construction: three compares
+/// and three selects fewer per call.
+#[inline(always)]
+pub fn exp2_clamped(x: f32) -> f32 {
     let xc = x.clamp(-126.0, 127.0);
     let i = xc.round_ties_even();
     let f = xc - i; // [−0.5, 0.5]
@@ -104,10 +132,7 @@ pub fn exp2(x: f32) -> f32 {
         .to_bits()
         .wrapping_sub(0x4b40_0000);
     let scale = f32::from_bits(biased << 23);
-    let r = two_f * scale;
-    let r = if x >= 128.0 { f32::INFINITY } else { r };
-    let r = if x < -126.0 { 0.0 } else { r };
-    if x.is_nan() { f32::NAN } else { r }
+    two_f * scale
 }
 
 /// c^e for c ≥ 0 as `exp2(e·log2 c)`, with c = 0 special-cased
@@ -116,6 +141,22 @@ pub fn exp2(x: f32) -> f32 {
 pub fn pow(c: f32, e: f32) -> f32 {
     let l = log2_pos(c);
     let r = exp2(e * l);
+    if c > 0.0 {
+        r
+    } else if e == 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// [`pow`] for finite `e ≥ 0` with [`exp2_clamped`]: the same bits as
+/// [`pow`] unless `c^e` is below 2^−126 (then 2^−126, not 0) or above 2^127.
+/// The kernels raise chroma ratios ≤ 10⁶ to exponents ≤ their clamp.
+#[inline(always)]
+pub fn pow_clamped(c: f32, e: f32) -> f32 {
+    let l = log2_pos(c);
+    let r = exp2_clamped(e * l);
     if c > 0.0 {
         r
     } else if e == 0.0 {
@@ -175,6 +216,76 @@ mod tests {
         assert_eq!(exp2(-200.0), 0.0);
         assert_eq!(exp2(0.0), 1.0);
         assert!(exp2(f32::NAN).is_nan());
+    }
+
+    /// The integer reduction gives the mantissa and exponent of the Cephes
+    /// form (mantissa in [½, 1), doubled below √½), bit for bit, over every
+    /// exponent of the positive normal numbers.
+    #[test]
+    fn reduction_matches_the_cephes_form() {
+        let cephes = |x: f32| {
+            let bits = x.to_bits();
+            let mut e = ((bits >> 23) & 0xff) as i32 - 126;
+            let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000);
+            let small = m < SQRT_HALF;
+            e -= small as i32;
+            m = if small { m + m } else { m };
+            (e, m)
+        };
+        let mut n = 0u32;
+        let mut x = MIN_NORMAL;
+        while x.is_finite() {
+            let (a, b) = (reduce(x), cephes(x));
+            assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()), "{x:e}");
+            n += 1;
+            x = f32::from_bits(x.to_bits() + 1 + (n % 4093) * 3);
+        }
+        // Both sides of the boundary at √½ in every octave, and the ends.
+        for k in -126..128 {
+            let s = SQRT_HALF * 2f32.powi(k);
+            for v in [
+                s,
+                f32::from_bits(s.to_bits() - 1),
+                f32::from_bits(s.to_bits() + 1),
+            ] {
+                if v.is_normal() {
+                    let (a, b) = (reduce(v), cephes(v));
+                    assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()), "{v:e}");
+                }
+            }
+        }
+        assert!(n > 200_000);
+        assert_eq!(SQRT_HALF.to_bits(), SQRT_HALF_BITS);
+        for v in [MIN_NORMAL, f32::MAX, 1.0, 2.0, 0.5] {
+            let (a, b) = (reduce(v), cephes(v));
+            assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()), "{v:e}");
+        }
+    }
+
+    /// On [−126, 127] the clamped forms are the full ones, bit for bit;
+    /// outside they clamp.
+    #[test]
+    fn clamped_forms_are_the_full_ones_in_range() {
+        let mut x = -126.0f32;
+        while x <= 127.0 {
+            assert_eq!(exp2_clamped(x).to_bits(), exp2(x).to_bits(), "{x}");
+            x += 0.000_913;
+        }
+        assert_eq!(exp2_clamped(200.0), 2f32.powi(127));
+        assert_eq!(exp2_clamped(f32::INFINITY), 2f32.powi(127));
+        assert_eq!(exp2_clamped(-200.0), f32::MIN_POSITIVE);
+        for i in 0..2000 {
+            let c = 10f32.powf(-6.0 + 12.0 * i as f32 / 2000.0);
+            for e in [0.0f32, 0.01, 0.14, 0.5, 0.9, 1.0, 1.7] {
+                assert_eq!(
+                    pow_clamped(c, e).to_bits(),
+                    pow(c, e).to_bits(),
+                    "{c:e}^{e}"
+                );
+            }
+        }
+        assert_eq!(pow_clamped(0.0, 0.0), 1.0);
+        assert_eq!(pow_clamped(0.0, 0.5), 0.0);
     }
 
     #[test]

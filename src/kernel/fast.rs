@@ -20,7 +20,7 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::{exp2, log2_pos, pow};
+use super::approx::{exp2, exp2_clamped, log2_pos, pow_clamped};
 use super::oetf::{Oetf8, OetfF};
 use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
@@ -235,7 +235,9 @@ pub fn direct_tone<const RODS: bool>(
         f32::NEG_INFINITY
     });
     // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
-    let qc = lanes!(i => exp2(k.n * (k.log2_sigma_c - ly[i])));
+    // The argument is finite (ly is), and in [−126, 127] for any σ and
+    // luminance the model admits, where the clamped exp2 is exp2.
+    let qc = lanes!(i => exp2_clamped(k.n * (k.log2_sigma_c - ly[i])));
     let rc = lanes!(i => 1.0 / (1.0 + qc[i]));
     let r_rod = if RODS {
         lanes!(i => k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr[i]))))
@@ -249,7 +251,7 @@ pub fn direct_tone<const RODS: bool>(
     // κ·s = min(κ, 1), s = 1/max(κ, 1); s = 0 is the cone-only case (Y′ = 0).
     // One exp2 for both: 2^min(lk, 0) and 2^−max(lk, 0) are 2^−|lk| and 1.
     let lk = lanes!(i => k.n.mul_add(ly[i] - lyr[i], k.log2_kappa0).clamp(-99.657, 99.657));
-    let t = lanes!(i => exp2(-lk[i].abs()));
+    let t = lanes!(i => exp2_clamped(-lk[i].abs()));
     let ks = lanes!(i => if lk[i] < 0.0 { t[i] } else { 1.0 });
     let s = lanes!(i => if yr[i] > 0.0 {
         if lk[i] < 0.0 { 1.0 } else { t[i] }
@@ -275,7 +277,8 @@ pub fn direct_tone<const RODS: bool>(
         0.0
     });
     let ld = lanes!(i => {
-        let ld = exp2(log2_pos(v[i]).mul_add(k.inv_n, k.log2_sigma_cd));
+        // Below 2^−126 cd/m² the clamp keeps 2^−126: display black either way.
+        let ld = exp2_clamped(log2_pos(v[i]).mul_add(k.inv_n, k.log2_sigma_cd));
         if v[i] > 0.0 { ld } else { 0.0 }
     });
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
@@ -417,8 +420,8 @@ pub fn block_planar<T: Tone>(k: &Consts, tone: &T, c: &[[f32; LANES]; 3]) -> [[f
     if !all_one {
         for i in 0..LANES {
             let one = e[i] == 1.0;
-            let px = pow(cx[i], e[i]);
-            let pz = pow(cz[i], e[i]);
+            let px = pow_clamped(cx[i], e[i]);
+            let pz = pow_clamped(cz[i], e[i]);
             cx[i] = if one { cx[i] } else { px };
             cz[i] = if one { cz[i] } else { pz };
         }
