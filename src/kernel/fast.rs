@@ -20,7 +20,7 @@
 // Lane loops index several arrays in lock step on purpose (they vectorise).
 #![allow(clippy::needless_range_loop)]
 
-use super::approx::{exp2, exp2_clamped, log2_pos, pow_clamped};
+use super::approx::{exp2_clamped, log2_pos, pow_clamped};
 use super::oetf::{Oetf8, OetfF};
 use super::{KernelDecisions, OutputBuffer};
 use crate::colour::gamut::BT709_Y;
@@ -240,7 +240,13 @@ pub fn direct_tone<const RODS: bool>(
     let qc = lanes!(i => exp2_clamped(k.n * (k.log2_sigma_c - ly[i])));
     let rc = lanes!(i => 1.0 / (1.0 + qc[i]));
     let r_rod = if RODS {
-        lanes!(i => k.b_r / (1.0 + exp2(k.n * (k.log2_sigma_r - lyr[i]))))
+        // Y′ = 0 (log −∞) has no rod response: the full exp2's +∞ gave 0
+        // there; elsewhere the argument is finite and in range.
+        lanes!(i => if yr[i] > 0.0 {
+            k.b_r / (1.0 + exp2_clamped(k.n * (k.log2_sigma_r - lyr[i])))
+        } else {
+            0.0
+        })
     } else {
         [0.0; LANES]
     };
