@@ -139,15 +139,7 @@ pub fn exp2_clamped(x: f32) -> f32 {
 /// (`0^0 = 1`, `0^e = 0` for e > 0; MODEL_NOTES S17).
 #[inline(always)]
 pub fn pow(c: f32, e: f32) -> f32 {
-    let l = log2_pos(c);
-    let r = exp2(e * l);
-    if c > 0.0 {
-        r
-    } else if e == 0.0 {
-        1.0
-    } else {
-        0.0
-    }
+    zero_base(c, e, exp2(e * log2_pos(c)))
 }
 
 /// [`pow`] for finite `e ≥ 0` with [`exp2_clamped`]: the same bits as
@@ -155,8 +147,13 @@ pub fn pow(c: f32, e: f32) -> f32 {
 /// The kernels raise chroma ratios ≤ 10⁶ to exponents ≤ their clamp.
 #[inline(always)]
 pub fn pow_clamped(c: f32, e: f32) -> f32 {
-    let l = log2_pos(c);
-    let r = exp2_clamped(e * l);
+    zero_base(c, e, exp2_clamped(e * log2_pos(c)))
+}
+
+/// `r` (c^e computed from the logs) for c > 0; for c = 0, `0^0 = 1` and
+/// `0^e = 0`.
+#[inline(always)]
+fn zero_base(c: f32, e: f32, r: f32) -> f32 {
     if c > 0.0 {
         r
     } else if e == 0.0 {
