@@ -17,6 +17,10 @@
 //! `log2(+∞) = +∞`, `log2(x < 0 or NaN) = NaN`; `exp2(−∞) = 0`,
 //! `exp2(x ≥ 128) = +∞`, `exp2(x < −126) = 0`; `pow(0, 0) = 1` and
 //! `pow(0, e > 0) = 0` (never `exp2(0·(−∞)) = NaN`).
+//!
+//! The kernels call [`log2_pos`], [`exp2_clamped`] and [`pow_clamped`]:
+//! the same bits on the arguments they pass (positive normal, and within
+//! [−126, 127] for exp2), without the selects for the special values.
 
 // The polynomial coefficients are Cephes' as published (more digits than f32).
 #![allow(clippy::excessive_precision)]
