@@ -235,8 +235,9 @@ pub fn direct_tone<const RODS: bool>(
         f32::NEG_INFINITY
     });
     // S10, S11 (eqs. 1, 2, 5), logistic form: q = (σ/L)^n, r = 1/(1+q), 1−r = q/(1+q).
-    // The argument is finite (ly is), and in [−126, 127] for any σ and
-    // luminance the model admits, where the clamped exp2 is exp2.
+    // The argument is finite (ly is). Within [−126, 127] the clamped exp2
+    // is exp2; beyond it (a luminance some 40 decades from σ) it keeps
+    // 2^127, so r ≈ 6·10⁻³⁹ where exp2's ∞ gave 0 (and q·r stays finite).
     let qc = lanes!(i => exp2_clamped(k.n * (k.log2_sigma_c - ly[i])));
     let rc = lanes!(i => 1.0 / (1.0 + qc[i]));
     let r_rod = if RODS {

@@ -278,8 +278,6 @@ mod tests {
         assert_eq!(reader.into_channels().unwrap_err(), "row 0 is missing");
     }
 
-    /// An uncompressed 4×3 half RGB file, one row per chunk, with chunk 1
-    /// relabelled as row 0: row 0 arrives twice and row 1 never.
     /// A line's halves are the same whether its bytes are aligned (read in
     /// place) or not (copied first), and are its little-endian samples.
     #[test]
@@ -308,6 +306,8 @@ mod tests {
         }
     }
 
+    /// An uncompressed 4×3 half RGB file, one row per chunk, with chunk 1
+    /// relabelled as row 0: row 0 arrives twice and row 1 never.
     #[test]
     fn a_row_given_twice_is_an_error_naming_it() {
         use exr::prelude::*;
