@@ -81,8 +81,8 @@ fn reduce(x: f32) -> (i32, f32) {
     (e, m)
 }
 
-/// The bits of √½ rounded to `f32` (`FRAC_1_SQRT_2`).
-const SQRT_HALF_BITS: u32 = 0x3f35_04f3;
+/// The bits of √½ rounded to `f32`.
+const SQRT_HALF_BITS: u32 = std::f32::consts::FRAC_1_SQRT_2.to_bits();
 
 /// The exponent (as `f32`) and ln of the mantissa in [√½, √2) of a
 /// positive normal `x` (Cephes `logf`).
@@ -256,7 +256,6 @@ mod tests {
             }
         }
         assert!(n > 200_000);
-        assert_eq!(SQRT_HALF.to_bits(), SQRT_HALF_BITS);
         for v in [MIN_NORMAL, f32::MAX, 1.0, 2.0, 0.5] {
             let (a, b) = (reduce(v), cephes(v));
             assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()), "{v:e}");

@@ -124,8 +124,16 @@ impl RgbHalfReader {
 
 /// The little-endian half samples `bytes` (`2 · out.len()` of them) as
 /// `f32`. Aligned bytes (as in the crate's block buffers) are read as halves
-/// in place; others are copied into `scratch` (`out.len()` long) first.
-fn half_line_to_f32(bytes: &[u8], scratch: &mut [f16], out: &mut [f32]) {
+/// in place; others are copied into `scratch` (`out.len()` long) first. A
+/// line of another length is an error (as the crate's own read was).
+fn half_line_to_f32(bytes: &[u8], scratch: &mut [f16], out: &mut [f32]) -> UnitResult {
+    if bytes.len() != 2 * out.len() || scratch.len() != out.len() {
+        return Err(invalid(format!(
+            "a line of {} bytes for {} half samples",
+            bytes.len(),
+            out.len()
+        )));
+    }
     #[cfg(target_endian = "little")]
     let in_place = <[f16] as zerocopy::FromBytes>::ref_from_bytes(bytes)
         .ok()
@@ -141,6 +149,7 @@ fn half_line_to_f32(bytes: &[u8], scratch: &mut [f16], out: &mut [f32]) {
             scratch.convert_to_f32_slice(out);
         }
     }
+    Ok(())
 }
 
 impl ChannelsReader for RgbHalfReader {
@@ -177,7 +186,7 @@ impl ChannelsReader for RgbHalfReader {
             let Some(k) = self.component.get(at.channel).copied().flatten() else {
                 continue;
             };
-            half_line_to_f32(line.value, &mut self.line16, &mut self.row[k]);
+            half_line_to_f32(line.value, &mut self.line16, &mut self.row[k])?;
             if let Some((_, have)) = current.as_mut() {
                 *have |= 1 << k;
             }
@@ -299,10 +308,15 @@ mod tests {
             assert_eq!(aligned, offset == 0);
             scratch.fill(f16::ZERO);
             let mut out = vec![0f32; n];
-            super::half_line_to_f32(line, &mut scratch, &mut out);
+            super::half_line_to_f32(line, &mut scratch, &mut out).unwrap();
             for (i, (g, w)) in out.iter().zip(&want).enumerate() {
                 assert_eq!(g.to_bits(), w.to_bits(), "offset {offset}, sample {i}");
             }
+            // A line a byte short is an error on either route, never a row
+            // with stale samples.
+            let short = &raw[offset..offset + 2 * n - 1];
+            let err = super::half_line_to_f32(short, &mut scratch, &mut out).unwrap_err();
+            assert!(err.to_string().contains("half samples"), "{err}");
         }
     }
 
