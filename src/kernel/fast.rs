@@ -290,33 +290,29 @@ pub fn direct_tone<const RODS: bool>(
     });
     // S17 (eq. 7): S_s = n·B_c·r(1−r); at the display (σ_cd/L_d)^n = 1/v, so
     // r_d = v/(1+v), 1 − r_d = 1/(1+v) and S_d = n·B_cd·v/(1+v)².
-    let inv_1v = lanes!(i => 1.0 / (1.0 + v[i]));
-    let rd = lanes!(i => v[i] * inv_1v[i]);
+    // e = S_s/max(S_d, 10⁻³⁰) with the (1+v)² moved to the numerator: one
+    // division (v ≤ v_clip, so (1+v)² stays finite).
     let e = lanes!(i => {
         let s_s = k.b_c * rc[i] * (qc[i] * rc[i]);
-        let s_d = k.b_cd * rd[i] * inv_1v[i];
-        (s_s / s_d.max(1e-30)).min(k.e_max)
+        let sq = (1.0 + v[i]) * (1.0 + v[i]);
+        let den = (k.b_cd * v[i]).max(1e-30 * sq);
+        (s_s * sq / den).min(k.e_max)
     });
     // S18 (eq. 34, D11): display rod response r(L_d·Y′/Y; σ_rd) = v/(v + κ).
     let f = if RODS {
         // f = (f_s − f_d)/(1 − f_d) in the 0/0-free form of
-        // model::pixel::colour_terms: 1 − (R_cone/R_lum)·(1 + r_rd/r_cd).
-        let cone_share = lanes!(i => if r_lum[i] > 0.0 {
-            1.0 - r_rod[i] / r_lum[i]
-        } else {
-            1.0
-        });
-        let r_rd = lanes!(i => {
-            let vs = v[i] * s[i];
-            k.b_rd * (vs / (vs + ks[i]))
-        });
+        // model::pixel::colour_terms: 1 − (R_cone/R_lum)·(1 + r_rd/r_cd),
+        // with R_cone = B_c·r_c and, for v > 0, r_rd/r_cd =
+        // (B_rd/B_cd)·s(1+v)/(vs + κs) (r_cd = B_cd·v/(1+v), r_rd =
+        // B_rd·vs/(vs + κs)); for v = 0 the rod term is 0. Over one
+        // denominator, one division where there were three. R_lum = 0 gives
+        // +∞ or NaN, that is f = 0 after the clamp, as before.
+        let rd_cd = k.b_rd / k.b_cd;
         lanes!(i => {
-            let r_cd = k.b_cd * rd[i];
-            let f = if r_cd > 0.0 {
-                1.0 - cone_share[i] * (1.0 + r_rd[i] / r_cd)
-            } else {
-                1.0 - cone_share[i]
-            };
+            let vs = v[i] * s[i];
+            let d = vs + ks[i];
+            let rod = if v[i] > 0.0 { rd_cd * s[i] * (1.0 + v[i]) } else { 0.0 };
+            let f = 1.0 - (k.b_c * rc[i]) * (d + rod) / (r_lum[i] * d);
             if f.is_nan() { 0.0 } else { f.clamp(0.0, 1.0) }
         })
     } else {
