@@ -4,11 +4,15 @@
 //! lanes vectorises inside a runtime-dispatched SIMD context.
 //!
 //! Accuracy (measured by the unit tests below over dense sweeps):
-//! - [`log2`]: Cephes `logf` polynomial on a mantissa in [√½, √2); error
-//!   ≤ 3·10⁻⁷·max(1, |log2 x|) for any positive finite input (subnormals
-//!   included), i.e. a few ulp of the result.
-//! - [`exp2`]: Cephes `exp2f` degree-6 polynomial on [−½, ½]; relative error
-//!   ≤ 2·10⁻⁷ on [−126, 127].
+//! - [`log2`]: Cephes' `logf` form, ln(1+t) = t − t²/2 + t³·P(t) on a
+//!   mantissa in [√½, √2), with a degree-5 P (fitted to the maximum error by
+//!   reweighted least squares; Cephes' degree 8 is more than `f32` can hold:
+//!   the longer polynomial measured 0.6·10⁻⁷, this one 1.5·10⁻⁷, for three
+//!   fewer FMAs); error ≤ 3·10⁻⁷·max(1, |log2 x|) for any positive finite
+//!   input (subnormals included), i.e. a few ulp of the result.
+//! - [`exp2`]: 2^f = 1 + f·Q(f) on [−½, ½] with a degree-4 Q fitted the same
+//!   way (Cephes' `exp2f` has degree 5: 0.8·10⁻⁷ measured, this one
+//!   1.6·10⁻⁷, one FMA fewer); relative error ≤ 2·10⁻⁷ on [−126, 127].
 //! - [`pow`] `= exp2(e·log2 c)`: relative error ≤ 2·10⁻⁷ + |e·log2 c|·2·10⁻⁷
 //!   (≤ 5·10⁻⁶ for the chroma ratios of S17, which the kernels clamp to
 //!   [0, 10⁶]).
@@ -22,7 +26,7 @@
 //! the same bits on the arguments they pass (positive normal, and within
 //! [−126, 127] for exp2), without the selects for the special values.
 
-// The polynomial coefficients are Cephes' as published (more digits than f32).
+// The polynomial coefficients are written with more digits than f32 holds.
 #![allow(clippy::excessive_precision)]
 
 #[cfg(test)]
@@ -91,15 +95,12 @@ fn log2_parts(x: f32) -> (f32, f32) {
     let (e, m) = reduce(x);
     let t = m - 1.0;
     let z = t * t;
-    let mut p = 7.037_683_6e-2_f32;
-    p = p.mul_add(t, -1.151_461e-1);
-    p = p.mul_add(t, 1.167_699_9e-1);
-    p = p.mul_add(t, -1.242_014_1e-1);
-    p = p.mul_add(t, 1.424_932_3e-1);
-    p = p.mul_add(t, -1.666_805_8e-1);
-    p = p.mul_add(t, 2.000_071_4e-1);
-    p = p.mul_add(t, -2.499_999_4e-1);
-    p = p.mul_add(t, 3.333_333_1e-1);
+    let mut p = -1.022_422_016e-1_f32;
+    p = p.mul_add(t, 1.614_118_069e-1);
+    p = p.mul_add(t, -1.716_690_361e-1);
+    p = p.mul_add(t, 1.991_023_868e-1);
+    p = p.mul_add(t, -2.498_057_485e-1);
+    p = p.mul_add(t, 3.333_469_033e-1);
     let y = (p * t * z) - 0.5 * z;
     (e as f32, t + y)
 }
@@ -123,12 +124,11 @@ pub fn exp2_clamped(x: f32) -> f32 {
     let xc = x.clamp(-126.0, 127.0);
     let i = xc.round_ties_even();
     let f = xc - i; // [−0.5, 0.5]
-    let mut p = 1.535_336_2e-4_f32;
-    p = p.mul_add(f, 1.339_887_4e-3);
-    p = p.mul_add(f, 9.618_437e-3);
-    p = p.mul_add(f, 5.550_332_5e-2);
-    p = p.mul_add(f, 2.402_264_8e-1);
-    p = p.mul_add(f, 6.931_472e-1);
+    let mut p = 1.326_470_869e-3_f32;
+    p = p.mul_add(f, 9.671_511_129e-3);
+    p = p.mul_add(f, 5.550_733_954e-2);
+    p = p.mul_add(f, 2.402_224_243e-1);
+    p = p.mul_add(f, 6.931_470_037e-1);
     let two_f = p.mul_add(f, 1.0);
     // 2^i from the bits of i + 127 + 1.5·2²³ (exact for integers in range;
     // avoids a float → int conversion, which does not vectorise).
