@@ -307,8 +307,9 @@ pub fn direct_tone<const RODS: bool>(
         // B_rd·vs/(vs + κs)); for v = 0 the rod term is 0. Over one
         // denominator, one division where there were three. R_lum = 0 gives
         // +∞ or NaN, that is f = 0 after the clamp, as before.
-        // B_cd = 0 (no display cones) has r_cd = 0: no rod term, as before.
-        let rd_cd = if k.b_cd > 0.0 { k.b_rd / k.b_cd } else { 0.0 };
+        // B_cd = I0/(I0 + A_d) > 0 for the display's finite adaptation
+        // (model::display), so the ratio is finite.
+        let rd_cd = k.b_rd / k.b_cd;
         lanes!(i => {
             let vs = v[i] * s[i];
             let d = vs + ks[i];
