@@ -48,6 +48,80 @@ fn display() -> DisplayParams {
     DisplayParams::new(&Display::default(), &ModelParams::default())
 }
 
+/// How far the fast Y'CbCr statistic may be from the reference, cone
+/// `[0]` and rod `[1]`, from the error of its decode: the table decodes
+/// each channel within 5·10⁻⁵ relative (`kernel::decode`'s test), taken
+/// as `EPS` = 10⁻⁴ with the `f32` arithmetic. A sample's luminance
+/// Σ w_c·C_c then moves by at most EPS·Σ|w_c|·C_c: relative to itself
+/// for the cone's positive weights, but far more for the rod's
+/// (−0.702·X + …), whose sum cancels for saturated colours.
+///
+/// - `ambiguous`: samples that close to the validity floor, which one
+///   statistic may count and the other not.
+/// - `ln`: the largest |ln G_fast − ln G_ref|: the mean of the sure
+///   samples' log errors, plus, for each ambiguous sample, twice its
+///   largest distance in log from the sure samples' mean over their count
+///   (counting or dropping it moves the mean by at most that), plus 10⁻⁵
+///   for the `f32` logs and sums.
+#[derive(Debug)]
+struct StatTolerance {
+    ambiguous: [u64; 2],
+    ln: [f64; 2],
+}
+
+fn stat_tolerance(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> StatTolerance {
+    const EPS: f64 = 1e-4;
+    let lin = planes.to_linear();
+    let m = planes.signal.primaries.rgb_to_xyz();
+    let rod = adaptone::model::input::ROD_FROM_XYZ;
+    let rows: [[f64; 3]; 2] = [
+        m[1],
+        std::array::from_fn(|j| (0..3).map(|i| rod[i] * m[i][j]).sum()),
+    ];
+    let (w, h) = (planes.width, planes.height);
+    // Per luminance: the sure samples' (log, log error), the ambiguous ones' largest log.
+    let mut sure: [Vec<(f64, f64)>; 2] = Default::default();
+    let mut amb: [Vec<f64>; 2] = Default::default();
+    for cy in 0..h.div_ceil(stride) {
+        for cx in 0..w.div_ceil(stride) {
+            let (dx, dy) = adaptone::model::statistic::cell_pixel(stride, cx, cy);
+            let (x, y) = (cx * stride + dx, cy * stride + dy);
+            if x >= w || y >= h {
+                continue;
+            }
+            let c = lin[y * w + x].map(f64::from);
+            for (k, row) in rows.iter().enumerate() {
+                let v = (0..3).map(|i| row[i] * c[i]).sum::<f64>().max(0.0);
+                let e = EPS * (0..3).map(|i| row[i].abs() * c[i]).sum::<f64>();
+                if v - e >= p.l_floor {
+                    let err = -(1.0 - e / v).ln();
+                    sure[k].push((v.min(p.l_ceil).ln(), err));
+                } else if v + e >= p.l_floor {
+                    amb[k].push((v + e).min(p.l_ceil).ln());
+                }
+            }
+        }
+    }
+    let ln = std::array::from_fn(|k| {
+        let n = sure[k].len() as f64;
+        if n == 0.0 {
+            return f64::INFINITY;
+        }
+        let mean = sure[k].iter().map(|s| s.0).sum::<f64>() / n;
+        let err = sure[k].iter().map(|s| s.1).sum::<f64>() / n;
+        let floor = p.l_floor.ln();
+        let moved: f64 = amb[k]
+            .iter()
+            .map(|&hi| (hi - mean).abs().max((floor - mean).abs()) + err)
+            .sum();
+        err + 2.0 * moved / n + 1e-5
+    });
+    StatTolerance {
+        ambiguous: [amb[0].len() as u64, amb[1].len() as u64],
+        ln,
+    }
+}
+
 /// Display-linear output of `k` (mapped in chunks of odd size, to exercise tails).
 fn linear(k: &dyn Kernel, fp: &FrameParams, s: &Scene, px: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let p = k.prepare(fp, &s.space);
@@ -417,8 +491,11 @@ proptest! {
     /// The fast Y'CbCr statistic samples the reference's pixels at any
     /// stride, size and chroma layout (narrow, short and odd frames: partial
     /// cells, the per-lane path and the constant-lane path of 2 × 2 cells),
-    /// within 5·10⁻⁴, with the same pixel counts (the codes keep every
-    /// pixel well above the validity floor).
+    /// within what its decode's error allows ([`stat_tolerance`]): the
+    /// codes keep every cone luminance well above the validity floor, so
+    /// the cone counts are equal, but saturated pixels' rod luminances
+    /// cancel, down to 0 (issue 13: such a case failed the old fixed bound
+    /// of 5·10⁻⁴ about once in a few thousand cases).
     #[test]
     fn fast_statistic_any_stride_and_size(
         w in 1usize..140,
@@ -454,8 +531,11 @@ proptest! {
             }
             out
         });
-        prop_assert!((f.g_cone / r.g_cone - 1.0).abs() <= 5e-4, "{:?} vs {:?}", f, r);
-        prop_assert!((f.g_rod / r.g_rod - 1.0).abs() <= 5e-4, "{:?} vs {:?}", f, r);
+        let tol = stat_tolerance(&planes, stride, &p);
+        prop_assert_eq!(tol.ambiguous[0], 0, "cone luminances near the floor: {:?}", tol);
+        prop_assert!(f.valid_rod.abs_diff(r.valid_rod) <= tol.ambiguous[1], "{:?} vs {:?}, {:?}", f, r, tol);
+        prop_assert!((f.g_cone / r.g_cone).ln().abs() <= tol.ln[0], "{:?} vs {:?}, {:?}", f, r, tol);
+        prop_assert!((f.g_rod / r.g_rod).ln().abs() <= tol.ln[1], "{:?} vs {:?}, {:?}", f, r, tol);
     }
 
     /// The fused Y'CbCr pass accepts any u16 codes (even above the bit

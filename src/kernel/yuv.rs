@@ -7,9 +7,15 @@
 //!   `f32` decode of [`super::decode::DecodeTable`] and the `f32` log2 of
 //!   [`super::approx`] instead of the `f64` reference decode, each row
 //!   summed in `LANES` (32) `f32` lane sums added in `f64` at the row's end. **Difference**:
-//!   not bit-identical; |G_fast/G_ref − 1| ≤ 5·10⁻⁴ (tested, PQ 10-bit), and a
-//!   pixel within that margin of the 10⁻⁶ cd/m² validity floor can fall on
-//!   the other side of it.
+//!   not bit-identical. Each channel decodes within 5·10⁻⁵ relative, so a
+//!   sample's luminance Σ w_c·C_c moves by at most about 10⁻⁴·Σ|w_c|·C_c:
+//!   10⁻⁴ of itself for the cone luminance (positive weights), but more
+//!   for the rod luminance of saturated colours, whose weights (−0.702·X +
+//!   1.039·Y + 0.433·Z) cancel; and a sample that close to the 10⁻⁶ cd/m²
+//!   validity floor can fall on its other side. |G_fast/G_ref − 1| ≤
+//!   5·10⁻⁴ on the real crops (PQ 10-bit); on random codes the bound that
+//!   follows from the per-sample one is tested (`tests/kernels.rs`,
+//!   `fast_statistic_any_stride_and_size`).
 //! - [`FusedYuv`]: **one pass** from decoded planes (e.g. 10-bit PQ BT.2020
 //!   4:2:0) to encoded BT.709 Y'CbCr 4:2:0 (8-bit, limited range, BT.1886):
 //!   per 2×2 block, 4 lumas + 1 chroma pair in, 4 lumas + 1 chroma pair out,
