@@ -45,6 +45,9 @@ fn cases() -> Vec<(&'static str, String, u64, u64, &'static [&'static str])> {
         ("10-bit x264", "input: {kind: synthetic, scene: tunnel}\noutput:\n  kind: video\n  path: out.mp4\n  bits: 10\n".into(), 5, 9, &["libx265"]),
         ("stat_stride zero", format!("{io}model:\n  stat_stride: 0\n"), 7, 16, &["model.stat_stride", "1–64"]),
         ("stat_stride too large", format!("{io}model:\n  stat_stride: 65\n"), 7, 16, &["model.stat_stride", "65"]),
+        ("stat_stride word", format!("{io}model:\n  stat_stride: fast\n"), 7, 16, &["fast", "auto"]),
+        ("stat_stride negative", format!("{io}model:\n  stat_stride: -2\n"), 7, 16, &["-2", "1–64"]),
+        ("stat_stride fraction", format!("{io}model:\n  stat_stride: 2.5\n"), 7, 16, &["1–64", "auto"]),
     ]
 }
 

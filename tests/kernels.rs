@@ -711,6 +711,91 @@ fn decimated_statistic_keeps_its_bounds() {
     }
 }
 
+/// `model.stat_stride: auto` (docs/MODEL.md, "The frame statistic,
+/// decimated") on a whole 1080p frame: the four real crops tiled 6 × 4
+/// (each scene beside the others, the night one beside the day ones: a
+/// frame of wide log range), as HDR10 4:2:0. Auto takes N = 4 there
+/// (129 600 samples). G moves by at most 3 % from the full statistic, the
+/// bound of stride 2 on a crop (measured 1.5 %, the rod's; 0.4 % at
+/// stride 2; the 1080p bench clip's 0.27 %), and the steady-state picture
+/// of each crop by ΔE₀₀ p99 ≤ 1 and mean ≤ 0.1, the bounds of stride 2 on
+/// a crop (measured p99 ≤ 0.33, mean ≤ 0.056).
+#[test]
+fn auto_stat_stride_keeps_its_bounds_on_a_1080p_frame() {
+    use adaptone::model::statistic::StatStride;
+    let (w, h) = (1920, 1080);
+    let n = StatStride::Auto.for_size(w, h);
+    assert_eq!(n, 4);
+    let d = display();
+    let p = ModelParams::default();
+    let all = real_scenes();
+    // Each scene in BT.2020, then tiled: tile (tx, ty) shows scene (tx + ty) mod 4.
+    let bt2020: Vec<Vec<[f32; 3]>> = all
+        .iter()
+        .map(|s| {
+            let m = adaptone::colour::mat3_mul(&Primaries::BT2020.xyz_to_rgb(), &s.space.to_xyz());
+            s.pixels
+                .iter()
+                .map(|px| adaptone::colour::mat3_vec(&m, px.map(f64::from)).map(|v| v as f32))
+                .collect()
+        })
+        .collect();
+    let (tw, th) = (all[0].width, all[0].height);
+    assert!(all.iter().all(|s| (s.width, s.height) == (tw, th)));
+    let mut px = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let k = (x / tw + y / th) % all.len();
+            px.push(bt2020[k][(y % th) * tw + x % tw]);
+        }
+    }
+    let planes = encode_planes(&px, w, h, hdr10_signal(), Chroma::Cs420);
+    let full = reference_statistic_yuv(&planes, 1, &p);
+    let auto = reference_statistic_yuv(&planes, n, &p);
+    let moved = (auto.g_cone / full.g_cone - 1.0)
+        .abs()
+        .max((auto.g_rod / full.g_rod - 1.0).abs());
+    let fast = fast_statistic_yuv(&planes, n, &p);
+    assert!(
+        (fast.g_cone / auto.g_cone - 1.0).abs() <= 5e-4
+            && (fast.g_rod / auto.g_rod - 1.0).abs() <= 5e-4,
+        "fast {fast:?} vs reference {auto:?}"
+    );
+    let fp = |st: adaptone::model::FrameStatistic| {
+        FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p)
+    };
+    let (fa, fb) = (fp(full), fp(auto));
+    let mut report = format!("1080p tiles, stride {n}: G moved {moved:.2e}\n");
+    let (mut worst_p99, mut worst_mean) = (0.0f64, 0.0f64);
+    for (s, lin) in all.iter().zip(&bt2020) {
+        let scene = Scene {
+            space: PixelSpace::LinearRgb(Primaries::BT2020),
+            pixels: lin.clone(),
+            ..s.clone()
+        };
+        let a = linear(&Reference, &fa, &scene, lin);
+        let b = linear(&Reference, &fb, &scene, lin);
+        let mut de: Vec<f64> = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| {
+                ciede2000(
+                    linear_rgb_to_lab(x.map(f64::from)),
+                    linear_rgb_to_lab(y.map(f64::from)),
+                )
+            })
+            .collect();
+        let adaptone::metrics::DeltaEStats { mean, p99, .. } =
+            adaptone::metrics::DeltaEStats::from_values(&mut de);
+        report += &format!("{}: ΔE mean {mean:.4} p99 {p99:.3}\n", s.name);
+        worst_p99 = worst_p99.max(p99);
+        worst_mean = worst_mean.max(mean);
+    }
+    eprintln!("{report}");
+    assert!(moved <= 0.03, "{report}");
+    assert!(worst_p99 <= 1.0 && worst_mean <= 0.1, "{report}");
+}
+
 /// The fused 4:2:0 pass matches its reference: codes within ±1 (bound
 /// stated in `kernel::yuv`), identical whatever the thread count.
 #[test]

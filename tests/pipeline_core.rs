@@ -111,7 +111,7 @@ fn settings(workers: usize, trace: Option<PathBuf>, init: Init) -> RunSettings {
             onset: Seconds(0.0),
             scene_white: Default::default(),
             chromatic: Default::default(),
-            stat_stride: 1,
+            stat_stride: adaptone::model::statistic::StatStride::Every(1),
         },
         display: Display::default(),
         trace,

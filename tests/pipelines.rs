@@ -720,3 +720,62 @@ fn illuminant_switch_rebalances_with_the_stated_half_life() {
         p[949]
     );
 }
+
+/// `model.stat_stride` takes a number or `auto` (default 1, the model's
+/// definition); the shipped HDR10 pipelines take `auto` (docs/MODEL.md,
+/// "The frame statistic, decimated"), and a
+/// run with `auto` says the N it chose for the input's size.
+#[test]
+fn stat_stride_auto_parses_and_the_run_names_its_cells() {
+    use adaptone::model::statistic::StatStride;
+    use adaptone::pipeline::config;
+    let io = "input: {kind: synthetic, scene: tunnel}\noutput: {kind: \"null\"}\n";
+    let parse = |model: &str| {
+        config::parse(&format!("{io}{model}"), "t.yaml", Path::new("."), &[])
+            .unwrap()
+            .model
+            .stat_stride
+    };
+    assert_eq!(parse(""), StatStride::Every(1));
+    assert_eq!(parse("model:\n  stat_stride: 3\n"), StatStride::Every(3));
+    assert_eq!(parse("model:\n  stat_stride: auto\n"), StatStride::Auto);
+    // Any existing file stands in for a video input (not opened here).
+    let video = vec![format!(
+        "input.path={}",
+        repo().join("Cargo.toml").display()
+    )];
+    for (name, sets, want) in [
+        ("hdr10-to-sdr.yaml", video.clone(), StatStride::Auto),
+        ("hdr10-to-hdr10-1000.yaml", video, StatStride::Auto),
+    ] {
+        let spec = config::load(&pipeline(name), &sets).unwrap();
+        assert_eq!(spec.model.stat_stride, want, "{name}");
+    }
+    // 1280 × 720 (the synthetic default is smaller: set the size).
+    let o = run(&[
+        "run",
+        pipeline("tunnel.yaml").to_str().unwrap(),
+        "--set",
+        "model.stat_stride=auto",
+        "--set",
+        "input.width=1280",
+        "--set",
+        "input.height=720",
+        "--set",
+        "input.duration_s=0.1",
+        "--set",
+        "output={kind: null}",
+        "--set",
+        "trace=null",
+        "--set",
+        "plot=null",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains(
+            "statistic: one pixel per 2×2 cell (230400 samples a frame; model.stat_stride: auto)"
+        ),
+        "{err}"
+    );
+}

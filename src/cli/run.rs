@@ -1,6 +1,7 @@
 //! `adaptone run FILE` and `adaptone check FILE`.
 
 use super::{CliResult, Failure};
+use adaptone::model::statistic::StatStride;
 use adaptone::pipeline::config::{self, PipelineSpec};
 use adaptone::pipeline::{self as pl, PipelineError, Progress, RunError};
 use std::path::PathBuf;
@@ -99,6 +100,13 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             }
             if let Some(line) = adaptone::pipeline::build::display_note(&spec) {
                 tracing::info!("{line}");
+            }
+            if spec.model.stat_stride == StatStride::Auto && info.width > 0 && info.height > 0 {
+                let n = StatStride::Auto.for_size(info.width, info.height);
+                tracing::info!(
+                    "statistic: one pixel per {n}×{n} cell ({} samples a frame; model.stat_stride: auto)",
+                    info.width.div_ceil(n) * info.height.div_ceil(n)
+                );
             }
         }
     });

@@ -111,6 +111,41 @@ impl FrameStatistic {
     }
 }
 
+/// How many pixels the frame statistic samples (`model.stat_stride`):
+/// one per N × N cell ([`cell_pixel`]), N fixed or chosen from the frame's
+/// size (docs/MODEL.md, "The frame statistic, decimated").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatStride {
+    /// Always N (1 = every pixel, the model's definition).
+    Every(usize),
+    /// The largest N whose cells number at least [`AUTO_STAT_SAMPLES`]
+    /// (1 for smaller frames): the sampling error of a log-average
+    /// depends on how many samples it takes, not on the frame's size, so
+    /// a 1080p frame (N = 4) and a 2160p frame (N = 8) are sampled alike.
+    Auto,
+}
+
+/// The samples [`StatStride::Auto`] keeps at least: 1080p gets N = 4
+/// (129 600 cells), 2160p N = 8, 720p N = 2, 640 × 360 every pixel.
+pub const AUTO_STAT_SAMPLES: usize = 120_000;
+
+impl StatStride {
+    /// N for a `width × height` frame.
+    pub fn for_size(self, width: usize, height: usize) -> usize {
+        match self {
+            StatStride::Every(n) => n.max(1),
+            StatStride::Auto => {
+                let cells = |n: usize| width.div_ceil(n) * height.div_ceil(n);
+                let mut n = 1;
+                while n < 64 && cells(n + 1) >= AUTO_STAT_SAMPLES {
+                    n += 1;
+                }
+                n
+            }
+        }
+    }
+}
+
 /// The pixel that cell `(cx, cy)` contributes to a statistic sampled at
 /// `stride` N ≥ 1, as offsets `(dx, dy)` inside the cell (docs/MODEL.md,
 /// "The frame statistic, decimated"). The picture is cut into N × N cells
@@ -212,6 +247,33 @@ mod tests {
         let s = frame_statistic_xyz(&one, 4, 1, &p);
         assert!((s.g_cone - 42.0).abs() < 1e-12);
         assert!((s.g_rod - rod_luminance([40.0, 42.0, 45.0])).abs() < 1e-12);
+    }
+
+    /// `auto` keeps at least AUTO_STAT_SAMPLES cells, with the largest N
+    /// that does; a fixed N is kept as given.
+    #[test]
+    fn auto_stride_by_frame_size() {
+        for ((w, h), n) in [
+            ((1920, 1080), 4),
+            ((3840, 2160), 8),
+            ((1280, 720), 2),
+            ((640, 360), 1),
+            ((1, 1), 1),
+            ((0, 0), 1),
+            ((100_000, 100_000), 64),
+        ] {
+            let got = StatStride::Auto.for_size(w, h);
+            assert_eq!(got, n, "{w}×{h}");
+            let cells = |n: usize| w.div_ceil(n) * h.div_ceil(n);
+            if n > 1 {
+                assert!(cells(n) >= AUTO_STAT_SAMPLES, "{w}×{h}");
+            }
+            if n < 64 {
+                assert!(cells(n + 1) < AUTO_STAT_SAMPLES, "{w}×{h}");
+            }
+        }
+        assert_eq!(StatStride::Every(3).for_size(1920, 1080), 3);
+        assert_eq!(StatStride::Every(0).for_size(1920, 1080), 1);
     }
 
     /// Decimated (stride 2 and 4), one-pixel stripes and checkers are

@@ -6,7 +6,7 @@
 use super::actor::Stated;
 use super::control::Control;
 use crate::io::{Frame, FramePixels};
-use crate::model::statistic::frame_statistic;
+use crate::model::statistic::{StatStride, frame_statistic};
 use crossbeam_channel as cb;
 
 /// A decoded frame on its way to the statistics pool.
@@ -19,7 +19,7 @@ pub(super) fn stats_stage(
     tx: tokio::sync::mpsc::Sender<Stated<Frame>>,
     c: &Control,
     p: &crate::model::ModelParams,
-    stride: usize,
+    stride: StatStride,
     fast: bool,
     policy: super::white::SceneWhite,
 ) {
@@ -49,10 +49,11 @@ pub(super) fn stats_stage(
 pub fn frame_stat(
     frame: &mut Frame,
     p: &crate::model::ModelParams,
-    stride: usize,
+    stride: StatStride,
     fast: bool,
     policy: super::white::SceneWhite,
 ) -> (crate::model::FrameStatistic, super::white::WhiteGoal) {
+    let stride = stride.for_size(frame.width, frame.height);
     let stat = luminance_stat(frame, p, stride, fast);
     // After the statistic: a frame it decoded is read as linear light.
     (stat, super::white::frame_goal(policy, frame, p))

@@ -198,7 +198,7 @@ pub struct ModelSpec {
     pub onset: Seconds,
     pub scene_white: SceneWhite,
     pub chromatic: ChromaticParams,
-    pub stat_stride: usize,
+    pub stat_stride: crate::model::statistic::StatStride,
 }
 
 /// A validated pipeline with every path absolute or relative to the current

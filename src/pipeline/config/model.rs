@@ -1,6 +1,7 @@
 //! The `model:` and `display:` sections.
 
 use super::*;
+use crate::model::statistic::StatStride;
 
 pub(super) fn model_spec(f: ModelFile, name: &str) -> Result<ModelSpec, ConfigError> {
     let params = match &f.constants {
@@ -84,15 +85,18 @@ pub(super) fn model_spec(f: ModelFile, name: &str) -> Result<ModelSpec, ConfigEr
         }
     };
     let stat_stride = match &f.stat_stride {
-        None => 1,
-        Some(s) if s.value >= 1 && s.value <= 64 => s.value as usize,
-        Some(s) => {
-            return Err(ConfigError::at(
-                name,
-                s,
-                format!("model.stat_stride: expected 1–64, got {}", s.value),
-            ));
-        }
+        None => StatStride::Every(1),
+        Some(s) => match s.value {
+            StrideField::Auto => StatStride::Auto,
+            StrideField::Number(n) if (1..=64).contains(&n) => StatStride::Every(n as usize),
+            StrideField::Number(n) => {
+                return Err(ConfigError::at(
+                    name,
+                    s,
+                    format!("model.stat_stride: expected 1–64 or auto, got {n}"),
+                ));
+            }
+        },
     };
     let chromatic = match &f.chromatic {
         None => ChromaticParams::default(),

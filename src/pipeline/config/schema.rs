@@ -91,6 +91,44 @@ impl<'de> Deserialize<'de> for WhitePoint {
     }
 }
 
+/// `model.stat_stride`: a number or `auto` (checked in `model_spec`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StrideField {
+    Number(u64),
+    Auto,
+}
+
+impl<'de> Deserialize<'de> for StrideField {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = StrideField;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a whole number 1–64 or `auto`")
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<StrideField, E> {
+                Ok(StrideField::Number(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<StrideField, E> {
+                Err(E::custom(format!("{v}: expected 1–64 or auto")))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<StrideField, E> {
+                Err(E::custom(format!(
+                    "{v}: expected a whole number 1–64 or auto"
+                )))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<StrideField, E> {
+                if v.eq_ignore_ascii_case("auto") {
+                    Ok(StrideField::Auto)
+                } else {
+                    Err(E::custom(format!("'{v}': expected 1–64 or auto")))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 // ---------------------------------------------------------------------------
 // The file's schema
 
@@ -215,8 +253,8 @@ pub struct ModelFile {
     pub scene_white: Option<Spanned<WhitePoint>>,
     /// Chromatic adaptation over time and its degree (estimated whites only).
     pub chromatic: Option<Spanned<ChromaticParams>>,
-    /// Sample every N-th pixel of every N-th row for the statistic (default 1).
-    pub stat_stride: Option<Spanned<u64>>,
+    /// The statistic from one pixel per N × N cell: N or `auto` (default 1).
+    pub stat_stride: Option<Spanned<StrideField>>,
     /// The model's constants (time constants, half-bleach levels, …).
     pub constants: Option<Spanned<ModelParams>>,
 }
