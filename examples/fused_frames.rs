@@ -53,7 +53,7 @@ fn main() -> anyhow::Result<()> {
     for (pl, (a, b)) in planes.iter().zip(&passes) {
         let (x, y) = (a.map(pl, 1), b.map(pl, 1));
         for (u, v) in [(&x.y, &y.y), (&x.u, &y.u), (&x.v, &y.v)] {
-            differ += u.iter().zip(v).filter(|(s, t)| s != t).count();
+            differ += u.iter().zip(v.iter()).filter(|(s, t)| s != t).count();
             n += u.len();
         }
     }

@@ -69,15 +69,15 @@ fn decode(input: &Path) -> anyhow::Result<()> {
 /// Planes of more than 8 bits → 8-bit (drop the low bits), same signal otherwise.
 fn to_8bit(p: &YuvPlanes, sink: Signal) -> YuvPlanes {
     let shift = p.signal.bits.saturating_sub(8);
-    let down = |v: &Vec<u16>| v.iter().map(|&s| s >> shift).collect();
+    let down = |v: &[u16]| v.iter().map(|&s| s >> shift).collect::<Vec<u16>>();
     YuvPlanes {
         signal: sink,
         chroma: p.chroma,
         width: p.width,
         height: p.height,
-        y: down(&p.y),
-        u: down(&p.u),
-        v: down(&p.v),
+        y: down(&p.y).into(),
+        u: down(&p.u).into(),
+        v: down(&p.v).into(),
     }
 }
 
@@ -142,7 +142,7 @@ fn encode(input: &Path, output: &Path) -> anyhow::Result<()> {
             anyhow::bail!("not Y'CbCr")
         };
         let shift = p.signal.bits.saturating_sub(8);
-        let down = |v: &Vec<u16>| v.iter().map(|&s| (s >> shift) as u8).collect::<Vec<u8>>();
+        let down = |v: &[u16]| v.iter().map(|&s| (s >> shift) as u8).collect::<Vec<u8>>();
         frames.push((f.index, f.pts, down(&p.y), down(&p.u), down(&p.v)));
     }
     let start = Instant::now();
@@ -158,9 +158,9 @@ fn encode(input: &Path, output: &Path) -> anyhow::Result<()> {
             chroma: adaptone::io::Chroma::Cs420,
             width: w,
             height: h,
-            y: up(y),
-            u: up(u),
-            v: up(v),
+            y: up(y).into(),
+            u: up(u).into(),
+            v: up(v).into(),
         };
         sink.write(OutputFrame {
             index: *index,
@@ -196,7 +196,7 @@ fn vfr(input: &Path, output: &Path) -> anyhow::Result<()> {
     let mut sink = VideoSink::create(input, w, h, &opts)?;
     let signal = sink.signal();
     for (i, &t) in ticks.iter().enumerate() {
-        let y = (0..w * h)
+        let y: Vec<u16> = (0..w * h)
             .map(|k| 16 + ((k % w + 8 * i) % 200) as u16)
             .collect();
         let (cw, ch) = Chroma::Cs420.plane_size(w, h);
@@ -205,9 +205,9 @@ fn vfr(input: &Path, output: &Path) -> anyhow::Result<()> {
             chroma: Chroma::Cs420,
             width: w,
             height: h,
-            y,
-            u: vec![128; cw * ch],
-            v: vec![128; cw * ch],
+            y: y.into(),
+            u: vec![128; cw * ch].into(),
+            v: vec![128; cw * ch].into(),
         };
         sink.write(OutputFrame {
             index: i as u64,

@@ -275,9 +275,9 @@ fn write_master_4000(path: &Path, w: usize, h: usize) {
             chroma: Chroma::Cs420,
             width: w,
             height: h,
-            y,
-            u: vec![mid; cw * ch],
-            v: vec![mid; cw * ch],
+            y: y.into(),
+            u: vec![mid; cw * ch].into(),
+            v: vec![mid; cw * ch].into(),
         };
         sink.write(OutputFrame {
             index: k,

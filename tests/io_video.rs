@@ -56,7 +56,7 @@ fn picture(signal: Signal, w: usize, h: usize, k: u64, noisy: bool) -> YuvPlanes
         chroma: Chroma::Cs420,
         width: w,
         height: h,
-        y,
+        y: y.into(),
         u,
         v,
     }
@@ -345,9 +345,9 @@ fn patch_planes(s: &Signal, patches: &[[f64; 3]]) -> YuvPlanes {
         chroma: Chroma::Cs420,
         width: w,
         height: h,
-        y: vec![0; w * h],
-        u: vec![0; cw * ch],
-        v: vec![0; cw * ch],
+        y: vec![0; w * h].into(),
+        u: vec![0; cw * ch].into(),
+        v: vec![0; cw * ch].into(),
     };
     for y in 0..h {
         for x in 0..w {

@@ -513,9 +513,9 @@ proptest! {
             chroma,
             width: w,
             height: h,
-            y: luma[..w * h].to_vec(),
-            u: chr[..cw * ch].to_vec(),
-            v: chr[cw * ch..2 * cw * ch].to_vec(),
+            y: luma[..w * h].to_vec().into(),
+            u: chr[..cw * ch].to_vec().into(),
+            v: chr[cw * ch..2 * cw * ch].to_vec().into(),
         };
         let f = fast_statistic_yuv(&planes, stride, &p);
         let r = reference_statistic_yuv(&planes, stride, &p);
@@ -555,12 +555,12 @@ proptest! {
             chroma: Chroma::Cs420,
             width: 6,
             height: 5,
-            y: codes[..30].to_vec(),
-            u: codes[30..39].to_vec(),
-            v: codes[39..48].to_vec(),
+            y: codes[..30].to_vec().into(),
+            u: codes[30..39].to_vec().into(),
+            v: codes[39..48].to_vec().into(),
         };
         let out = FusedYuv::new(&fp, planes.signal).map(&planes, 2);
-        prop_assert!(out.y.iter().chain(&out.u).chain(&out.v).all(|&c| c <= 255));
+        prop_assert!(out.y.iter().chain(out.u.iter()).chain(out.v.iter()).all(|&c| c <= 255));
         let st = fast_statistic_yuv(&planes, 1, &p);
         prop_assert!(st.g_cone.is_finite() && st.g_rod.is_finite());
     }
@@ -1107,7 +1107,7 @@ fn interpolating_fused_pass_keeps_its_bounds() {
             chroma: Chroma::Cs420,
             width: w,
             height: h,
-            y,
+            y: y.into(),
             u,
             v,
         };
@@ -1136,7 +1136,7 @@ fn interpolating_fused_pass_keeps_its_bounds() {
                 let worst = max_code_diff(a, b);
                 assert!(worst <= 2, "{name} {plane}: off the reference by {worst}");
                 worst_exact = worst_exact.max(max_code_diff(e, b));
-                differ += b.iter().zip(e).filter(|(x, y)| x != y).count();
+                differ += b.iter().zip(e.iter()).filter(|(x, y)| x != y).count();
                 n += b.len();
             }
             println!(

@@ -486,8 +486,9 @@ impl FrameSink for YuvSink {
         for plane in [&mut p.y, &mut p.u, &mut p.v] {
             plane.iter_mut().for_each(|s| *s = 0xab);
         }
-        p.y.truncate(p.y.len() - 5);
-        p.u.push(7);
+        let n = p.y.len();
+        p.y.make_mut().truncate(n - 5);
+        p.u.make_mut().push(7);
         p.width += 2;
         p.signal.bits = 10;
         Ok(Some(OutputPixels::Yuv(p)))

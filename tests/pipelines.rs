@@ -277,9 +277,9 @@ fn write_pq_clip(path: &Path, w: usize, h: usize, ms: &[i64]) {
             chroma: Chroma::Cs420,
             width: w,
             height: h,
-            y,
-            u,
-            v,
+            y: y.into(),
+            u: u.into(),
+            v: v.into(),
         };
         sink.write(OutputFrame {
             index: k as u64,

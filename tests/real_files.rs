@@ -707,3 +707,89 @@ fn rotation_and_the_video_streams_language_are_kept() {
         .unwrap_or_else(|| panic!("no display matrix: {v}"));
     assert_eq!(rotation.abs(), 90.0, "{v}");
 }
+
+/// The video source reads a decoder's 10-bit planes in place when their
+/// rows are tight (`adaptone::io::Plane`, issue 13) and copies them when
+/// the rows are padded (an odd width), and in both cases every sample of
+/// every frame equals the ffmpeg CLI's own decode, with all frames held at
+/// once: the decoder does not reuse a buffer a delivered frame still reads.
+#[test]
+fn ten_bit_planes_are_read_in_place_and_equal_ffmpegs_decode() {
+    use adaptone::io::video::{VideoSource, VideoSourceOptions};
+    use adaptone::io::{FramePixels, FrameSource};
+    need("ffmpeg");
+    let d = tempfile::tempdir().unwrap();
+    for (w, h, in_place) in [(128usize, 64usize, true), (130, 66, false)] {
+        let clip = d.path().join(format!("c{w}.mkv"));
+        let raw = d.path().join(format!("c{w}.yuv"));
+        let ok = Command::new("ffmpeg")
+            .args([
+                "-hide_banner",
+                "-loglevel",
+                "error",
+                "-nostdin",
+                "-y",
+                "-f",
+                "lavfi",
+                "-i",
+            ])
+            .arg(format!("testsrc2=size={w}x{h}:rate=25:duration=0.4"))
+            .args([
+                "-c:v",
+                "libx265",
+                "-preset",
+                "ultrafast",
+                "-pix_fmt",
+                "yuv420p10le",
+            ])
+            .args([
+                "-x265-params",
+                "log-level=error:colorprim=bt2020:transfer=smpte2084:colormatrix=bt2020nc",
+            ])
+            .arg(&clip)
+            .status()
+            .unwrap()
+            .success()
+            && Command::new("ffmpeg")
+                .args(["-hide_banner", "-loglevel", "error", "-nostdin", "-y", "-i"])
+                .arg(&clip)
+                .args(["-f", "rawvideo", "-pix_fmt", "yuv420p10le"])
+                .arg(&raw)
+                .status()
+                .unwrap()
+                .success();
+        assert!(ok, "ffmpeg could not make or decode the {w}×{h} clip");
+        let mut src = VideoSource::open(&clip, &VideoSourceOptions::default()).unwrap();
+        let mut frames = Vec::new();
+        while let Some(f) = src.next_frame().unwrap() {
+            frames.push(f);
+        }
+        let bytes = std::fs::read(&raw).unwrap();
+        let want: Vec<u16> = bytes
+            .chunks_exact(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .collect();
+        let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+        let per = w * h + 2 * cw * ch;
+        assert_eq!(want.len(), frames.len() * per, "{w}×{h}: frame count");
+        assert_eq!(frames.len(), 10);
+        for (k, f) in frames.iter().enumerate() {
+            let FramePixels::Yuv(p) = &f.pixels else {
+                panic!("{w}×{h}: frame {k} is not Y'CbCr")
+            };
+            for plane in [&p.y, &p.u, &p.v] {
+                assert_eq!(plane.is_shared(), in_place, "{w}×{h}: frame {k}");
+            }
+            let got: Vec<u16> =
+                p.y.iter()
+                    .chain(p.u.iter())
+                    .chain(p.v.iter())
+                    .copied()
+                    .collect();
+            assert!(
+                got == want[k * per..(k + 1) * per],
+                "{w}×{h}: frame {k} differs from ffmpeg's decode"
+            );
+        }
+    }
+}

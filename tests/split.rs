@@ -283,7 +283,7 @@ fn frames(path: &Path) -> Vec<Decoded> {
         let FramePixels::Yuv(p) = f.pixels else {
             panic!("not Y'CbCr")
         };
-        v.push((f.pts, p.y, p.u, p.v));
+        v.push((f.pts, p.y.into_vec(), p.u.into_vec(), p.v.into_vec()));
     }
     v
 }

@@ -174,7 +174,9 @@ impl Chroma {
 }
 
 /// Planar Y'CbCr samples as a video decoder delivers them, tightly packed
-/// (no stride padding), one `u16` per sample whatever the bit depth.
+/// (no stride padding), one `u16` per sample whatever the bit depth; read
+/// in place from the decoder's picture where its layout allows
+/// ([`super::Plane`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct YuvPlanes {
     pub signal: Signal,
@@ -182,10 +184,10 @@ pub struct YuvPlanes {
     pub width: usize,
     pub height: usize,
     /// `width · height` luma samples.
-    pub y: Vec<u16>,
+    pub y: super::Plane,
     /// Cb and Cr planes, `Chroma::plane_size` each.
-    pub u: Vec<u16>,
-    pub v: Vec<u16>,
+    pub u: super::Plane,
+    pub v: super::Plane,
 }
 
 impl YuvPlanes {

@@ -10,6 +10,7 @@ pub mod guard;
 pub mod hdr;
 pub mod lock;
 pub mod pattern;
+pub mod plane;
 pub mod png;
 pub mod sequence;
 pub mod sequence_sink;
@@ -18,6 +19,7 @@ pub mod video;
 
 pub use error::IoError;
 pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
+pub use plane::Plane;
 
 use crate::model::{Encoding, OutputEncoding};
 

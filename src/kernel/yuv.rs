@@ -305,9 +305,9 @@ impl FusedYuv {
             chroma: Chroma::Cs420,
             width,
             height,
-            y: vec![0; width * height],
-            u: vec![0; cw * ch],
-            v: vec![0; cw * ch],
+            y: vec![0; width * height].into(),
+            u: vec![0; cw * ch].into(),
+            v: vec![0; cw * ch].into(),
         }
     }
 
@@ -453,9 +453,9 @@ pub fn reference_yuv420(fp: &FrameParams, input: &YuvPlanes) -> YuvPlanes {
         chroma: Chroma::Cs420,
         width: w,
         height: h,
-        y: vec![0; w * h],
-        u: vec![0; cw * ch],
-        v: vec![0; cw * ch],
+        y: vec![0; w * h].into(),
+        u: vec![0; cw * ch].into(),
+        v: vec![0; cw * ch].into(),
     };
     let mut acc = vec![([0.0f64; 2], 0u32); cw * ch];
     for y in 0..h {
@@ -564,7 +564,7 @@ pub fn encode_planes(
         chroma,
         width,
         height,
-        y,
+        y: y.into(),
         u,
         v,
     }

@@ -672,9 +672,9 @@ mod tests {
                 chroma,
                 width: w,
                 height: h,
-                y,
-                u: vec![480; cw * ch],
-                v: vec![530; cw * ch],
+                y: y.into(),
+                u: vec![480; cw * ch].into(),
+                v: vec![530; cw * ch].into(),
             }
         };
         // Mid-grey codes, each block spanning its index mod 9 codes.

@@ -211,9 +211,9 @@ impl ToneMap<'_> {
                     chroma,
                     width: frame.width,
                     height: frame.height,
-                    y,
-                    u,
-                    v,
+                    y: y.into(),
+                    u: u.into(),
+                    v: v.into(),
                 })
             }
         };

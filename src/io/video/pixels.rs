@@ -262,6 +262,56 @@ pub(crate) fn linesize(f: &frame::Video, i: usize) -> Option<usize> {
     usize::try_from(l).ok().filter(|&l| l > 0)
 }
 
+/// A reference of its own to a decoded picture's buffers, which the planes
+/// read in place ([`share_plane`]) keep alive.
+pub(crate) struct Picture(frame::Video);
+
+impl Picture {
+    /// A new reference to `f`'s buffers (`av_frame_clone`: no sample is
+    /// copied when they are reference-counted, as a decoder's are).
+    pub(crate) fn of(f: &frame::Video) -> Option<std::sync::Arc<Picture>> {
+        // SAFETY: `f` is a valid AVFrame; `av_frame_clone` returns a new
+        // frame referencing its buffers, or null (then nothing is kept).
+        let p = unsafe { ffmpeg::ffi::av_frame_clone(f.as_ptr()) };
+        // SAFETY: `p` is a frame of our own, freed when the wrapper drops.
+        (!p.is_null()).then(|| std::sync::Arc::new(Picture(unsafe { frame::Video::wrap(p) })))
+    }
+}
+
+/// Plane `i` of `pic` read in place, without a copy, when it holds tight
+/// rows (`linesize` = `w` samples, or one row) of 2-byte native-endian
+/// samples (a little-endian machine reads the little-endian `*le` formats);
+/// `None` otherwise, for [`read_plane`] to copy.
+///
+/// A decoder never writes a picture it has delivered (it reads it as a
+/// reference for later ones); `pic` holds a reference to its buffers, so
+/// they outlive the plane.
+pub(crate) fn share_plane(
+    pic: &std::sync::Arc<Picture>,
+    i: usize,
+    w: usize,
+    h: usize,
+) -> Option<crate::io::Plane> {
+    if !cfg!(target_endian = "little") || w == 0 || h == 0 {
+        return None;
+    }
+    let f = &pic.0;
+    let stride = linesize(f, i)?;
+    if h > 1 && stride != 2 * w {
+        return None;
+    }
+    let data = f.data(i);
+    let ptr = data.as_ptr();
+    if data.len() < 2 * w * h || !(ptr as usize).is_multiple_of(std::mem::align_of::<u16>()) {
+        return None;
+    }
+    let keep: std::sync::Arc<dyn std::any::Any + Send + Sync> = pic.clone();
+    // SAFETY: `ptr` is aligned and `data` holds `w · h` 2-byte samples;
+    // `keep` holds the frame's reference to the buffers, which nobody
+    // writes (see above) while it lives.
+    Some(unsafe { crate::io::Plane::shared(ptr.cast::<u16>(), w * h, keep) })
+}
+
 /// Copies plane `i` (`w × h` samples of 1 or 2 bytes) into a tight `u16`
 /// buffer.
 pub(crate) fn read_plane(

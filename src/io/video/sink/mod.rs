@@ -620,9 +620,9 @@ fn rgb_to_planes(
         chroma,
         width: w,
         height: h,
-        y,
-        u,
-        v,
+        y: y.into(),
+        u: u.into(),
+        v: v.into(),
     }
 }
 

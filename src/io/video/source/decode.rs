@@ -229,6 +229,9 @@ impl VideoSource {
     }
 
     pub(super) fn convert(&mut self) -> Result<FramePixels, String> {
+        // The decoder's own picture may be read in place; the scaler's
+        // output frame is rewritten for the next picture and is copied.
+        let in_place = matches!(self.converter, Converter::Direct(_));
         let (picture, layout) = match &mut self.converter {
             Converter::Direct(layout) => (&self.decoded, *layout),
             Converter::Scaled {
@@ -249,6 +252,7 @@ impl VideoSource {
             self.signal,
             self.width as usize,
             self.height as usize,
+            in_place,
         )
     }
 

@@ -1,16 +1,21 @@
 //! From tags and decoded pictures to the pipeline's signal and pixels.
 
 use super::*;
+use crate::io::Plane;
 
-/// The pixels of a picture of `layout` (`w × h`) under `signal`.
+/// The pixels of a picture of `layout` (`w × h`) under `signal`. With
+/// `in_place` (the decoder's own picture, never written again) 2-byte
+/// planes are read in place where their layout allows
+/// ([`pixels::share_plane`]), others copied.
 pub(super) fn to_pixels(
     f: &frame::Video,
     layout: Layout,
     signal: Signal,
     w: usize,
     h: usize,
+    in_place: bool,
 ) -> Result<FramePixels, String> {
-    let yuv = |chroma: Chroma, y: Vec<u16>, u: Vec<u16>, v: Vec<u16>| {
+    let yuv = |chroma: Chroma, y: Plane, u: Plane, v: Plane| {
         FramePixels::Yuv(YuvPlanes {
             signal,
             chroma,
@@ -25,11 +30,18 @@ pub(super) fn to_pixels(
         Layout::Planar { chroma, bits, .. } => {
             let two = bits > 8;
             let (cw, ch) = chroma.plane_size(w, h);
+            let pic = (in_place && two).then(|| pixels::Picture::of(f)).flatten();
+            let plane = |i: usize, pw: usize, ph: usize| -> Result<Plane, String> {
+                match pic.as_ref().and_then(|p| pixels::share_plane(p, i, pw, ph)) {
+                    Some(p) => Ok(p),
+                    None => pixels::read_plane(f, i, pw, ph, two).map(Plane::from),
+                }
+            };
             Ok(yuv(
                 chroma,
-                pixels::read_plane(f, 0, w, h, two)?,
-                pixels::read_plane(f, 1, cw, ch, two)?,
-                pixels::read_plane(f, 2, cw, ch, two)?,
+                plane(0, w, h)?,
+                plane(1, cw, ch)?,
+                plane(2, cw, ch)?,
             ))
         }
         Layout::Gray { bits } => {
@@ -37,9 +49,9 @@ pub(super) fn to_pixels(
             let mid = 1u16 << (bits - 1);
             Ok(yuv(
                 Chroma::Cs420,
-                pixels::read_plane(f, 0, w, h, bits > 8)?,
-                vec![mid; cw * ch],
-                vec![mid; cw * ch],
+                pixels::read_plane(f, 0, w, h, bits > 8)?.into(),
+                vec![mid; cw * ch].into(),
+                vec![mid; cw * ch].into(),
             ))
         }
         _ => {
