@@ -100,12 +100,15 @@ fn bench(c: &mut Criterion) {
                 adaptone::kernel::yuv::fast_statistic_yuv(&planes, 1, &ModelParams::default())
             })
         });
-        // Decimated (`model.stat_stride: 2`): one pixel per 2×2 cell.
-        g.bench_function("fast_statistic_stride2", |b| {
-            b.iter(|| {
-                adaptone::kernel::yuv::fast_statistic_yuv(&planes, 2, &ModelParams::default())
-            })
-        });
+        // Decimated: one pixel per 2×2 cell (`model.stat_stride: 2`), and
+        // per 4×4 (`auto` at 1080p).
+        for n in [2, 4] {
+            g.bench_function(format!("fast_statistic_stride{n}"), |b| {
+                b.iter(|| {
+                    adaptone::kernel::yuv::fast_statistic_yuv(&planes, n, &ModelParams::default())
+                })
+            });
+        }
         g.finish();
         // Linear frames (EXR, synthetic scenes) into the
         // SDR video planes, and their statistic (issue 13).

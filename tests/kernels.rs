@@ -122,6 +122,26 @@ fn stat_tolerance(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> StatTol
     }
 }
 
+/// ΔE₀₀ (mean, p99) between the `f64` model's display-linear pictures of
+/// `px` (in `scene`'s space) under two frames' parameters.
+fn picture_delta_e(a: &FrameParams, b: &FrameParams, scene: &Scene, px: &[[f32; 3]]) -> (f64, f64) {
+    let a = linear(&Reference, a, scene, px);
+    let b = linear(&Reference, b, scene, px);
+    let mut de: Vec<f64> = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| {
+            ciede2000(
+                linear_rgb_to_lab(x.map(f64::from)),
+                linear_rgb_to_lab(y.map(f64::from)),
+            )
+        })
+        .collect();
+    let adaptone::metrics::DeltaEStats { mean, p99, .. } =
+        adaptone::metrics::DeltaEStats::from_values(&mut de);
+    (mean, p99)
+}
+
 /// Display-linear output of `k` (mapped in chunks of odd size, to exercise tails).
 fn linear(k: &dyn Kernel, fp: &FrameParams, s: &Scene, px: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let p = k.prepare(fp, &s.space);
@@ -683,20 +703,7 @@ fn decimated_statistic_keeps_its_bounds() {
         let fp = |st: adaptone::model::FrameStatistic| {
             FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p)
         };
-        let a = linear(&Reference, &fp(full), &scene, &px);
-        let b = linear(&Reference, &fp(dec), &scene, &px);
-        let mut de: Vec<f64> = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| {
-                ciede2000(
-                    linear_rgb_to_lab(x.map(f64::from)),
-                    linear_rgb_to_lab(y.map(f64::from)),
-                )
-            })
-            .collect();
-        let adaptone::metrics::DeltaEStats { mean, p99, .. } =
-            adaptone::metrics::DeltaEStats::from_values(&mut de);
+        let (mean, p99) = picture_delta_e(&fp(full), &fp(dec), &scene, &px);
         report += &format!("{}: ΔE mean {mean:.4} p99 {p99:.3}\n", s.name);
         worst_p99 = worst_p99.max(p99);
         worst_mean = worst_mean.max(mean);
@@ -773,20 +780,7 @@ fn auto_stat_stride_keeps_its_bounds_on_a_1080p_frame() {
             pixels: lin.clone(),
             ..s.clone()
         };
-        let a = linear(&Reference, &fa, &scene, lin);
-        let b = linear(&Reference, &fb, &scene, lin);
-        let mut de: Vec<f64> = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| {
-                ciede2000(
-                    linear_rgb_to_lab(x.map(f64::from)),
-                    linear_rgb_to_lab(y.map(f64::from)),
-                )
-            })
-            .collect();
-        let adaptone::metrics::DeltaEStats { mean, p99, .. } =
-            adaptone::metrics::DeltaEStats::from_values(&mut de);
+        let (mean, p99) = picture_delta_e(&fa, &fb, &scene, lin);
         report += &format!("{}: ΔE mean {mean:.4} p99 {p99:.3}\n", s.name);
         worst_p99 = worst_p99.max(p99);
         worst_mean = worst_mean.max(mean);
