@@ -18,7 +18,7 @@ input:
   path: hdr10.mkv              # replace, or --set input.path=… (relative to the current folder)
 model:
   init: steady
-  stat_stride: auto            # the statistic from one pixel per N×N cell, ≥ 120 000 a frame (1080p: 4×4; docs/MODEL.md); 1 = every pixel
+  stat_stride: auto            # the statistic from one pixel per N×N cell, ≥ 500 000 a frame (1080p: 2×2, 2160p: 4×4; docs/MODEL.md); 1 = every pixel
 display:
   preset: hdr10-1000           # BT.2020, PQ, peak 1000, black 0.005, flare 0.001, adaptation 0.04
   # peak: 600                  # a 600 cd/m² TV: keys beside the preset override it

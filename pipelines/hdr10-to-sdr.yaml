@@ -13,7 +13,7 @@ input:
   # hlg_peak: 1000             # for HLG input: nominal display peak, cd/m²
 model:
   init: steady
-  stat_stride: auto            # the statistic from one pixel per N×N cell, ≥ 120 000 a frame (1080p: 4×4; docs/MODEL.md); 1 = every pixel
+  stat_stride: auto            # the statistic from one pixel per N×N cell, ≥ 500 000 a frame (1080p: 2×2, 2160p: 4×4; docs/MODEL.md); 1 = every pixel
 display:
   peak: 100
 output:

@@ -719,18 +719,17 @@ fn decimated_statistic_keeps_its_bounds() {
 }
 
 /// `model.stat_stride: auto` (docs/MODEL.md, "The frame statistic,
-/// decimated") on a whole 1080p frame: the four real crops tiled 6 × 4
+/// decimated") on a whole 2160p frame: the four real crops tiled 12 × 7
 /// (each scene beside the others, the night one beside the day ones: a
 /// frame of wide log range), as HDR10 4:2:0. Auto takes N = 4 there
-/// (129 600 samples). G moves by at most 3 % from the full statistic, the
-/// bound of stride 2 on a crop (measured 1.5 %, the rod's; 0.4 % at
-/// stride 2; the 1080p bench clip's 0.27 %), and the steady-state picture
-/// of each crop by ΔE₀₀ p99 ≤ 1 and mean ≤ 0.1, the bounds of stride 2 on
-/// a crop (measured p99 ≤ 0.33, mean ≤ 0.056).
+/// (518 400 samples, as many as 1080p's N = 2). G moves by at most 3 %
+/// from the full statistic, and the steady-state picture of each crop by
+/// ΔE₀₀ p99 ≤ 1 and mean ≤ 0.1: the bounds of stride 2 on a crop
+/// (measured: G 1.3 %, the rod's; p99 ≤ 0.26, mean ≤ 0.045).
 #[test]
-fn auto_stat_stride_keeps_its_bounds_on_a_1080p_frame() {
+fn auto_stat_stride_keeps_its_bounds_on_a_2160p_frame() {
     use adaptone::model::statistic::StatStride;
-    let (w, h) = (1920, 1080);
+    let (w, h) = (3840, 2160);
     let n = StatStride::Auto.for_size(w, h);
     assert_eq!(n, 4);
     let d = display();
@@ -772,7 +771,7 @@ fn auto_stat_stride_keeps_its_bounds_on_a_1080p_frame() {
         FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p)
     };
     let (fa, fb) = (fp(full), fp(auto));
-    let mut report = format!("1080p tiles, stride {n}: G moved {moved:.2e}\n");
+    let mut report = format!("2160p tiles, stride {n}: G moved {moved:.2e}\n");
     let (mut worst_p99, mut worst_mean) = (0.0f64, 0.0f64);
     for (s, lin) in all.iter().zip(&bt2020) {
         let scene = Scene {

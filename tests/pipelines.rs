@@ -751,16 +751,16 @@ fn stat_stride_auto_parses_and_the_run_names_its_cells() {
         let spec = config::load(&pipeline(name), &sets).unwrap();
         assert_eq!(spec.model.stat_stride, want, "{name}");
     }
-    // 1280 × 720 (the synthetic default is smaller: set the size).
+    // 1920 × 1080, three frames.
     let o = run(&[
         "run",
         pipeline("tunnel.yaml").to_str().unwrap(),
         "--set",
         "model.stat_stride=auto",
         "--set",
-        "input.width=1280",
+        "input.width=1920",
         "--set",
-        "input.height=720",
+        "input.height=1080",
         "--set",
         "input.duration_s=0.1",
         "--set",
@@ -774,7 +774,7 @@ fn stat_stride_auto_parses_and_the_run_names_its_cells() {
     assert!(o.status.success(), "{err}");
     assert!(
         err.contains(
-            "statistic: one pixel per 2×2 cell (230400 samples a frame; model.stat_stride: auto)"
+            "statistic: one pixel per 2×2 cell (518400 samples a frame; model.stat_stride: auto)"
         ),
         "{err}"
     );

@@ -103,9 +103,14 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             }
             if spec.model.stat_stride == StatStride::Auto && info.width > 0 && info.height > 0 {
                 let n = StatStride::Auto.for_size(info.width, info.height);
+                let samples = info.width.div_ceil(n) * info.height.div_ceil(n);
+                let cells = if n == 1 {
+                    "every pixel".to_string()
+                } else {
+                    format!("one pixel per {n}×{n} cell")
+                };
                 tracing::info!(
-                    "statistic: one pixel per {n}×{n} cell ({} samples a frame; model.stat_stride: auto)",
-                    info.width.div_ceil(n) * info.height.div_ceil(n)
+                    "statistic: {cells} ({samples} samples a frame; model.stat_stride: auto)"
                 );
             }
         }

@@ -121,13 +121,15 @@ pub enum StatStride {
     /// The largest N whose cells number at least [`AUTO_STAT_SAMPLES`]
     /// (1 for smaller frames): the sampling error of a log-average
     /// depends on how many samples it takes, not on the frame's size, so
-    /// a 1080p frame (N = 4) and a 2160p frame (N = 8) are sampled alike.
+    /// a 1080p frame (N = 2) and a 2160p frame (N = 4) are sampled alike.
     Auto,
 }
 
-/// The samples [`StatStride::Auto`] keeps at least: 1080p gets N = 4
-/// (129 600 cells), 2160p N = 8, 720p N = 2, 640 × 360 every pixel.
-pub const AUTO_STAT_SAMPLES: usize = 120_000;
+/// The samples [`StatStride::Auto`] keeps at least: 1080p gets N = 2
+/// (518 400 cells), 2160p N = 4, 720p and smaller every pixel. About
+/// 130 000 samples (1080p at N = 4, 2160p at N = 8) moved the state by
+/// 0.1 % and one frame's ΔE₀₀ p99 past 1 (docs/MODEL.md).
+pub const AUTO_STAT_SAMPLES: usize = 500_000;
 
 impl StatStride {
     /// N for a `width × height` frame.
@@ -254,9 +256,10 @@ mod tests {
     #[test]
     fn auto_stride_by_frame_size() {
         for ((w, h), n) in [
-            ((1920, 1080), 4),
-            ((3840, 2160), 8),
-            ((1280, 720), 2),
+            ((1920, 1080), 2),
+            ((3840, 2160), 4),
+            ((7680, 4320), 8),
+            ((1280, 720), 1),
             ((640, 360), 1),
             ((1, 1), 1),
             ((0, 0), 1),
