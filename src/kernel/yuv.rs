@@ -64,6 +64,36 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, stride: usize, p: &ModelParams) ->
     }
 }
 
+/// The codes of one strip of [`LANES`] 2 × 2 cells of a horizontally
+/// subsampled frame at stride 2 (`cell_pixel`'s pattern, which repeats every
+/// 4 cells): cell i takes pixel x = 2i + (i mod 2) of the top row when bit 1
+/// of i, flipped on odd rows of cells (`FLIP`), is 0, of the bottom row when
+/// it is 1; and the chroma under that row (`u`, `v`: top, bottom).
+#[inline(always)]
+fn cells_2x2<const FLIP: bool>(
+    top: &[u16],
+    bottom: &[u16],
+    u: [&[u16]; 2],
+    v: [&[u16]; 2],
+) -> [[u16; LANES]; 3] {
+    let (top, bottom) = (&top[..2 * LANES], &bottom[..2 * LANES]);
+    let (ut, ub, vt, vb) = (
+        &u[0][..LANES],
+        &u[1][..LANES],
+        &v[0][..LANES],
+        &v[1][..LANES],
+    );
+    let mut c = [[0u16; LANES]; 3];
+    for i in 0..LANES {
+        let x = 2 * i + (i & 1);
+        let down = ((i >> 1) & 1 == 1) != FLIP;
+        c[0][i] = if down { bottom[x] } else { top[x] };
+        c[1][i] = if down { ub[i] } else { ut[i] };
+        c[2][i] = if down { vb[i] } else { vt[i] };
+    }
+    c
+}
+
 #[inline(always)]
 fn statistic_generic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> FrameStatistic {
     let dec = Decoder::new(planes.signal);
@@ -104,15 +134,15 @@ fn statistic_generic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> Fram
                     let (ct, cb) = ((y0 >> sy) * cw + j0, (y1 >> sy) * cw + j0);
                     let (ut, ub) = (&planes.u[ct..][..LANES], &planes.u[cb..][..LANES]);
                     let (vt, vb) = (&planes.v[ct..][..LANES], &planes.v[cb..][..LANES]);
-                    let flip = cyc & 1 == 1;
-                    let mut c = [[0u16; LANES]; 3];
-                    for i in 0..LANES {
-                        let x = 2 * i + (i & 1);
-                        let down = ((i >> 1) & 1 == 1) != flip;
-                        c[0][i] = if down { bottom[x] } else { top[x] };
-                        c[1][i] = if down { ub[i] } else { ut[i] };
-                        c[2][i] = if down { vb[i] } else { vt[i] };
-                    }
+                    // The pattern with `flip` as a constant: every lane's
+                    // source is then known, and the lanes become shuffles of
+                    // contiguous loads (with `flip` at run time they were
+                    // one scalar load and insert per lane).
+                    let c = if cyc & 1 == 1 {
+                        cells_2x2::<true>(top, bottom, [ut, ub], [vt, vb])
+                    } else {
+                        cells_2x2::<false>(top, bottom, [ut, ub], [vt, vb])
+                    };
                     k.add(&mut sums, &c, &[true; LANES]);
                     continue;
                 }
