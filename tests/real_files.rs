@@ -712,7 +712,8 @@ fn rotation_and_the_video_streams_language_are_kept() {
 /// rows are tight (`adaptone::io::Plane`, issue 13) and copies them when
 /// the rows are padded (an odd width), and in both cases every sample of
 /// every frame equals the ffmpeg CLI's own decode, with all frames held at
-/// once: the decoder does not reuse a buffer a delivered frame still reads.
+/// once and read after the source is closed: the decoder does not reuse a
+/// buffer a delivered frame still reads, nor free it.
 #[test]
 fn ten_bit_planes_are_read_in_place_and_equal_ffmpegs_decode() {
     use adaptone::io::video::{VideoSource, VideoSourceOptions};
@@ -764,6 +765,8 @@ fn ten_bit_planes_are_read_in_place_and_equal_ffmpegs_decode() {
         while let Some(f) = src.next_frame().unwrap() {
             frames.push(f);
         }
+        // The planes outlive the source and its decoder.
+        drop(src);
         let bytes = std::fs::read(&raw).unwrap();
         let want: Vec<u16> = bytes
             .chunks_exact(2)
