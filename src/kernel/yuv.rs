@@ -64,13 +64,32 @@ pub fn fast_statistic_yuv(planes: &YuvPlanes, stride: usize, p: &ModelParams) ->
     }
 }
 
+/// Lane masks of [`cells_2x2`]: all ones where cell i takes the bottom row,
+/// bit 1 of i, flipped on odd rows of cells (`[flip]`).
+static DOWN_2X2: [[u16; LANES]; 2] = {
+    let mut m = [[0u16; LANES]; 2];
+    let mut i = 0;
+    while i < LANES {
+        let down = (i >> 1) & 1 == 1;
+        m[0][i] = if down { u16::MAX } else { 0 };
+        m[1][i] = if down { 0 } else { u16::MAX };
+        i += 1;
+    }
+    m
+};
+
 /// The codes of one strip of [`LANES`] 2 × 2 cells of a horizontally
 /// subsampled frame at stride 2 (`cell_pixel`'s pattern, which repeats every
 /// 4 cells): cell i takes pixel x = 2i + (i mod 2) of the top row when bit 1
-/// of i, flipped on odd rows of cells (`FLIP`), is 0, of the bottom row when
-/// it is 1; and the chroma under that row (`u`, `v`: top, bottom).
+/// of i, flipped on odd rows of cells, is 0, of the bottom row when it is
+/// 1; and the chroma under that row (`u`, `v`: top, bottom).
+///
+/// Both rows are loaded whole and blended by a mask read at run time
+/// ([`DOWN_2X2`]): with the choice known per lane, or made per lane, LLVM
+/// loaded each lane's code on its own (a scalar load and insert per lane).
 #[inline(always)]
-fn cells_2x2<const FLIP: bool>(
+fn cells_2x2(
+    flip: bool,
     top: &[u16],
     bottom: &[u16],
     u: [&[u16]; 2],
@@ -83,13 +102,17 @@ fn cells_2x2<const FLIP: bool>(
         &v[0][..LANES],
         &v[1][..LANES],
     );
+    let m = &DOWN_2X2[usize::from(flip)];
+    let blend = |t: u16, b: u16, m: u16| t ^ ((t ^ b) & m);
     let mut c = [[0u16; LANES]; 3];
     for i in 0..LANES {
-        let x = 2 * i + (i & 1);
-        let down = ((i >> 1) & 1 == 1) != FLIP;
-        c[0][i] = if down { bottom[x] } else { top[x] };
-        c[1][i] = if down { ub[i] } else { ut[i] };
-        c[2][i] = if down { vb[i] } else { vt[i] };
+        // The pair's even sample for even lanes, its odd one for odd lanes.
+        let sh = 16 * (i as u32 & 1);
+        let t = ((u32::from(top[2 * i]) | (u32::from(top[2 * i + 1]) << 16)) >> sh) as u16;
+        let b = ((u32::from(bottom[2 * i]) | (u32::from(bottom[2 * i + 1]) << 16)) >> sh) as u16;
+        c[0][i] = blend(t, b, m[i]);
+        c[1][i] = blend(ut[i], ub[i], m[i]);
+        c[2][i] = blend(vt[i], vb[i], m[i]);
     }
     c
 }
@@ -134,15 +157,7 @@ fn statistic_generic(planes: &YuvPlanes, stride: usize, p: &ModelParams) -> Fram
                     let (ct, cb) = ((y0 >> sy) * cw + j0, (y1 >> sy) * cw + j0);
                     let (ut, ub) = (&planes.u[ct..][..LANES], &planes.u[cb..][..LANES]);
                     let (vt, vb) = (&planes.v[ct..][..LANES], &planes.v[cb..][..LANES]);
-                    // The pattern with `flip` as a constant: every lane's
-                    // source is then known, and the lanes become shuffles of
-                    // contiguous loads (with `flip` at run time they were
-                    // one scalar load and insert per lane).
-                    let c = if cyc & 1 == 1 {
-                        cells_2x2::<true>(top, bottom, [ut, ub], [vt, vb])
-                    } else {
-                        cells_2x2::<false>(top, bottom, [ut, ub], [vt, vb])
-                    };
+                    let c = cells_2x2(cyc & 1 == 1, top, bottom, [ut, ub], [vt, vb]);
                     k.add(&mut sums, &c, &[true; LANES]);
                     continue;
                 }
