@@ -23,6 +23,20 @@ fn run(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `adaptone run pipelines/tunnel.yaml` to `kind: null`, without trace or
+/// plot, with these `--set`s as well.
+fn tunnel_to_null(sets: &[&str]) -> Output {
+    let file = pipeline("tunnel.yaml");
+    let mut args = vec!["run", file.to_str().unwrap()];
+    for s in ["output={kind: null}", "trace=null", "plot=null"]
+        .iter()
+        .chain(sets)
+    {
+        args.extend(["--set", s]);
+    }
+    run(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -80,20 +94,9 @@ fn mean_luma(png: &Path) -> f64 {
 /// busy the cores were (issue 13: a stage that waits is free speed).
 #[test]
 fn the_run_reports_cpu_by_stage() {
-    let o = run(&[
-        "run",
-        pipeline("tunnel.yaml").to_str().unwrap(),
-        "--set",
+    let o = tunnel_to_null(&[
         "input.width=320",
-        "--set",
         "input.height=180",
-        "--set",
-        "output={kind: null}",
-        "--set",
-        "trace=null",
-        "--set",
-        "plot=null",
-        "--set",
         "kernel.mode=reference",
     ]);
     let err = stderr(&o);
@@ -752,23 +755,11 @@ fn stat_stride_auto_parses_and_the_run_names_its_cells() {
         assert_eq!(spec.model.stat_stride, want, "{name}");
     }
     // 1920 × 1080, three frames.
-    let o = run(&[
-        "run",
-        pipeline("tunnel.yaml").to_str().unwrap(),
-        "--set",
+    let o = tunnel_to_null(&[
         "model.stat_stride=auto",
-        "--set",
         "input.width=1920",
-        "--set",
         "input.height=1080",
-        "--set",
         "input.duration_s=0.1",
-        "--set",
-        "output={kind: null}",
-        "--set",
-        "trace=null",
-        "--set",
-        "plot=null",
     ]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");

@@ -1,7 +1,7 @@
 //! `adaptone run FILE` and `adaptone check FILE`.
 
 use super::{CliResult, Failure};
-use adaptone::model::statistic::StatStride;
+use adaptone::model::statistic::{StatStride, cell_count};
 use adaptone::pipeline::config::{self, PipelineSpec};
 use adaptone::pipeline::{self as pl, PipelineError, Progress, RunError};
 use std::path::PathBuf;
@@ -103,7 +103,7 @@ pub fn run(args: RunArgs, quiet: bool) -> CliResult {
             }
             if spec.model.stat_stride == StatStride::Auto && info.width > 0 && info.height > 0 {
                 let n = StatStride::Auto.for_size(info.width, info.height);
-                let samples = info.width.div_ceil(n) * info.height.div_ceil(n);
+                let samples = cell_count(n, info.width, info.height);
                 let cells = if n == 1 {
                     "every pixel".to_string()
                 } else {

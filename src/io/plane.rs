@@ -19,7 +19,7 @@ use std::sync::Arc;
 /// copied into an owned buffer the first time it is written
 /// ([`Plane::make_mut`], `DerefMut`, [`Plane::resize`]), so writing one never
 /// touches the picture it came from.
-#[derive(Clone, Default)]
+#[derive(Clone)]
 pub struct Plane(Repr);
 
 #[derive(Clone)]
@@ -31,12 +31,6 @@ enum Repr {
         len: usize,
         _keep: Arc<dyn Any + Send + Sync>,
     },
-}
-
-impl Default for Repr {
-    fn default() -> Self {
-        Repr::Owned(Vec::new())
-    }
 }
 
 // SAFETY: an owned plane is a `Vec<u16>`. A shared one only reads samples

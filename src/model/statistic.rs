@@ -131,15 +131,21 @@ pub enum StatStride {
 /// 0.1 % and one frame's ΔE₀₀ p99 past 1 (docs/MODEL.md).
 pub const AUTO_STAT_SAMPLES: usize = 500_000;
 
+/// The N × N cells of a `width × height` frame: the samples a statistic at
+/// stride N takes (at most; a cell past the edge may give none).
+pub fn cell_count(stride: usize, width: usize, height: usize) -> usize {
+    let n = stride.max(1);
+    width.div_ceil(n) * height.div_ceil(n)
+}
+
 impl StatStride {
     /// N for a `width × height` frame.
     pub fn for_size(self, width: usize, height: usize) -> usize {
         match self {
             StatStride::Every(n) => n.max(1),
             StatStride::Auto => {
-                let cells = |n: usize| width.div_ceil(n) * height.div_ceil(n);
                 let mut n = 1;
-                while n < 64 && cells(n + 1) >= AUTO_STAT_SAMPLES {
+                while n < 64 && cell_count(n + 1, width, height) >= AUTO_STAT_SAMPLES {
                     n += 1;
                 }
                 n
@@ -267,7 +273,7 @@ mod tests {
         ] {
             let got = StatStride::Auto.for_size(w, h);
             assert_eq!(got, n, "{w}×{h}");
-            let cells = |n: usize| w.div_ceil(n) * h.div_ceil(n);
+            let cells = |n: usize| cell_count(n, w, h);
             if n > 1 {
                 assert!(cells(n) >= AUTO_STAT_SAMPLES, "{w}×{h}");
             }
