@@ -10,6 +10,7 @@ pub mod approx;
 pub mod auto;
 pub mod decode;
 pub mod fast;
+pub mod interp420;
 pub mod lut;
 pub mod oetf;
 pub mod pairs;

@@ -314,8 +314,8 @@ impl FusedYuv {
     }
 
     /// [`Self::new`], but 4:2:0 input's 2×2 blocks whose luma codes span at
-    /// most [`super::yuv420::INTERP_RANGE_10BIT`] 10-bit codes are evaluated
-    /// at their smallest and largest luma only, in pairs of strips, and each
+    /// most [`super::interp420::INTERP_RANGE_10BIT`] 10-bit codes are evaluated
+    /// at their smallest and largest luma only, block by block, and each
     /// pixel's encoded R'G'B' is interpolated linearly in Y' between them
     /// (docs/MODEL.md, "Interpolation within smooth blocks"). Other input
     /// takes [`Self::new`]'s pass.
@@ -411,11 +411,35 @@ impl FusedYuv {
         super::yuv420::YuvStrip {
             decoder: &self.decoder,
             input,
-            pair_range: if self.interp {
-                super::yuv420::interp_range(input.signal.bits)
-            } else {
-                0
-            },
+        }
+    }
+
+    /// The luma range of the blocks the pass interpolates, in `input`'s
+    /// codes; `None` for the exact pass and for input other than 4:2:0.
+    fn interp_range(&self, input: &YuvPlanes) -> Option<u16> {
+        (self.interp && input.chroma == Chroma::Cs420)
+            .then(|| super::interp420::interp_range(input.signal.bits))
+    }
+
+    /// The row loop for `input`: the interpolating one where it applies.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn rows_of<C: super::interp420::Compact, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
+        &self,
+        compact: C,
+        block: B,
+        input: &YuvPlanes,
+        cy0: usize,
+        y_out: &mut [u16],
+        u_out: &mut [u16],
+        v_out: &mut [u16],
+    ) {
+        let strip = self.strip(input);
+        match self.interp_range(input) {
+            Some(range) => {
+                super::interp420::rows(compact, &strip, block, range, cy0, y_out, u_out, v_out)
+            }
+            None => super::yuv420::rows(&strip, block, cy0, y_out, u_out, v_out),
         }
     }
 
@@ -439,9 +463,10 @@ impl FusedYuv {
             super::fast::Isa::Avx512 => unsafe {
                 rows_avx512(self, tone, input, cy0, y_out, u_out, v_out)
             },
-            _ => super::yuv420::rows(
-                &self.strip(input),
+            _ => self.rows_of(
+                super::interp420::Scalar,
                 |px: &[[f32; LANES]; 3]| super::fast::planar_baseline(&self.consts, tone, px),
+                input,
                 cy0,
                 y_out,
                 u_out,
@@ -454,7 +479,7 @@ impl FusedYuv {
 /// The fused pass and the statistic compiled for one instruction set: the
 /// bodies are the generic ones, inlined under `$feat`.
 macro_rules! fused_isa_variant {
-    ($rows:ident, $statistic:ident, $block:ident, $feat:literal) => {
+    ($rows:ident, $statistic:ident, $block:ident, $compact:expr, $feat:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $feat)]
         fn $rows<T: Tone>(
@@ -469,7 +494,7 @@ macro_rules! fused_isa_variant {
             // The block is a separate function for this ISA: inlined into
             // this loop, LLVM does not vectorise it.
             let block = |px: &[[f32; LANES]; 3]| super::fast::$block(&k.consts, tone, px);
-            super::yuv420::rows(&k.strip(input), block, cy0, y_out, u_out, v_out)
+            k.rows_of($compact, block, input, cy0, y_out, u_out, v_out)
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -480,11 +505,18 @@ macro_rules! fused_isa_variant {
     };
 }
 
-fused_isa_variant!(rows_avx2, statistic_avx2, planar_avx2, "avx2,fma");
+fused_isa_variant!(
+    rows_avx2,
+    statistic_avx2,
+    planar_avx2,
+    super::interp420::Scalar,
+    "avx2,fma"
+);
 fused_isa_variant!(
     rows_avx512,
     statistic_avx512,
     planar_avx512,
+    super::interp420::Avx512,
     "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma"
 );
 

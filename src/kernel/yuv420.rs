@@ -26,7 +26,7 @@ pub(crate) const BLOCKS: usize = LANES / 4;
 
 /// The lane of pixel `d = 2·dy + dx` of block `b` of a strip.
 #[inline(always)]
-const fn lane(b: usize, d: usize) -> usize {
+pub(crate) const fn lane(b: usize, d: usize) -> usize {
     d * BLOCKS + b
 }
 
@@ -51,25 +51,6 @@ pub(crate) trait Strip {
     /// The same for a strip on an edge: lanes outside the picture are black
     /// and `false` in the mask.
     fn edge(&self, cy: usize, bx0: usize) -> ([[f32; LANES]; 3], [bool; LANES]);
-    /// The two strips at blocks `bx0 .. bx0 + 2·BLOCKS` of block row `cy`
-    /// (all inside the picture) as a [`Pair`], when the source interpolates
-    /// and every block of both is smooth; `None` otherwise (the default).
-    fn pair(&self, _cy: usize, _bx0: usize) -> Option<Pair> {
-        None
-    }
-}
-
-/// Two strips of smooth 4:2:0 blocks, to be evaluated at their blocks' ends
-/// only (the `fused-simd-interp` pass; docs/MODEL.md, "Interpolation
-/// within smooth blocks").
-pub(crate) struct Pair {
-    /// Linear RGB of the `LANES` end lanes: lane `j < 2·BLOCKS` is block `j`
-    /// of the pair at its smallest luma code, lane `2·BLOCKS + j` at its
-    /// largest (the block's chroma codes at both).
-    px: [[f32; LANES]; 3],
-    /// Each pixel's place between its block's ends, `(Y' − Y'min)/(Y'max −
-    /// Y'min)` (0 where they are equal), per strip in the strips' lane order.
-    t: [[f32; LANES]; 2],
 }
 
 /// Decoded Y'CbCr planes of any chroma subsampling (4:2:0 and 4:2:2
@@ -77,27 +58,6 @@ pub(crate) struct Pair {
 pub(crate) struct YuvStrip<'a> {
     pub(crate) decoder: &'a Decoder,
     pub(crate) input: &'a YuvPlanes,
-    /// Largest luma-code range of a block that [`Strip::pair`] accepts
-    /// (in the input's codes); 0: never pairs.
-    pub(crate) pair_range: u16,
-}
-
-/// The luma-code range of a smooth block for [`YuvStrip::pair_range`], in
-/// 10-bit codes (scaled to the input's depth, at least 1 code).
-pub const INTERP_RANGE_10BIT: u16 = 8;
-
-/// The largest ratio of a channel's linear light between a smooth block's
-/// two luma ends (larger ranges of light are evaluated pixel by pixel).
-pub const INTERP_RATIO: f32 = 1.25;
-
-/// [`INTERP_RANGE_10BIT`] in codes of `bits`-bit input.
-pub fn interp_range(bits: u32) -> u16 {
-    let bits = bits.clamp(8, 16);
-    if bits >= 10 {
-        INTERP_RANGE_10BIT << (bits - 10)
-    } else {
-        (INTERP_RANGE_10BIT >> (10 - bits)).max(1)
-    }
 }
 
 impl YuvStrip<'_> {
@@ -167,65 +127,6 @@ impl Strip for YuvStrip<'_> {
             self.codes(cy, bx0, &[true; LANES])
         };
         self.decoder.decode_block_planar(&c[0], &c[1], &c[2])
-    }
-
-    #[inline(always)]
-    fn pair(&self, cy: usize, bx0: usize) -> Option<Pair> {
-        let p = self.input;
-        if self.pair_range == 0 || p.chroma != crate::io::Chroma::Cs420 {
-            return None;
-        }
-        const N: usize = 2 * BLOCKS;
-        let w = p.width;
-        let cw = w.div_ceil(2);
-        let top = &p.y[2 * cy * w + 2 * bx0..][..2 * N];
-        let bottom = &p.y[(2 * cy + 1) * w + 2 * bx0..][..2 * N];
-        let (mut lo, mut hi) = ([0u16; N], [0u16; N]);
-        let mut smooth = true;
-        for j in 0..N {
-            let (a, b) = (top[2 * j], top[2 * j + 1]);
-            let (c, d) = (bottom[2 * j], bottom[2 * j + 1]);
-            lo[j] = a.min(b).min(c.min(d));
-            hi[j] = a.max(b).max(c.max(d));
-            smooth &= hi[j] - lo[j] <= self.pair_range;
-        }
-        if !smooth {
-            return None;
-        }
-        let u = &p.u[cy * cw + bx0..][..N];
-        let v = &p.v[cy * cw + bx0..][..N];
-        let mut c = [[0u16; LANES]; 3];
-        for j in 0..N {
-            (c[0][j], c[0][N + j]) = (lo[j], hi[j]);
-            (c[1][j], c[1][N + j]) = (u[j], u[j]);
-            (c[2][j], c[2][N + j]) = (v[j], v[j]);
-        }
-        let px = self.decoder.decode_block_planar(&c[0], &c[1], &c[2]);
-        // Near black a few codes span a large ratio of light (PQ: codes 68
-        // and 76 are 7× apart), where the output is far from linear in Y':
-        // every channel's light must be within INTERP_RATIO at the two ends.
-        let mut close = true;
-        for ch in &px {
-            for j in 0..N {
-                close &= ch[N + j] <= ch[j] * INTERP_RATIO;
-            }
-        }
-        if !close {
-            return None;
-        }
-        let mut t = [[0f32; LANES]; 2];
-        for (s, ts) in t.iter_mut().enumerate() {
-            for b in 0..BLOCKS {
-                let j = s * BLOCKS + b;
-                let range = hi[j] - lo[j];
-                let inv = if range > 0 { 1.0 / range as f32 } else { 0.0 };
-                let q = [top[2 * j], top[2 * j + 1], bottom[2 * j], bottom[2 * j + 1]];
-                for (d, &y) in q.iter().enumerate() {
-                    ts[lane(b, d)] = (y - lo[j]) as f32 * inv;
-                }
-            }
-        }
-        Some(Pair { px, t })
     }
 
     #[inline(always)]
@@ -319,7 +220,7 @@ fn q8(v: f32) -> u16 {
 /// (`array::map`'s closure wrapper is compiled without them: a third of the
 /// row loop's time once went to software `fmaf` calls).
 #[inline(always)]
-fn encode3(oetf: &OetfF, rgb: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3] {
+pub(crate) fn encode3(oetf: &OetfF, rgb: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3] {
     [
         oetf.encode_block(&rgb[0]),
         oetf.encode_block(&rgb[1]),
@@ -344,18 +245,18 @@ fn ycbcr(e: &[[f32; LANES]; 3]) -> ([u16; LANES], [f32; LANES], [f32; LANES]) {
 }
 
 /// Output slices of the row loop, and the picture's width.
-struct Out<'o> {
-    w: usize,
-    y: &'o mut [u16],
-    u: &'o mut [u16],
-    v: &'o mut [u16],
+pub(crate) struct Out<'o> {
+    pub(crate) w: usize,
+    pub(crate) y: &'o mut [u16],
+    pub(crate) u: &'o mut [u16],
+    pub(crate) v: &'o mut [u16],
 }
 
 impl Out<'_> {
     /// Stores an interior strip (blocks `bx0 ..`, block row `r` of the
     /// slices) from its encoded R'G'B' per lane.
     #[inline(always)]
-    fn interior(&mut self, e: &[[f32; LANES]; 3], r: usize, bx0: usize) {
+    pub(crate) fn interior(&mut self, e: &[[f32; LANES]; 3], r: usize, bx0: usize) {
         let (yq, cbl, crl) = ycbcr(e);
         let w = self.w;
         let cw = w.div_ceil(2);
@@ -386,7 +287,13 @@ impl Out<'_> {
 
     /// Stores a strip on an edge: only its lanes inside the picture.
     #[inline(always)]
-    fn edge(&mut self, e: &[[f32; LANES]; 3], valid: &[bool; LANES], r: usize, bx0: usize) {
+    pub(crate) fn edge(
+        &mut self,
+        e: &[[f32; LANES]; 3],
+        valid: &[bool; LANES],
+        r: usize,
+        bx0: usize,
+    ) {
         let (yq, cbl, crl) = ycbcr(e);
         let w = self.w;
         let cw = w.div_ceil(2);
@@ -414,35 +321,10 @@ impl Out<'_> {
     }
 }
 
-/// Whether every channel of every block of a [`Pair`] is on the same side
-/// of the encoder's clips at both of the block's ends (encoded R'G'B', end
-/// lanes `j` and `LANES/2 + j`): exactly 0 at both or at neither, exactly 1
-/// at both or at neither. A block whose ends differ may cross a clip or
-/// the gamut mapping's boundary (which puts a channel at 0 or 1), where
-/// the output is not smooth in Y'.
-#[inline(always)]
-fn ends_agree(e: &[[f32; LANES]; 3]) -> bool {
-    let mut ok = true;
-    for ch in e {
-        for j in 0..LANES / 2 {
-            let (a, b) = (ch[j], ch[LANES / 2 + j]);
-            ok &= ((a <= 0.0) == (b <= 0.0)) & ((a >= 1.0) == (b >= 1.0));
-        }
-    }
-    ok
-}
-
 /// The fused passes' row loop: block rows `cy0 ..` (as many as `u_out`
 /// holds) of `src` into the given slices of the output planes (luma rows
 /// `2·cy0 ..`); `block` computes a strip's display-linear RGB.
-///
-/// Where `src` pairs strips ([`Strip::pair`]: two interior strips whose
-/// 2×2 blocks all have a small luma range), the pair's blocks are
-/// evaluated at their two ends only, in one strip's lanes, and each pixel's
-/// encoded R'G'B' is interpolated between its block's ends in Y'; unless an
-/// end sits on a clip the other does not ([`ends_agree`]), when both strips
-/// are evaluated pixel by pixel. Which strips pair depends only on the
-/// row's codes, so the output never depends on the threads.
+/// (The interpolating pass has its own: [`super::interp420::rows`].)
 #[inline(always)]
 pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     src: &S,
@@ -466,27 +348,6 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
         let cy = cy0 + r;
         let mut bx0 = 0;
         while bx0 < cw {
-            if 2 * (bx0 + 2 * BLOCKS) <= w
-                && 2 * cy + 1 < h
-                && let Some(pair) = src.pair(cy, bx0)
-            {
-                let e = encode3(oetf, &block(&pair.px));
-                if ends_agree(&e) {
-                    for (s, t) in pair.t.iter().enumerate() {
-                        let mut ep = [[0f32; LANES]; 3];
-                        for c in 0..3 {
-                            for i in 0..LANES {
-                                let j = s * BLOCKS + block_pixel(i).0;
-                                let (e0, e1) = (e[c][j], e[c][LANES / 2 + j]);
-                                ep[c][i] = (e1 - e0).mul_add(t[i], e0);
-                            }
-                        }
-                        out.interior(&ep, r, bx0 + s * BLOCKS);
-                    }
-                    bx0 += 2 * BLOCKS;
-                    continue;
-                }
-            }
             if 2 * (bx0 + BLOCKS) <= w && 2 * cy + 1 < h {
                 out.interior(&encode3(oetf, &block(&src.interior(cy, bx0))), r, bx0);
             } else {
@@ -645,7 +506,6 @@ mod tests {
             let strip = YuvStrip {
                 decoder: &decoder,
                 input: &planes,
-                pair_range: 0,
             };
             for cy in 0..h / 2 {
                 for bx0 in (0..w / 2 - BLOCKS + 1).step_by(BLOCKS) {
@@ -655,97 +515,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    /// `pair` takes two strips of 4:2:0 blocks whose luma codes span at most
-    /// the range and whose ends' light is within the ratio, with each
-    /// pixel's place between its block's ends; it refuses a block one code
-    /// too wide, light too far apart near black, other chroma layouts, and
-    /// a source that does not pair.
-    #[test]
-    fn pairs_take_smooth_blocks_only() {
-        let (w, h) = (4 * BLOCKS, 2);
-        let make = |y: Vec<u16>, chroma: Chroma| {
-            let (cw, ch) = chroma.plane_size(w, h);
-            YuvPlanes {
-                signal: super::super::yuv::hdr10_signal(),
-                chroma,
-                width: w,
-                height: h,
-                y: y.into(),
-                u: vec![480; cw * ch].into(),
-                v: vec![530; cw * ch].into(),
-            }
-        };
-        // Mid-grey codes, each block spanning its index mod 9 codes.
-        let luma = |x: usize, row: usize, base: u16| {
-            let b = (x / 2) as u16;
-            base + (b % 9) * ((x % 2 + row) % 2) as u16
-        };
-        let plane = |base| {
-            (0..w * h)
-                .map(|i| luma(i % w, i / w, base))
-                .collect::<Vec<_>>()
-        };
-        let planes = make(plane(500), Chroma::Cs420);
-        let decoder = Decoder::new(planes.signal);
-        fn strip<'a>(decoder: &'a Decoder, input: &'a YuvPlanes, pair_range: u16) -> YuvStrip<'a> {
-            YuvStrip {
-                decoder,
-                input,
-                pair_range,
-            }
-        }
-        let got = strip(&decoder, &planes, 8)
-            .pair(0, 0)
-            .expect("every block within 8 codes");
-        for s in 0..2 {
-            for i in 0..LANES {
-                let (b, d) = block_pixel(i);
-                let j = s * BLOCKS + b;
-                let (x, row) = (2 * j + (d & 1), d >> 1);
-                let span = (j % 9) as f32;
-                let want = if span > 0.0 {
-                    (luma(x, row, 500) - 500) as f32 / span
-                } else {
-                    0.0
-                };
-                assert_eq!(got.t[s][i], want, "strip {s} lane {i}");
-            }
-        }
-        // The ends: the smallest and largest code of each block, its chroma.
-        let lo = decoder.decode([500, 480, 530]);
-        let hi = decoder.decode([508, 480, 530]);
-        for c in 0..3 {
-            assert_eq!(got.px[c][8], lo[c]);
-            assert_eq!(got.px[c][LANES / 2 + 8], hi[c]);
-        }
-        // Block 9 of 16 spans 8 codes: a range of 7 refuses the pair.
-        assert!(strip(&decoder, &planes, 7).pair(0, 0).is_none());
-        assert!(strip(&decoder, &planes, 0).pair(0, 0).is_none());
-        // Near black, 8 codes are far more than 25 % of light apart.
-        assert!(
-            strip(&decoder, &make(plane(70), Chroma::Cs420), 8)
-                .pair(0, 0)
-                .is_none()
-        );
-        assert!(
-            strip(&decoder, &make(plane(500), Chroma::Cs422), 8)
-                .pair(0, 0)
-                .is_none()
-        );
-        assert!(
-            LinearStrip {
-                pixels: &[],
-                width: 0,
-                height: 0
-            }
-            .pair(0, 0)
-            .is_none()
-        );
-        assert_eq!(
-            (interp_range(8), interp_range(10), interp_range(12)),
-            (2, 8, 32)
-        );
     }
 }
