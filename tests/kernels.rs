@@ -1054,6 +1054,103 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
     eprintln!("linear 4:2:0 pass on the hard cases: codes within ±{worst}");
 }
 
+/// The interpolating pass decides block by block: on a frame whose smooth
+/// and textured 2×2 blocks are mixed at random (so that most groups of
+/// blocks are partly smooth, and the pass packs their lanes), every
+/// textured block's codes equal the exact pass's bit for bit (packing moves
+/// lanes, never their values); the smooth blocks stay within ±2 codes of
+/// the reference, and some of them are interpolated; the result does not
+/// depend on the thread split.
+#[test]
+fn interpolating_pass_decides_block_by_block() {
+    let d = display();
+    let p = ModelParams::default();
+    let (w, h) = (257, 131);
+    let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+    let mut s: u64 = 5;
+    let mut next = move || {
+        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        (s >> 33) as u32
+    };
+    // Per block: smooth (spans ≤ 7 codes) seven times in ten, else 30–69 codes.
+    let spans: Vec<u16> = (0..cw * ch)
+        .map(|_| {
+            if next() % 10 < 7 {
+                (next() % 8) as u16
+            } else {
+                30 + (next() % 40) as u16
+            }
+        })
+        .collect();
+    let offs: Vec<u32> = (0..w * h).map(|_| next() % 4).collect();
+    let y: Vec<u16> = (0..w * h)
+        .map(|i| {
+            let (x, yy) = (i % w, i / w);
+            let span = spans[(yy / 2) * cw + x / 2];
+            // A ramp from dark to bright across the row, each pixel at
+            // 0, ⅓, ⅔ or all of its block's span above the block's base.
+            let base = 120 + (x / 2 * 2 * 700 / w) as u16;
+            base + (span as u32 * offs[i] / 3) as u16
+        })
+        .collect();
+    let u: Vec<u16> = (0..cw * ch)
+        .map(|i| 380 + ((i / cw) * 260 / ch) as u16)
+        .collect();
+    let v: Vec<u16> = (0..cw * ch)
+        .map(|i| 640 - ((i % cw) * 260 / cw) as u16)
+        .collect();
+    let planes = YuvPlanes {
+        signal: hdr10_signal(),
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y: y.into(),
+        u: u.into(),
+        v: v.into(),
+    };
+    let st = reference_statistic_yuv(&planes, 1, &p);
+    let fp = FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p);
+    let r = reference_yuv420(&fp, &planes);
+    let exact = FusedYuv::new(&fp, planes.signal).map(&planes, 1);
+    let k = FusedYuv::interpolating(&fp, planes.signal);
+    let f = k.map(&planes, 1);
+    assert_eq!(f, k.map(&planes, 2), "thread split");
+    let (mut textured, mut interpolated) = (0, 0);
+    for by in 0..ch {
+        for bx in 0..cw {
+            let px: Vec<usize> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .iter()
+                .map(|(dx, dy)| (2 * by + dy).min(h - 1) * w + (2 * bx + dx).min(w - 1))
+                .collect();
+            let ci = by * cw + bx;
+            let same = px.iter().all(|&i| f.y[i] == exact.y[i])
+                && f.u[ci] == exact.u[ci]
+                && f.v[ci] == exact.v[ci];
+            if spans[ci] >= 30 {
+                textured += 1;
+                assert!(
+                    same,
+                    "textured block ({bx}, {by}) differs from the exact pass"
+                );
+            } else if !same {
+                interpolated += 1;
+            }
+            for &i in &px {
+                assert!(
+                    f.y[i].abs_diff(r.y[i]) <= 2,
+                    "block ({bx}, {by}): Y off the reference"
+                );
+            }
+            assert!(f.u[ci].abs_diff(r.u[ci]) <= 2 && f.v[ci].abs_diff(r.v[ci]) <= 2);
+        }
+    }
+    println!(
+        "{textured} textured blocks equal the exact pass; {interpolated} smooth blocks differ from it"
+    );
+    assert!(textured > 1000, "too few textured blocks: {textured}");
+    assert!(interpolated > 0, "nothing was interpolated");
+}
+
 /// The interpolating fused pass (`FusedYuv::interpolating`, the pipeline's
 /// at the default budget): smooth 2×2 blocks are evaluated at their luma
 /// ends and interpolated in Y'. On the real crops as HDR10 and HLG 4:2:0 (in two

@@ -682,3 +682,146 @@ pub(crate) fn rows<C: Compact, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::YuvPlanes;
+    use crate::kernel::decode::Decoder;
+
+    fn planes(y: Vec<u16>, w: usize, h: usize) -> YuvPlanes {
+        let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        YuvPlanes {
+            signal: crate::kernel::yuv::hdr10_signal(),
+            chroma: Chroma::Cs420,
+            width: w,
+            height: h,
+            y: y.into(),
+            u: vec![480; cw * ch].into(),
+            v: vec![530; cw * ch].into(),
+        }
+    }
+
+    /// `group` marks each block on its own: a block whose luma codes span
+    /// more than the range, or whose ends' light is too far apart near
+    /// black, is left out without its neighbours; each pixel's t is its
+    /// place between its block's ends, in the strips' lane order; the ends
+    /// are the decoded smallest and largest codes.
+    #[test]
+    fn group_marks_each_block_on_its_own() {
+        let (w, h) = (2 * GROUP, 2);
+        // Block j spans j mod 9 codes (pixels 1 and 2 of the block at the top).
+        let luma = |x: usize, row: usize, base: u16| {
+            let b = (x / 2) as u16;
+            base + (b % 9) * ((x % 2 + row) % 2) as u16
+        };
+        let plane = |base| {
+            (0..w * h)
+                .map(|i| luma(i % w, i / w, base))
+                .collect::<Vec<_>>()
+        };
+        let p = planes(plane(500), w, h);
+        let decoder = Decoder::new(p.signal);
+        let strip = YuvStrip {
+            decoder: &decoder,
+            input: &p,
+        };
+        let g = strip.group(0, 0, 8);
+        assert_eq!(g.smooth, u16::MAX, "every block within 8 codes");
+        for s in 0..2 {
+            for i in 0..LANES {
+                let (b, d) = (i % BLOCKS, i / BLOCKS);
+                let j = s * BLOCKS + b;
+                let (x, row) = (2 * j + (d & 1), d >> 1);
+                let span = (j % 9) as f32;
+                let want = if span > 0.0 {
+                    (luma(x, row, 500) - 500) as f32 / span
+                } else {
+                    0.0
+                };
+                assert_eq!(g.t[s][i], want, "strip {s} lane {i}");
+                assert_eq!(g.y[d][j], luma(x, row, 500) as u32);
+            }
+        }
+        let (lo, hi) = (
+            decoder.decode([500, 480, 530]),
+            decoder.decode([508, 480, 530]),
+        );
+        for c in 0..3 {
+            assert_eq!(g.px[c][8], lo[c]);
+            assert_eq!(g.px[c][GROUP + 8], hi[c]);
+        }
+        // Block 8 spans 8 codes: a range of 7 leaves out that block only.
+        assert_eq!(strip.group(0, 0, 7).smooth, !(1 << 8));
+        assert_eq!(strip.group(0, 0, 0).smooth, 1 | (1 << 9));
+        // Near black, a few codes are far more than 25 % of light apart:
+        // only the flat blocks (0 and 9) qualify.
+        let dark = planes(plane(70), w, h);
+        let strip = YuvStrip {
+            decoder: &decoder,
+            input: &dark,
+        };
+        assert_eq!(strip.group(0, 0, 8).smooth, 1 | (1 << 9));
+    }
+
+    /// The two [`Compact`] implementations move the same values: the
+    /// packed lanes of `compress`, and every lane of `compose` (pseudo-random
+    /// values and masks, including all and none).
+    #[test]
+    fn compact_implementations_agree() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !(std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+                && std::arch::is_x86_feature_detected!("avx512dq"))
+            {
+                eprintln!("no AVX-512 here: nothing to compare");
+                return;
+            }
+            let mut s: u64 = 11;
+            let mut next = || {
+                s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                (s >> 33) as u32
+            };
+            for round in 0..2000 {
+                let m16 = match round {
+                    0 => 0,
+                    1 => u16::MAX,
+                    _ => next() as u16,
+                };
+                let v: [u32; GROUP] = std::array::from_fn(|_| next());
+                let (a, b) = (Scalar::compress(&v, m16), Avx512::compress(&v, m16));
+                let n = m16.count_ones() as usize;
+                assert_eq!(a[..n], b[..n], "compress, mask {m16:#06x}");
+                let packed: Vec<u32> = (0..GROUP)
+                    .filter(|j| (m16 >> j) & 1 == 1)
+                    .map(|j| v[j])
+                    .collect();
+                assert_eq!(a[..n], packed[..]);
+                let m = m16 as u8;
+                let mut f = || (next() % 2000) as f32 / 1000.0 - 0.5;
+                let lo: [f32; BLOCKS] = std::array::from_fn(|_| f());
+                let hi: [f32; BLOCKS] = std::array::from_fn(|_| f());
+                let px: [[f32; BLOCKS]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| f()));
+                let t: [f32; LANES] = std::array::from_fn(|_| (next() % 1000) as f32 / 999.0);
+                let refs = [&px[0], &px[1], &px[2], &px[3]];
+                let (x, y) = (
+                    Scalar::compose(&lo, &hi, refs, &t, m),
+                    Avx512::compose(&lo, &hi, refs, &t, m),
+                );
+                assert_eq!(
+                    x.map(f32::to_bits),
+                    y.map(f32::to_bits),
+                    "compose, mask {m:#04x}"
+                );
+                // The first smooth block takes the first ends; the first
+                // other block the first pixels.
+                if m & 1 == 1 {
+                    assert_eq!(x[0], (hi[0] - lo[0]).mul_add(t[0], lo[0]));
+                } else {
+                    assert_eq!(x[lane(0, 3)], px[3][0]);
+                }
+            }
+        }
+    }
+}

@@ -431,7 +431,6 @@ linear_isa_variant!(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::Chroma;
     use crate::model::{AdaptationState, Display, DisplayParams, FrameParams, ModelParams};
 
     /// Pixels 16…29 of each row lie in an interior strip of a 40-pixel-wide
