@@ -612,6 +612,19 @@ fn crop_planes(s: &Scene, w: usize, h: usize, signal: Signal, chroma: Chroma) ->
     encode_planes(&px, w, h, signal, chroma)
 }
 
+/// HDR10 4:2:0 planes of `w × h` from their codes.
+fn hdr10_420(w: usize, h: usize, y: Vec<u16>, u: Vec<u16>, v: Vec<u16>) -> YuvPlanes {
+    YuvPlanes {
+        signal: hdr10_signal(),
+        chroma: Chroma::Cs420,
+        width: w,
+        height: h,
+        y: y.into(),
+        u: u.into(),
+        v: v.into(),
+    }
+}
+
 /// The largest difference between two planes' codes, sample by sample.
 fn max_code_diff(a: &[u16], b: &[u16]) -> u16 {
     a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
@@ -1099,15 +1112,7 @@ fn interpolating_pass_decides_block_by_block() {
     let v: Vec<u16> = (0..cw * ch)
         .map(|i| 640 - ((i % cw) * 260 / cw) as u16)
         .collect();
-    let planes = YuvPlanes {
-        signal: hdr10_signal(),
-        chroma: Chroma::Cs420,
-        width: w,
-        height: h,
-        y: y.into(),
-        u: u.into(),
-        v: v.into(),
-    };
+    let planes = hdr10_420(w, h, y, u, v);
     let st = reference_statistic_yuv(&planes, 1, &p);
     let fp = FrameParams::from_state(AdaptationState::steady(st.g_cone, st.g_rod, &p), &d, &p);
     let r = reference_yuv420(&fp, &planes);
@@ -1192,15 +1197,7 @@ fn interpolating_fused_pass_keeps_its_bounds() {
             .collect();
         let u = (0..cw * ch).map(|i| band(i / cw).0).collect();
         let v = (0..cw * ch).map(|i| band(i / cw).1).collect();
-        let planes = YuvPlanes {
-            signal: hdr10_signal(),
-            chroma: Chroma::Cs420,
-            width: w,
-            height: h,
-            y: y.into(),
-            u,
-            v,
-        };
+        let planes = hdr10_420(w, h, y, u, v);
         frames.push((format!("ramp from code {lo}"), planes));
     }
     let mut ramp_differ = 0;
