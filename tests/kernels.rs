@@ -1073,7 +1073,8 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
 /// textured block's codes equal the exact pass's bit for bit (packing moves
 /// lanes, never their values); the smooth blocks stay within ±2 codes of
 /// the reference, and some of them are interpolated; the result does not
-/// depend on the thread split.
+/// depend on the thread split. Tiny and odd sizes (no whole group of
+/// blocks, edges only) stay within ±2 too.
 #[test]
 fn interpolating_pass_decides_block_by_block() {
     let d = display();
@@ -1147,6 +1148,29 @@ fn interpolating_pass_decides_block_by_block() {
                 );
             }
             assert!(f.u[ci].abs_diff(r.u[ci]) <= 2 && f.v[ci].abs_diff(r.v[ci]) <= 2);
+        }
+    }
+    // Tiny and odd sizes: no whole group, one, a group and a strip, edges.
+    for (w, h) in [
+        (1, 1),
+        (2, 2),
+        (3, 1),
+        (31, 3),
+        (32, 2),
+        (33, 5),
+        (48, 4),
+        (66, 7),
+    ] {
+        let (cw, ch) = Chroma::Cs420.plane_size(w, h);
+        let y = (0..w * h)
+            .map(|i| 300 + (i % 7) as u16 + 3 * (i / w) as u16)
+            .collect();
+        let small = hdr10_420(w, h, y, vec![470; cw * ch], vec![560; cw * ch]);
+        let r = reference_yuv420(&fp, &small);
+        let f = k.map(&small, 1);
+        assert_eq!(f, k.map(&small, 2), "{w}×{h}: thread split");
+        for (a, b) in [(&f.y, &r.y), (&f.u, &r.u), (&f.v, &r.v)] {
+            assert!(max_code_diff(a, b) <= 2, "{w}×{h}: off the reference");
         }
     }
     println!(
