@@ -247,8 +247,8 @@ impl Compact for Scalar {
     }
 }
 
-/// [`Compact`] by AVX-512's `vpcompressd` and `vpexpandd`. Only for code
-/// compiled with AVX-512F and VL (the caller's target features).
+/// [`Compact`] by AVX-512's `vpcompressd` and `vexpandps`. Only for code
+/// compiled with AVX-512F, VL and DQ (the caller's target features).
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(crate) struct Avx512;
