@@ -134,10 +134,10 @@ impl YuvStrip<'_> {
             let range = hi[j] - lo[j];
             inv[j] = if range > 0 { 1.0 / range as f32 } else { 0.0 };
         }
-        // Per pixel of the group, then in the strips' lane order (eight
-        // lanes of a pixel `d` are contiguous in both).
-        // One statement per pixel of the block (a loop over `d` inside
-        // was vectorised across `d`, by gathers and scatters).
+        // Per pixel of the group, one statement per pixel of the block (a
+        // loop over `d` inside was vectorised across `d`, by gathers and
+        // scatters); then in the strips' lane order (the eight lanes of a
+        // pixel `d` are contiguous in both).
         let mut t = [[0f32; GROUP]; 4];
         for j in 0..GROUP {
             let l = lo[j] as i32;
@@ -167,10 +167,10 @@ fn mask16(b: &[u32; GROUP]) -> u16 {
 }
 
 /// Packing and unpacking of lanes: the values of the lanes whose mask bit
-/// is set, moved to the front in order ([`Self::compress`]), and back
-/// ([`Self::expand`]). Every implementation moves the same values; the
-/// lanes past the packed ones, and unset lanes of an expansion, are
-/// unspecified.
+/// is set, moved to the front in order ([`Self::compress`]; the lanes past
+/// the packed ones are unspecified), and an output strip's channel
+/// unpacked from the streams ([`Self::compose`], every lane specified).
+/// Every implementation gives the same values.
 pub(crate) trait Compact: Copy {
     fn compress(v: &[u32; GROUP], m: u16) -> [u32; GROUP];
     /// One channel of an output strip: lane `lane(b, d)` is, where bit `b`
@@ -359,7 +359,7 @@ fn ends_agree(e: &[[f32; LANES]; 3]) -> u16 {
 }
 
 /// The two queues of a block row, in the row's order: the ends of smooth
-/// blocks (the low ends in `lo`, the high ends in `hi`, bits of `f32`),
+/// blocks (linear RGB: the low ends in `lo`, the high ends in `hi`),
 /// and the codes of the pixels of the other blocks (luma of pixel `d` in
 /// `y[d]`). Each holds up to one group more than one evaluation takes.
 struct Queues {
