@@ -318,7 +318,9 @@ impl VideoSink {
         }
         picture.set_pts(Some(ticks));
         enc.encoder.send_frame(&picture).map_err(ferr)?;
-        Self::drain(open, false).map_err(ferr)
+        Self::drain(open, false).map_err(ferr)?;
+        self.spare = Some(picture);
+        Ok(())
     }
 
     /// Moves finished packets from the encoder to the queue, and from the

@@ -88,6 +88,9 @@ pub struct VideoSink {
     /// The shift of every timestamp without a stream plan (a split run's
     /// segment gets the whole run's, so the segments join in place).
     shift: Option<Timestamp>,
+    /// The last picture sent, for the next frame to write into when the
+    /// encoder kept no reference to its buffers ([`Self::picture`]).
+    spare: Option<frame::Video>,
 }
 
 impl VideoSink {
@@ -236,6 +239,7 @@ impl VideoSink {
                 pass: None,
             }),
             frames: 0,
+            spare: None,
             rounded: 0,
             max_rounding: 0.0,
             plan: None,
@@ -319,8 +323,9 @@ impl VideoSink {
 
     /// The frame's pixels as an `AVFrame` of the encoder's format, and its
     /// light level (largest, average of the pixels' largest channel) when measured.
-    fn picture(&self, f: &OutputFrame) -> Result<(frame::Video, Option<(f64, f64)>), IoError> {
+    fn picture(&mut self, f: &OutputFrame) -> Result<(frame::Video, Option<(f64, f64)>), IoError> {
         let (w, h) = (self.width, self.height);
+        let spare = self.spare.take();
         let err = |reason: String| self.encode_err(Some(f.index), reason);
         if f.width != w || f.height != h {
             return Err(err(format!(
@@ -355,7 +360,9 @@ impl VideoSink {
         };
         let chroma = self.chroma();
         let fmt = planar_format(chroma, self.opts.bits);
-        let mut pic = frame::Video::new(fmt, w as u32, h as u32);
+        let mut pic = spare
+            .filter(|p| reusable(p, fmt, w, h))
+            .unwrap_or_else(|| frame::Video::new(fmt, w as u32, h as u32));
         if pic.planes() < 3 {
             return Err(err("cannot allocate the picture".into()));
         }
@@ -495,6 +502,21 @@ impl VideoSink {
         self.open = None;
         let _ = std::fs::remove_file(&self.temp);
     }
+}
+
+/// Whether `p` can take the next frame's samples in place: a picture of
+/// `fmt` and `w × h` whose buffers nobody else references any more (an
+/// encoder that copies its input, as libx264 does, lets go of them in
+/// `send_frame`; one that keeps a reference does not, and then the next
+/// frame gets buffers of its own). Reusing them spares an allocation of
+/// 3 MB a 1080p frame and the page faults of its first write.
+fn reusable(p: &frame::Video, fmt: ffmpeg::format::Pixel, w: usize, h: usize) -> bool {
+    // SAFETY: `p` wraps a valid AVFrame; `av_frame_is_writable` only reads
+    // its buffers' reference counts.
+    p.format() == fmt
+        && p.width() as usize == w
+        && p.height() as usize == h
+        && unsafe { ffmpeg::ffi::av_frame_is_writable(p.as_ptr() as *mut _) } > 0
 }
 
 impl FrameSink for VideoSink {
@@ -701,6 +723,31 @@ mod tests {
             serde_saphyr::from_str::<VideoSinkOptions>("{}").unwrap(),
             VideoSinkOptions::default()
         );
+    }
+
+    /// A picture is written in place only while nobody else holds its
+    /// buffers, and only for the size and format it was made for.
+    #[test]
+    fn a_picture_is_reused_only_when_nobody_else_holds_it() {
+        init();
+        let fmt = planar_format(Chroma::Cs420, 8);
+        let p = frame::Video::new(fmt, 16, 8);
+        assert!(reusable(&p, fmt, 16, 8));
+        assert!(!reusable(&p, fmt, 16, 10), "another size");
+        assert!(
+            !reusable(&p, planar_format(Chroma::Cs420, 10), 16, 8),
+            "another format"
+        );
+        // A second reference to the buffers (as an encoder that keeps its
+        // input holds one) makes it read-only until it goes.
+        // SAFETY: `p` is a valid frame; `av_frame_clone` returns a new one
+        // referencing its buffers (checked non-null), owned by the wrapper.
+        let held = unsafe { ffmpeg::ffi::av_frame_clone(p.as_ptr()) };
+        assert!(!held.is_null());
+        let held = unsafe { frame::Video::wrap(held) };
+        assert!(!reusable(&p, fmt, 16, 8), "reused while referenced");
+        drop(held);
+        assert!(reusable(&p, fmt, 16, 8));
     }
 
     #[test]
