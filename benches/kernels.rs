@@ -90,11 +90,11 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements((w * h) as u64));
         g.sample_size(10);
         let k = FusedYuv::new(&fp, planes.signal);
-        g.bench_function("simd", |b| b.iter(|| k.map(&planes, 1)));
+        g.bench_function("simd", |b| b.iter(|| k.map8(&planes, 1)));
         // Smooth blocks at their luma ends only (the pipeline's at the
         // default budget).
         let k = FusedYuv::interpolating(&fp, planes.signal);
-        g.bench_function("simd-interp", |b| b.iter(|| k.map(&planes, 1)));
+        g.bench_function("simd-interp", |b| b.iter(|| k.map8(&planes, 1)));
         g.bench_function("fast_statistic", |b| {
             b.iter(|| {
                 adaptone::kernel::yuv::fast_statistic_yuv(&planes, 1, &ModelParams::default())

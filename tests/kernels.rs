@@ -959,6 +959,7 @@ fn linear_420_pass_matches_its_reference() {
                 let prepared = kernel.prepare(&fp, &space);
                 let mut out = FusedYuv::empty_output(1, 1, fp.display.peak);
                 assert!(prepared.map_yuv420_8(&linear, planes.width, planes.height, &mut out));
+                let out = out.widen();
                 for (name, a, b) in [
                     ("Y", &r.y, &out.y),
                     ("Cb", &r.u, &out.u),
@@ -1054,6 +1055,7 @@ fn linear_420_pass_keeps_its_bound_on_the_hard_cases() {
         let prepared = Simd.prepare(&fp, &space);
         let mut out = FusedYuv::empty_output(1, 1, fp.display.peak);
         assert!(prepared.map_yuv420_8(&px, w, h, &mut out));
+        let out = out.widen();
         let mut off = max_code_diff(&ry, &out.y);
         for (i, a) in acc.iter().enumerate() {
             let q = YuvRange::Limited.quantise([0.0, a[0], a[1]], 8);

@@ -454,7 +454,7 @@ fn a_failing_sink_does_not_leave_the_source_waiting_for_the_budget() {
 #[derive(Clone, Default)]
 struct YuvSink {
     scribble: bool,
-    frames: Arc<Mutex<Vec<adaptone::io::YuvPlanes>>>,
+    frames: Arc<Mutex<Vec<adaptone::io::YuvPlanes8>>>,
     returned: Arc<Mutex<Vec<usize>>>,
     reused: Arc<Mutex<usize>>,
 }
@@ -471,8 +471,8 @@ impl FrameSink for YuvSink {
         self.write_returning(frame).map(|_| ())
     }
     fn write_returning(&mut self, frame: OutputFrame) -> Result<Option<OutputPixels>, IoError> {
-        let OutputPixels::Yuv(mut p) = frame.pixels else {
-            panic!("expected Y'CbCr planes");
+        let OutputPixels::Yuv8(mut p) = frame.pixels else {
+            panic!("expected 8-bit Y'CbCr planes");
         };
         self.frames.lock().unwrap().push(p.clone());
         if !self.scribble {
@@ -487,11 +487,11 @@ impl FrameSink for YuvSink {
             plane.iter_mut().for_each(|s| *s = 0xab);
         }
         let n = p.y.len();
-        p.y.make_mut().truncate(n - 5);
-        p.u.make_mut().push(7);
+        p.y.truncate(n - 5);
+        p.u.push(7);
         p.width += 2;
         p.signal.bits = 10;
-        Ok(Some(OutputPixels::Yuv(p)))
+        Ok(Some(OutputPixels::Yuv8(p)))
     }
     fn finish(self: Box<Self>) -> Result<SinkSummary, IoError> {
         Ok(SinkSummary {

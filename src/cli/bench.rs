@@ -489,7 +489,7 @@ fn fused_rows(
     let mut speeds = Vec::new();
     for planes in &frames {
         let k = FusedYuv::new(&fp, planes.signal);
-        let mut out = k.map(planes, threads);
+        let mut out = k.map8(planes, threads);
         for th in [1, threads] {
             let (mut wv, mut cv) = (Vec::new(), Vec::new());
             for _ in 0..reps {

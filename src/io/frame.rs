@@ -236,6 +236,42 @@ impl YuvPlanes {
     }
 }
 
+/// 8-bit planar Y'CbCr, one byte a sample, tightly packed: what the fused
+/// passes write for an 8-bit video sink (`kernel::yuv`, `kernel::yuv420`).
+/// Half the bytes of [`YuvPlanes`]' `u16` samples, and the sink copies its
+/// rows as they are, where `u16` samples are narrowed one by one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct YuvPlanes8 {
+    /// The signal the codes are in (`bits` = 8).
+    pub signal: Signal,
+    pub chroma: Chroma,
+    pub width: usize,
+    pub height: usize,
+    /// `width · height` luma samples.
+    pub y: Vec<u8>,
+    /// Cb and Cr planes, `Chroma::plane_size` each.
+    pub u: Vec<u8>,
+    pub v: Vec<u8>,
+}
+
+impl YuvPlanes8 {
+    /// The same codes as [`YuvPlanes`] (a `u16` a sample), for comparisons
+    /// and for consumers of the general type.
+    pub fn widen(&self) -> YuvPlanes {
+        let wide =
+            |p: &[u8]| -> super::Plane { p.iter().map(|&c| c as u16).collect::<Vec<_>>().into() };
+        YuvPlanes {
+            signal: self.signal,
+            chroma: self.chroma,
+            width: self.width,
+            height: self.height,
+            y: wide(&self.y),
+            u: wide(&self.u),
+            v: wide(&self.v),
+        }
+    }
+}
+
 /// The pixels of a decoded frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum FramePixels {

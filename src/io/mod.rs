@@ -18,7 +18,9 @@ pub mod timestamps;
 pub mod video;
 
 pub use error::IoError;
-pub use frame::{Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes};
+pub use frame::{
+    Chroma, Frame, FramePixels, PixelSpace, TimeBase, Timestamp, YuvPlanes, YuvPlanes8,
+};
 pub use plane::Plane;
 
 use crate::model::{Encoding, OutputEncoding};
@@ -97,6 +99,8 @@ pub enum OutputPixels {
     Rgb16(Vec<[u16; 3]>),
     Linear(Vec<[f32; 3]>),
     Yuv(YuvPlanes),
+    /// 8-bit Y'CbCr, as the fused passes write it for an 8-bit sink.
+    Yuv8(YuvPlanes8),
 }
 
 /// A tone-mapped frame on its way to the sink.

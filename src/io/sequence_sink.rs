@@ -352,6 +352,7 @@ fn pixels_name(p: &OutputPixels) -> &'static str {
         OutputPixels::Rgb16(_) => "16-bit RGB",
         OutputPixels::Linear(_) => "display-linear",
         OutputPixels::Yuv(_) => "Y'CbCr",
+        OutputPixels::Yuv8(_) => "8-bit Y'CbCr",
     }
 }
 

@@ -138,7 +138,7 @@ impl PreparedKernel for Chosen {
         input: &[[f32; 3]],
         width: usize,
         height: usize,
-        out: &mut crate::io::YuvPlanes,
+        out: &mut crate::io::YuvPlanes8,
     ) -> bool {
         self.inner.map_yuv420_8(input, width, height, out)
     }

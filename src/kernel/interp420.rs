@@ -563,9 +563,9 @@ pub(crate) fn rows<C: Compact, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     block: B,
     range: u16,
     cy0: usize,
-    y_out: &mut [u16],
-    u_out: &mut [u16],
-    v_out: &mut [u16],
+    y_out: &mut [u8],
+    u_out: &mut [u8],
+    v_out: &mut [u8],
 ) {
     debug_assert_eq!(src.input.chroma, Chroma::Cs420);
     let (w, h) = src.size();

@@ -76,7 +76,7 @@ pub trait PreparedKernel: Send + Sync {
         _input: &[[f32; 3]],
         _width: usize,
         _height: usize,
-        _out: &mut crate::io::YuvPlanes,
+        _out: &mut crate::io::YuvPlanes8,
     ) -> bool {
         false
     }

@@ -55,7 +55,7 @@ impl PreparedKernel for PreparedSimd {
         input: &[[f32; 3]],
         width: usize,
         height: usize,
-        out: &mut crate::io::YuvPlanes,
+        out: &mut crate::io::YuvPlanes8,
     ) -> bool {
         super::yuv420::map_linear_420(&self.consts, &Direct, input, width, height, out);
         true

@@ -40,7 +40,7 @@ use super::decode::Decoder;
 use super::fast::{Consts, Direct, LANES, Tone};
 use crate::colour::ycbcr::{Signal, Transfer, YuvMatrix, YuvRange};
 use crate::colour::{Primaries, mat3_vec};
-use crate::io::{Chroma, PixelSpace, YuvPlanes};
+use crate::io::{Chroma, PixelSpace, YuvPlanes, YuvPlanes8};
 use crate::model::statistic::{FrameStatistic, cell_pixel, next_cell_pixel};
 use crate::model::{Encoding, FrameParams, ModelParams, output, reference_display_linear};
 
@@ -337,37 +337,43 @@ impl FusedYuv {
     }
 
     /// An empty output frame for `input`'s size.
-    pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes {
+    pub fn output_for(&self, input: &YuvPlanes) -> YuvPlanes8 {
         Self::empty_output(input.width, input.height, self.peak)
     }
 
     /// An empty BT.709 8-bit 4:2:0 frame of `width × height` for a display
     /// of `peak` cd/m² (what the fused passes write).
-    pub fn empty_output(width: usize, height: usize, peak: f64) -> YuvPlanes {
+    pub fn empty_output(width: usize, height: usize, peak: f64) -> YuvPlanes8 {
         let (cw, ch) = Chroma::Cs420.plane_size(width, height);
-        YuvPlanes {
+        YuvPlanes8 {
             signal: bt709_out_signal(peak),
             chroma: Chroma::Cs420,
             width,
             height,
-            y: vec![0; width * height].into(),
-            u: vec![0; cw * ch].into(),
-            v: vec![0; cw * ch].into(),
+            y: vec![0; width * height],
+            u: vec![0; cw * ch],
+            v: vec![0; cw * ch],
         }
     }
 
     /// Maps the whole frame with `threads` workers (bands of whole 2-row
     /// block rows; the result does not depend on `threads`).
-    pub fn map(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes {
+    pub fn map8(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes8 {
         let mut out = self.output_for(input);
         self.map_into(input, &mut out, threads);
         out
     }
 
-    /// [`Self::map`] into an existing output frame (resized if its size
+    /// [`Self::map8`] with the codes widened to `u16` samples
+    /// ([`YuvPlanes8::widen`]), for comparing with the reference.
+    pub fn map(&self, input: &YuvPlanes, threads: usize) -> YuvPlanes {
+        self.map8(input, threads).widen()
+    }
+
+    /// [`Self::map8`] into an existing output frame (resized if its size
     /// differs), so that a pipeline can recycle output buffers instead of
-    /// allocating (and page-faulting) 1.5 bytes × 2 per pixel every frame.
-    pub fn map_into(&self, input: &YuvPlanes, out: &mut YuvPlanes, threads: usize) {
+    /// allocating (and page-faulting) 1.5 bytes per pixel every frame.
+    pub fn map_into(&self, input: &YuvPlanes, out: &mut YuvPlanes8, threads: usize) {
         let (w, h) = (input.width, input.height);
         let (cw, ch) = Chroma::Cs420.plane_size(w, h);
         out.signal = bt709_out_signal(self.peak);
@@ -400,9 +406,9 @@ impl FusedYuv {
         &self,
         input: &YuvPlanes,
         cy0: usize,
-        y_out: &mut [u16],
-        u_out: &mut [u16],
-        v_out: &mut [u16],
+        y_out: &mut [u8],
+        u_out: &mut [u8],
+        v_out: &mut [u8],
     ) {
         self.rows_with(&Direct, input, cy0, y_out, u_out, v_out)
     }
@@ -430,9 +436,9 @@ impl FusedYuv {
         block: B,
         input: &YuvPlanes,
         cy0: usize,
-        y_out: &mut [u16],
-        u_out: &mut [u16],
-        v_out: &mut [u16],
+        y_out: &mut [u8],
+        u_out: &mut [u8],
+        v_out: &mut [u8],
     ) {
         let strip = self.strip(input);
         match self.interp_range(input) {
@@ -448,9 +454,9 @@ impl FusedYuv {
         tone: &T,
         input: &YuvPlanes,
         cy0: usize,
-        y_out: &mut [u16],
-        u_out: &mut [u16],
-        v_out: &mut [u16],
+        y_out: &mut [u8],
+        u_out: &mut [u8],
+        v_out: &mut [u8],
     ) {
         match super::fast::isa() {
             #[cfg(target_arch = "x86_64")]
@@ -487,9 +493,9 @@ macro_rules! fused_isa_variant {
             tone: &T,
             input: &YuvPlanes,
             cy0: usize,
-            y_out: &mut [u16],
-            u_out: &mut [u16],
-            v_out: &mut [u16],
+            y_out: &mut [u8],
+            u_out: &mut [u8],
+            v_out: &mut [u8],
         ) {
             // The block is a separate function for this ISA: inlined into
             // this loop, LLVM does not vectorise it.

@@ -18,7 +18,7 @@
 use super::decode::Decoder;
 use super::fast::{Consts, Encoders, LANES, Tone};
 use super::oetf::OetfF;
-use crate::io::YuvPlanes;
+use crate::io::{YuvPlanes, YuvPlanes8};
 use crate::model::Encoding;
 
 /// 2×2 blocks per strip.
@@ -206,13 +206,13 @@ fn edge_mask((w, h): (usize, usize), cy: usize, bx0: usize) -> [bool; LANES] {
 }
 
 #[inline(always)]
-fn q8(v: f32) -> u16 {
+fn q8(v: f32) -> u8 {
     let v = if v.is_nan() { 0.0 } else { v };
     let q = (v + 0.5).floor().clamp(0.0, 255.0);
     // SAFETY: `q` is an integer in [0, 255] (NaN became 0 above), so the
     // conversion is exact. (The checked `as` conversion does not vectorise:
     // its saturation is scalarised, 16 scalar conversions per strip row.)
-    unsafe { q.to_int_unchecked::<i32>() as u16 }
+    unsafe { q.to_int_unchecked::<i32>() as u8 }
 }
 
 /// The BT.1886 signal of a strip's display-linear RGB. A function, not a
@@ -230,8 +230,8 @@ pub(crate) fn encode3(oetf: &OetfF, rgb: &[[f32; LANES]; 3]) -> [[f32; LANES]; 3
 
 /// Y' codes and the unquantised Cb and Cr of each lane's encoded R'G'B'.
 #[inline(always)]
-fn ycbcr(e: &[[f32; LANES]; 3]) -> ([u16; LANES], [f32; LANES], [f32; LANES]) {
-    let (mut yq, mut cbl, mut crl) = ([0u16; LANES], [0f32; LANES], [0f32; LANES]);
+fn ycbcr(e: &[[f32; LANES]; 3]) -> ([u8; LANES], [f32; LANES], [f32; LANES]) {
+    let (mut yq, mut cbl, mut crl) = ([0u8; LANES], [0f32; LANES], [0f32; LANES]);
     for i in 0..LANES {
         let (rr, gg, bb) = (e[0][i], e[1][i], e[2][i]);
         let yy = KR * rr + (1.0 - KR - KB) * gg + KB * bb;
@@ -247,9 +247,9 @@ fn ycbcr(e: &[[f32; LANES]; 3]) -> ([u16; LANES], [f32; LANES], [f32; LANES]) {
 /// Output slices of the row loop, and the picture's width.
 pub(crate) struct Out<'o> {
     pub(crate) w: usize,
-    pub(crate) y: &'o mut [u16],
-    pub(crate) u: &'o mut [u16],
-    pub(crate) v: &'o mut [u16],
+    pub(crate) y: &'o mut [u8],
+    pub(crate) u: &'o mut [u8],
+    pub(crate) v: &'o mut [u8],
 }
 
 impl Out<'_> {
@@ -263,7 +263,7 @@ impl Out<'_> {
         // Both luma rows interleaved in registers, then stored as slices
         // (one bounds check each, not one scalar store and check per pixel).
         let base = 2 * r * w + 2 * bx0;
-        let (mut top, mut bottom) = ([0u16; 2 * BLOCKS], [0u16; 2 * BLOCKS]);
+        let (mut top, mut bottom) = ([0u8; 2 * BLOCKS], [0u8; 2 * BLOCKS]);
         for b in 0..BLOCKS {
             top[2 * b] = yq[lane(b, 0)];
             top[2 * b + 1] = yq[lane(b, 1)];
@@ -272,7 +272,7 @@ impl Out<'_> {
         }
         self.y[base..base + 2 * BLOCKS].copy_from_slice(&top);
         self.y[base + w..base + w + 2 * BLOCKS].copy_from_slice(&bottom);
-        let (mut u, mut v) = ([0u16; BLOCKS], [0u16; BLOCKS]);
+        let (mut u, mut v) = ([0u8; BLOCKS], [0u8; BLOCKS]);
         for b in 0..BLOCKS {
             // Summed in lane order from 0, as the edge loop does.
             let cb = 0.0 + cbl[lane(b, 0)] + cbl[lane(b, 1)] + cbl[lane(b, 2)] + cbl[lane(b, 3)];
@@ -330,9 +330,9 @@ pub(crate) fn rows<S: Strip, B: Fn(&[[f32; LANES]; 3]) -> [[f32; LANES]; 3]>(
     src: &S,
     block: B,
     cy0: usize,
-    y_out: &mut [u16],
-    u_out: &mut [u16],
-    v_out: &mut [u16],
+    y_out: &mut [u8],
+    u_out: &mut [u8],
+    v_out: &mut [u8],
 ) {
     let (w, h) = src.size();
     let cw = w.div_ceil(2);
@@ -370,7 +370,7 @@ pub fn map_linear_420<T: Tone>(
     pixels: &[[f32; 3]],
     width: usize,
     height: usize,
-    out: &mut YuvPlanes,
+    out: &mut YuvPlanes8,
 ) {
     let (cw, ch) = crate::io::Chroma::Cs420.plane_size(width, height);
     out.chroma = crate::io::Chroma::Cs420;
@@ -411,9 +411,9 @@ macro_rules! linear_isa_variant {
             k: &Consts,
             tone: &T,
             src: &LinearStrip<'_>,
-            y_out: &mut [u16],
-            u_out: &mut [u16],
-            v_out: &mut [u16],
+            y_out: &mut [u8],
+            u_out: &mut [u8],
+            v_out: &mut [u8],
         ) {
             let block = |px: &[[f32; LANES]; 3]| super::fast::$block(k, tone, px);
             rows(src, block, 0, y_out, u_out, v_out)

@@ -10,14 +10,14 @@
 //! by its capacity, not by the length of the input; an empty pool means a
 //! fresh allocation, never a wait.
 
-use crate::io::{OutputPixels, YuvPlanes};
+use crate::io::{OutputPixels, YuvPlanes8};
 use crossbeam_channel as cb;
 
 /// A bounded pool of output Y'CbCr planes (see the module docs).
 #[derive(Clone)]
 pub struct PlanePool {
-    tx: cb::Sender<YuvPlanes>,
-    rx: cb::Receiver<YuvPlanes>,
+    tx: cb::Sender<YuvPlanes8>,
+    rx: cb::Receiver<YuvPlanes8>,
 }
 
 impl PlanePool {
@@ -33,14 +33,15 @@ impl PlanePool {
     /// A buffer handed back earlier, if any (its size and contents are
     /// whatever the last frame left; the passes that take it resize and
     /// overwrite every sample).
-    pub fn take(&self) -> Option<YuvPlanes> {
+    pub fn take(&self) -> Option<YuvPlanes8> {
         self.rx.try_recv().ok()
     }
 
-    /// Keeps `pixels`' planes for a later frame if they are Y'CbCr and the
-    /// pool has room; drops them otherwise.
+    /// Keeps `pixels`' planes for a later frame if they are 8-bit Y'CbCr
+    /// (what the fused passes write) and the pool has room; drops them
+    /// otherwise.
     pub fn give(&self, pixels: OutputPixels) {
-        if let OutputPixels::Yuv(planes) = pixels {
+        if let OutputPixels::Yuv8(planes) = pixels {
             let _ = self.tx.try_send(planes);
         }
     }
@@ -55,16 +56,21 @@ mod tests {
     fn keeps_at_most_its_capacity_and_only_planes() {
         let pool = PlanePool::new(2);
         assert!(pool.take().is_none());
-        for _ in 0..3 {
-            pool.give(OutputPixels::Yuv(FusedYuv::empty_output(4, 2, 100.0)));
-        }
+        // RGB and 16-bit planes are not what the passes write into.
+        pool.give(OutputPixels::Yuv(
+            FusedYuv::empty_output(4, 2, 100.0).widen(),
+        ));
         pool.give(OutputPixels::Rgb8(vec![[0; 3]; 8]));
+        assert!(pool.take().is_none(), "RGB or 16-bit planes kept");
+        for _ in 0..3 {
+            pool.give(OutputPixels::Yuv8(FusedYuv::empty_output(4, 2, 100.0)));
+        }
         let p = pool.take().expect("a buffer");
         assert_eq!((p.width, p.height, p.y.len()), (4, 2, 8));
         assert!(pool.take().is_some());
-        assert!(pool.take().is_none(), "more than its capacity, or RGB kept");
+        assert!(pool.take().is_none(), "more than its capacity kept");
         let none = PlanePool::new(0);
-        none.give(OutputPixels::Yuv(FusedYuv::empty_output(4, 2, 100.0)));
+        none.give(OutputPixels::Yuv8(FusedYuv::empty_output(4, 2, 100.0)));
         assert!(none.take().is_none(), "a pool of capacity 0 kept planes");
     }
 }

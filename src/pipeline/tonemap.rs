@@ -5,7 +5,7 @@
 
 use crate::colour::Primaries;
 use crate::colour::ycbcr::{Signal, Transfer, YuvRange, rgb16_to_planes};
-use crate::io::{Chroma, Frame, FramePixels, OutputFormat, OutputPixels, YuvPlanes};
+use crate::io::{Chroma, Frame, FramePixels, OutputFormat, OutputPixels, YuvPlanes, YuvPlanes8};
 use crate::kernel::auto::{KernelConfig, KernelMode};
 use crate::kernel::{Kernel, KernelDecisions, OutputBuffer};
 use crate::model::FrameParams;
@@ -102,7 +102,7 @@ impl ToneMap<'_> {
         &self,
         params: &FrameParams,
         frame: &Frame,
-        reuse: Option<YuvPlanes>,
+        reuse: Option<YuvPlanes8>,
     ) -> anyhow::Result<(OutputPixels, KernelDecisions)> {
         let ToneMap {
             kernel,
@@ -120,7 +120,7 @@ impl ToneMap<'_> {
                 strategy: fused.name(),
                 ..fused_decisions(params)
             };
-            return Ok((OutputPixels::Yuv(out), decisions));
+            return Ok((OutputPixels::Yuv8(out), decisions));
         }
         let (space, input) = frame.linear();
         let n = frame.width * frame.height;
@@ -144,7 +144,7 @@ impl ToneMap<'_> {
                 reuse.unwrap_or_else(|| crate::kernel::yuv::FusedYuv::empty_output(0, 0, peak));
             out.signal = crate::kernel::yuv::bt709_out_signal(peak);
             if prepared.map_yuv420_8(&input, frame.width, frame.height, &mut out) {
-                return Ok((OutputPixels::Yuv(out), decisions));
+                return Ok((OutputPixels::Yuv8(out), decisions));
             }
         }
         let pixels = match format {

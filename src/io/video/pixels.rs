@@ -381,6 +381,35 @@ pub(crate) fn write_plane(
     Ok(())
 }
 
+/// Copies a tight 8-bit plane into plane `i` of `f` (1 byte a sample), row
+/// by row.
+pub(crate) fn copy_plane8(
+    f: &mut frame::Video,
+    i: usize,
+    src: &[u8],
+    w: usize,
+    h: usize,
+) -> Result<(), String> {
+    let stride = linesize(f, i).ok_or_else(|| format!("plane {i} was not allocated"))?;
+    if src.len() < w * h {
+        return Err(format!(
+            "plane {i} has {} samples, {w}×{h} needed",
+            src.len()
+        ));
+    }
+    if w == 0 || h == 0 {
+        return Ok(());
+    }
+    let data = f.data_mut(i);
+    if stride < w || data.len() < stride * (h - 1) + w {
+        return Err(format!("plane {i} buffer is smaller than {w}×{h} samples"));
+    }
+    for (row, line) in data.chunks_mut(stride).take(h).zip(src.chunks_exact(w)) {
+        row[..w].copy_from_slice(line);
+    }
+    Ok(())
+}
+
 /// Reads an RGB picture of `layout` as normalised RGB (integer codes over
 /// their maximum; float values as stored).
 pub(crate) fn read_rgb(

@@ -5,7 +5,7 @@ use super::pixels::{self, planar_format};
 use super::tags::{self, PrimariesName, TransferName};
 use super::{ffmpeg_path, init, rational_of, time_base_of};
 use crate::colour::ycbcr::Signal;
-use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes};
+use crate::io::frame::{Chroma, TimeBase, Timestamp, YuvPlanes, YuvPlanes8};
 use crate::io::{FrameSink, IoError, OutputFormat, OutputFrame, OutputPixels, SinkSummary, atomic};
 use ffmpeg_next as ffmpeg;
 use ffmpeg_next::{Dictionary, Rational, codec, encoder, format, frame};
@@ -338,6 +338,7 @@ impl VideoSink {
                 self.check_planes(p).map_err(&err)?;
                 std::borrow::Cow::Borrowed(p)
             }
+            OutputPixels::Yuv8(p) => return self.picture8(p, spare).map_err(err),
             OutputPixels::Rgb8(rgb) => {
                 if rgb.len() != w * h {
                     return Err(err(format!("{} pixels, {} expected", rgb.len(), w * h)));
@@ -359,41 +360,91 @@ impl VideoSink {
             }
         };
         let chroma = self.chroma();
-        let fmt = planar_format(chroma, self.opts.bits);
-        let mut pic = spare
-            .filter(|p| reusable(p, fmt, w, h))
-            .unwrap_or_else(|| frame::Video::new(fmt, w as u32, h as u32));
-        if pic.planes() < 3 {
-            return Err(err("cannot allocate the picture".into()));
-        }
+        let mut pic = self.new_picture(spare).map_err(&err)?;
         let two = self.opts.bits > 8;
         let (cw, ch) = chroma.plane_size(w, h);
         let max = ((1u32 << self.opts.bits) - 1) as u16;
         pixels::write_plane(&mut pic, 0, &planes.y, w, h, two, max).map_err(&err)?;
         pixels::write_plane(&mut pic, 1, &planes.u, cw, ch, two, max).map_err(&err)?;
         pixels::write_plane(&mut pic, 2, &planes.v, cw, ch, two, max).map_err(&err)?;
-        pic.set_color_primaries(self.opts.signal.primaries.to_ffmpeg());
-        pic.set_color_transfer_characteristic(self.opts.signal.transfer.to_ffmpeg());
-        pic.set_color_space(tags::matrix_to_ffmpeg(self.signal.matrix));
-        pic.set_color_range(tags::range_to_ffmpeg(self.signal.range));
+        self.tag(&mut pic);
         let light = self.opts.measure_light_level.then(|| light_level(&planes));
         Ok((pic, light))
     }
 
+    /// [`Self::picture`] of 8-bit planes: their rows copied as they are.
+    fn picture8(
+        &self,
+        p: &YuvPlanes8,
+        spare: Option<frame::Video>,
+    ) -> Result<(frame::Video, Option<(f64, f64)>), String> {
+        let sizes = [p.y.len(), p.u.len(), p.v.len()];
+        self.check_layout(&p.signal, p.chroma, p.width, p.height, sizes)?;
+        let (w, h) = (self.width, self.height);
+        let mut pic = self.new_picture(spare)?;
+        let (cw, ch) = self.chroma().plane_size(w, h);
+        pixels::copy_plane8(&mut pic, 0, &p.y, w, h)?;
+        pixels::copy_plane8(&mut pic, 1, &p.u, cw, ch)?;
+        pixels::copy_plane8(&mut pic, 2, &p.v, cw, ch)?;
+        self.tag(&mut pic);
+        // Measured on 16-bit planes (a sink that measures writes HDR, never
+        // 8-bit planes; this keeps it right if one did).
+        let light = self
+            .opts
+            .measure_light_level
+            .then(|| light_level(&p.widen()));
+        Ok((pic, light))
+    }
+
+    /// The picture the next frame is written into: `spare` when it can be
+    /// reused ([`reusable`]), else a new one.
+    fn new_picture(&self, spare: Option<frame::Video>) -> Result<frame::Video, String> {
+        let fmt = planar_format(self.chroma(), self.opts.bits);
+        let (w, h) = (self.width, self.height);
+        let pic = spare
+            .filter(|p| reusable(p, fmt, w, h))
+            .unwrap_or_else(|| frame::Video::new(fmt, w as u32, h as u32));
+        if pic.planes() < 3 {
+            return Err("cannot allocate the picture".into());
+        }
+        Ok(pic)
+    }
+
+    /// The colour tags of the sink's signal on `pic`.
+    fn tag(&self, pic: &mut frame::Video) {
+        pic.set_color_primaries(self.opts.signal.primaries.to_ffmpeg());
+        pic.set_color_transfer_characteristic(self.opts.signal.transfer.to_ffmpeg());
+        pic.set_color_space(tags::matrix_to_ffmpeg(self.signal.matrix));
+        pic.set_color_range(tags::range_to_ffmpeg(self.signal.range));
+    }
+
     fn check_planes(&self, p: &YuvPlanes) -> Result<(), String> {
-        let s = &p.signal;
+        let sizes = [p.y.len(), p.u.len(), p.v.len()];
+        self.check_layout(&p.signal, p.chroma, p.width, p.height, sizes)
+    }
+
+    /// Planes of `s`, `chroma`, `width × height` and `sizes` samples (Y,
+    /// Cb, Cr) are what this sink writes, with the signal it tags.
+    fn check_layout(
+        &self,
+        s: &Signal,
+        chroma: Chroma,
+        width: usize,
+        height: usize,
+        sizes: [usize; 3],
+    ) -> Result<(), String> {
         let want = &self.signal;
-        if p.chroma != self.chroma() {
+        if chroma != self.chroma() {
             return Err(format!(
                 "planes are {:?}; the sink writes {:?}",
-                p.chroma,
+                chroma,
                 self.chroma()
             ));
         }
-        if p.width != self.width || p.height != self.height {
+        if width != self.width || height != self.height {
             return Err(format!(
                 "planes are {}×{}, the video {}×{}",
-                p.width, p.height, self.width, self.height
+                width, height, self.width, self.height
             ));
         }
         if s.bits != want.bits
@@ -418,8 +469,8 @@ impl VideoSink {
                 self.opts.signal.primaries.label(),
             ));
         }
-        let (cw, ch) = self.chroma().plane_size(p.width, p.height);
-        if p.y.len() != p.width * p.height || p.u.len() != cw * ch || p.v.len() != cw * ch {
+        let (cw, ch) = self.chroma().plane_size(width, height);
+        if sizes != [width * height, cw * ch, cw * ch] {
             return Err("plane sizes do not match the picture size".into());
         }
         Ok(())
