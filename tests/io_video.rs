@@ -549,6 +549,75 @@ fn sdr_round_trip_h264_8bit() {
     assert_eq!(p.signal.transfer, Transfer::Bt1886 { white: 200.0 });
 }
 
+/// 8-bit planes (what the fused passes write) go into the picture row by
+/// row: lossless H.264 decodes to exactly the codes written, at a width
+/// whose rows the picture pads (38 samples in rows of 64), over frames
+/// written into the same reused picture.
+#[test]
+fn eight_bit_planes_decode_to_the_codes_written() {
+    let dir = tmp();
+    let path = dir.path().join("y8.mkv");
+    let opts = VideoSinkOptions {
+        lossless: true,
+        preset: "ultrafast".into(),
+        ..Default::default()
+    };
+    let (w, h) = (38, 12);
+    let mut sink = VideoSink::create(&path, w, h, &opts).expect("create sink");
+    let signal = sink.signal();
+    let narrow = |p: &adaptone::io::Plane| p.iter().map(|&c| c as u8).collect::<Vec<u8>>();
+    let mut written = Vec::new();
+    for i in 0..4u64 {
+        let p = picture(signal, w, h, i, true);
+        let p8 = adaptone::io::YuvPlanes8 {
+            signal: p.signal,
+            chroma: p.chroma,
+            width: w,
+            height: h,
+            y: narrow(&p.y),
+            u: narrow(&p.u),
+            v: narrow(&p.v),
+        };
+        sink.write(OutputFrame {
+            index: i,
+            pts: Timestamp::new(i as i64, tb(1, 25)),
+            width: w,
+            height: h,
+            pixels: OutputPixels::Yuv8(p8),
+        })
+        .expect("write");
+        written.push(p);
+    }
+    Box::new(sink).finish().expect("finish");
+    let (_, frames, err) = read_all(&path, &VideoSourceOptions::default());
+    assert!(err.is_none(), "{err:?}");
+    assert_eq!(frames.len(), written.len());
+    for (i, (f, p)) in frames.iter().zip(&written).enumerate() {
+        let d = yuv(f);
+        assert_eq!((d.width, d.height), (w, h));
+        assert!(d.y[..] == p.y[..], "frame {i}: luma differs");
+        assert!(
+            d.u[..] == p.u[..] && d.v[..] == p.v[..],
+            "frame {i}: chroma differs"
+        );
+    }
+    // Planes of another size are refused, naming the frame; nothing is left.
+    let bad = dir.path().join("bad.mkv");
+    let mut sink = VideoSink::create(&bad, w, h, &opts).expect("create sink");
+    let mut p8 = adaptone::kernel::yuv::FusedYuv::empty_output(w, h, 100.0);
+    p8.y.truncate(w * h - 1);
+    let e = sink
+        .write(OutputFrame {
+            index: 3,
+            pts: Timestamp::new(0, tb(1, 25)),
+            width: w,
+            height: h,
+            pixels: OutputPixels::Yuv8(p8),
+        })
+        .expect_err("short luma plane accepted");
+    assert!(e.to_string().contains("plane sizes"), "{e}");
+}
+
 #[test]
 fn rgb_frames_are_converted_with_the_reference_matrix() {
     let dir = tmp();
