@@ -36,6 +36,11 @@ P=$root/pipelines
 ours="$A run -q $P/hdr10-to-sdr.yaml --set trace=null --set plot=null"
 exr="$A run -q $P/exr-sequence.yaml --set trace=null --set plot=null --set 'output={kind: null}'"
 oiio="/usr/bin/python3 $root/scripts/oiio-read.py"
+# The floor also runs with transparent huge pages off, as adaptone runs
+# when it encodes (src/cli/run.rs): libx264 asks for huge pages, and the
+# kernel zeroing them cost the floor 0.4-2 CPU-s a 1080p run here, varying
+# with the machine's state (docs/PERFORMANCE.md). That row is like for like.
+nothp="$root/scripts/no-thp"
 # The codec floor encodes with the settings our run encodes with: the
 # pipeline's crf (hdr10-to-sdr.yaml: 18) and preset (veryfast, set below).
 # ffmpeg's default crf is 23, which cost the floor 12 % less CPU (issue 13,
@@ -50,6 +55,7 @@ bench() { # name of the JSON, then hyperfine -n/command pairs
 set -x
 bench video1080 \
   -n floor "$FF -i pq1080.mkv -vf format=yuv420p $X264 floor.mp4" \
+  -n floor-no-thp "$nothp $FF -i pq1080.mkv -vf format=yuv420p $X264 floor.mp4" \
   -n ours-x264 "$ours --set input.path=pq1080.mkv --set output.path=$(pwd)/ours.mp4 --set output.preset=veryfast" \
   -n chain-null "$FF -i pq1080.mkv -vf $TM -f null -" \
   -n ours-null "$ours --set input.path=pq1080.mkv --set 'output={kind: null}'"
@@ -62,6 +68,7 @@ done
 if [ "${SKIP_4K:-0}" != 1 ]; then
   bench video2160 \
     -n floor "$FF -i pq2160.mkv -vf format=yuv420p $X264 floor4k.mp4" \
+    -n floor-no-thp "$nothp $FF -i pq2160.mkv -vf format=yuv420p $X264 floor4k.mp4" \
     -n ours-x264 "$ours --set input.path=pq2160.mkv --set output.path=$(pwd)/ours4k.mp4 --set output.preset=veryfast" \
     -n chain-null "$FF -i pq2160.mkv -vf $TM -f null -" \
     -n ours-null "$ours --set input.path=pq2160.mkv --set 'output={kind: null}'"
@@ -95,6 +102,9 @@ for tag, n in (("1080", int(os.environ["FRAMES"])), ("2160", int(os.environ["FRA
     f = lambda k: "%.2f s (%.1f fps, %.0f CPU-ms/frame)" % (med(v[k]), n / med(v[k]), 1000 * cpu(v[k]) / n)
     print("| %sp HDR10 → x264 veryfast vs ffmpeg decode → x264 (codec floor) | %s | %s | **%.2f ×** | ≥ 0.8 |" % (
         tag, f("ours-x264"), f("floor"), med(v["floor"]) / med(v["ours-x264"])))
+    if "floor-no-thp" in v:
+        print("| %sp HDR10 → x264 veryfast vs the codec floor with huge pages off (like for like) | %s | %s | **%.2f ×** | ≥ 0.8 |" % (
+            tag, f("ours-x264"), f("floor-no-thp"), med(v["floor-no-thp"]) / med(v["ours-x264"])))
     print("| %sp HDR10 → null vs ffmpeg zscale,tonemap=hable,zscale → null | %s | %s | **%.2f ×** | ≥ 1.5 |" % (
         tag, f("ours-null"), f("chain-null"), med(v["chain-null"]) / med(v["ours-null"])))
 for c in ("piz", "zip", "dwaa"):
