@@ -343,6 +343,32 @@ pub(crate) fn read_plane(
     Ok(out)
 }
 
+/// The rows of plane `i` of `f` that `w × h` samples of `bps` bytes fill,
+/// each cut to its `w · bps` bytes, once `src_len` samples are known to
+/// cover them and the picture's buffer to hold them (none for an empty
+/// size).
+fn plane_rows(
+    f: &mut frame::Video,
+    i: usize,
+    src_len: usize,
+    (w, h): (usize, usize),
+    bps: usize,
+) -> Result<impl Iterator<Item = &mut [u8]>, String> {
+    let stride = linesize(f, i).ok_or_else(|| format!("plane {i} was not allocated"))?;
+    if src_len < w * h {
+        return Err(format!("plane {i} has {src_len} samples, {w}×{h} needed"));
+    }
+    let rows = if w == 0 { 0 } else { h };
+    let data = f.data_mut(i);
+    if rows > 0 && (stride < w * bps || data.len() < stride * (rows - 1) + w * bps) {
+        return Err(format!("plane {i} buffer is smaller than {w}×{h} samples"));
+    }
+    Ok(data
+        .chunks_mut(stride)
+        .take(rows)
+        .map(move |r| &mut r[..w * bps]))
+}
+
 /// Writes a tight `u16` plane into plane `i` of `f` (1 or 2 bytes a sample).
 /// Samples above `max` are clipped to it.
 pub(crate) fn write_plane(
@@ -354,20 +380,9 @@ pub(crate) fn write_plane(
     two_bytes: bool,
     max: u16,
 ) -> Result<(), String> {
-    let stride = linesize(f, i).ok_or_else(|| format!("plane {i} was not allocated"))?;
     let bps = if two_bytes { 2 } else { 1 };
-    if src.len() < w * h {
-        return Err(format!(
-            "plane {i} has {} samples, {w}×{h} needed",
-            src.len()
-        ));
-    }
-    let data = f.data_mut(i);
-    if stride < w * bps || data.len() < stride * h.saturating_sub(1) + w * bps {
-        return Err(format!("plane {i} buffer is smaller than {w}×{h} samples"));
-    }
-    for (row, line) in data.chunks_mut(stride).take(h).zip(src.chunks_exact(w)) {
-        let row = &mut row[..w * bps];
+    let rows = plane_rows(f, i, src.len(), (w, h), bps)?;
+    for (row, line) in rows.zip(src.chunks_exact(w.max(1))) {
         if two_bytes {
             for (d, &s) in row.chunks_exact_mut(2).zip(line) {
                 d.copy_from_slice(&s.min(max).to_le_bytes());
@@ -390,22 +405,9 @@ pub(crate) fn copy_plane8(
     w: usize,
     h: usize,
 ) -> Result<(), String> {
-    let stride = linesize(f, i).ok_or_else(|| format!("plane {i} was not allocated"))?;
-    if src.len() < w * h {
-        return Err(format!(
-            "plane {i} has {} samples, {w}×{h} needed",
-            src.len()
-        ));
-    }
-    if w == 0 || h == 0 {
-        return Ok(());
-    }
-    let data = f.data_mut(i);
-    if stride < w || data.len() < stride * (h - 1) + w {
-        return Err(format!("plane {i} buffer is smaller than {w}×{h} samples"));
-    }
-    for (row, line) in data.chunks_mut(stride).take(h).zip(src.chunks_exact(w)) {
-        row[..w].copy_from_slice(line);
+    let rows = plane_rows(f, i, src.len(), (w, h), 1)?;
+    for (row, line) in rows.zip(src.chunks_exact(w.max(1))) {
+        row.copy_from_slice(line);
     }
     Ok(())
 }
